@@ -15,10 +15,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from benchmark import runner
-from benchmark.campaign import plan, run_campaign
 from benchmark.cli import main
-from benchmark.experiment import build_experiment, run_seed
+from benchmark.experiments import runner
+from benchmark.experiments.campaign import plan, run_campaign
+from benchmark.experiments.config import build_experiment, run_seed
 from benchmark.store import RunStore
 
 BENCH = [sys.executable, "-m", "benchmark.cli"]
@@ -331,8 +331,8 @@ def test_two_processes_share_the_work(tmp_path: Path) -> None:
 
 
 def test_progress_line_shows_counts_best_objectives_and_eta(capsys) -> None:
-    from benchmark.campaign import Cell, Progress
-    from benchmark.runner import RunResult
+    from benchmark.experiments.campaign import Cell, Progress
+    from benchmark.store import RunResult
 
     bar = Progress(2, enabled=True)
     cfg = {"problem": {"name": "zdt1"}, "algorithm": {"name": "mopso"}, "seed": {"index": 0}}

@@ -9,7 +9,7 @@ import pytest
 from pymoo.indicators.igd_plus import IGDPlus
 from pymoo.problems import get_problem
 
-from benchmark.indicators import (
+from benchmark.analysis.indicators import (
     generalized_spread,
     hypervolume,
     igd_plus,

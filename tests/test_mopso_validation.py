@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from benchmark.validation import validate
+from benchmark.studies.validation import validate
 
 
 @pytest.mark.slow

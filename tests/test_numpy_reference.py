@@ -14,7 +14,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from benchmark.numpy_rollout import inverse_dynamics, numpy_rollout
+from benchmark.studies.numpy_rollout import inverse_dynamics, numpy_rollout
 from problems.planning.rollout import build_rollout
 from problems.planning.settings import PlanningSettings
 from problems.robot.arms import paper_arm

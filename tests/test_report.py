@@ -10,10 +10,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from benchmark.campaign import run_campaign
+from benchmark.analysis.report import a12, holm, summary_table
 from benchmark.cli import main
-from benchmark.experiment import build_experiment
-from benchmark.report import a12, holm, summary_table
+from benchmark.experiments.campaign import run_campaign
+from benchmark.experiments.config import build_experiment
 
 
 @pytest.fixture(scope="module")

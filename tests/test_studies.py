@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from benchmark.studies import SPEC_CALIBRATION, calibrate, convergence
+from benchmark.studies.calibration import SPEC_CALIBRATION, calibrate, convergence
 
 
 @pytest.mark.slow

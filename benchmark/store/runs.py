@@ -17,7 +17,6 @@ per-key ``fcntl`` lock keeps two ``bench run`` processes from running the same c
 from __future__ import annotations
 
 import fcntl
-import hashlib
 import json
 import os
 import platform
@@ -34,15 +33,9 @@ from typing import IO, Any
 import numpy as np
 import pandas as pd
 
-from .runner import RunResult
+from .encoding import RunResult
 
 FORMAT_VERSION = 1
-
-
-def config_key(config: dict[str, Any]) -> str:
-    """16 hex digits of SHA-256 over the canonical JSON of a resolved run configuration."""
-    blob = json.dumps(config, sort_keys=True, separators=(",", ":"), default=str)
-    return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
 @cache

@@ -19,7 +19,7 @@ from pymoo.optimize import minimize
 import algorithms
 import problems
 
-from .indicators import hypervolume
+from ..analysis.indicators import hypervolume
 
 DEFAULT_PROBLEMS = ("zdt1", "zdt2", "zdt4", "zdt6", "dtlz1", "dtlz2", "dtlz3", "dtlz4")
 

@@ -323,9 +323,9 @@ are recorded), 2 bad input (nothing written). Run `bench COMMAND -h` for each co
 def _cmd_run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from .campaign import run_campaign
-    from .experiment import ConfigError, build_experiment, load_toml
-    from .store import StoreError
+    from ..experiments.campaign import run_campaign
+    from ..experiments.config import ConfigError, build_experiment, load_toml
+    from ..store import StoreError
 
     try:
         data = load_toml(Path(args.config)) if args.config else None
@@ -360,7 +360,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             )
             return EXIT_USAGE
     try:
-        from .store import RunStore
+        from ..store import RunStore
 
         RunStore(exp.directory).ensure_writable()
         cells = len(exp.cells())
@@ -393,8 +393,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
 def _cmd_report(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from .experiment import default_results_dir
-    from .report import build_report, render, write_report
+    from ..analysis.report import build_report, render, write_report
+    from ..experiments.config import default_results_dir
 
     root = (Path(args.out) if args.out else default_results_dir()) / args.name
     try:
@@ -423,8 +423,8 @@ def _cmd_report(args: argparse.Namespace) -> int:
 def _cmd_plot(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from .experiment import default_results_dir
-    from .plots import make_plots
+    from ..experiments.config import default_results_dir
+    from ..figures.plots import make_plots
 
     root = (Path(args.out) if args.out else default_results_dir()) / args.name
     try:
@@ -470,7 +470,7 @@ def _writable_file(path: str) -> bool:
 
 
 def _cmd_perf(args: argparse.Namespace) -> int:
-    from .perf import measure, to_json
+    from ..studies.perf import measure, to_json
 
     if args.json and not _writable_file(args.json):
         print(
@@ -504,7 +504,7 @@ def _cmd_perf(args: argparse.Namespace) -> int:
 
 
 def _cmd_calibrate(args: argparse.Namespace) -> int:
-    from .studies import calibrate
+    from ..studies.calibration import calibrate
 
     for name in args.problem or ["paper", "paper-tight"]:
         try:
@@ -516,7 +516,7 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
 
 
 def _cmd_convergence(args: argparse.Namespace) -> int:
-    from .studies import convergence
+    from ..studies.calibration import convergence
 
     try:
         grids = tuple(int(v) for v in args.grids.split(","))
@@ -537,7 +537,7 @@ def _cmd_convergence(args: argparse.Namespace) -> int:
 
 
 def _cmd_overhead(args: argparse.Namespace) -> int:
-    from .overhead import measure
+    from ..studies.overhead import measure
 
     try:
         report = measure(args.problem, args.iterations)
@@ -552,7 +552,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     import algorithms
     import problems
 
-    from .validation import DEFAULT_PROBLEMS, markdown_table, validate
+    from ..studies.validation import DEFAULT_PROBLEMS, markdown_table, validate
 
     try:
         algs = args.algo or [n for n in algorithms.names() if n != "mopso-paper"]

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import time
 import traceback
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -22,7 +21,7 @@ from pymoo.optimize import minimize
 import algorithms
 import problems
 
-from .experiment import as_tuples
+from ..store import RunResult, as_tuples
 
 
 class ArchivingProblem(Problem):
@@ -83,25 +82,6 @@ def checkpoint_schedule(pop: int, budget: int, count: int) -> np.ndarray:
     pts = np.unique(np.round(np.geomspace(pop, budget, count)).astype(np.int64))
     pts[-1] = budget
     return pts
-
-
-@dataclass
-class RunResult:
-    """Everything one run produced, ready to be stored."""
-
-    key: str
-    config: dict[str, Any]
-    status: str  # "ok" or "error"
-    error: str | None = None
-    x: np.ndarray | None = None
-    f: np.ndarray | None = None
-    g: np.ndarray | None = None
-    snapshots: list[tuple[int, np.ndarray]] = field(default_factory=list)
-    counts: dict[str, float] = field(default_factory=dict)
-    timings: dict[str, float] = field(default_factory=dict)
-    details: dict[str, Any] = field(default_factory=dict)
-    started: float = 0.0
-    finished: float = 0.0
 
 
 def execute(key: str, config: dict[str, Any], threads: int | None = None) -> RunResult:

@@ -31,10 +31,9 @@ import pandas as pd
 import problems
 from problems.planning.problem import Simulation, TrajectoryProblem
 
-from .experiment import as_tuples
-from .indicators import hypervolume, normalize
-from .report import REF_POINT, algorithm_label, build_report, problem_label
-from .store import RunStore, StoredRun
+from ..analysis.indicators import hypervolume, normalize
+from ..analysis.report import REF_POINT, algorithm_label, build_report, problem_label
+from ..store import RunStore, StoredRun, as_tuples
 
 OBJECTIVE_LABELS = {
     "robot": (

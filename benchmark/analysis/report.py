@@ -33,9 +33,8 @@ from scipy import stats
 
 import problems
 
-from .experiment import format_label
+from ..store import RunStore, StoredRun, format_label
 from .indicators import generalized_spread, hypervolume, igd_plus, normalize, spread
-from .store import RunStore, StoredRun
 
 INDICATORS = ("hv", "rel_hv", "gspread", "igd_plus")
 HIGHER_IS_BETTER = {"hv": True, "rel_hv": True, "gspread": False, "igd_plus": False}

@@ -26,9 +26,9 @@ import numpy as np
 import algorithms
 import problems
 
-from .experiment import Component, Experiment, format_label, jsonable, run_seed
-from .runner import RunResult, checkpoint_schedule, execute
-from .store import RunStore, config_key
+from ..store import RunResult, RunStore, config_key, format_label, jsonable
+from .config import Component, Experiment, run_seed
+from .runner import checkpoint_schedule, execute
 
 #: problem options that change how, not what, is computed: passed to the run, not hashed
 EXECUTION_OPTIONS = ("threads", "cache_dir", "backend")

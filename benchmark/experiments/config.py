@@ -24,7 +24,6 @@ TOML layout::
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import os
 import re
@@ -38,6 +37,8 @@ import numpy as np
 
 import algorithms
 import problems
+
+from ..store import as_tuples, format_label, jsonable
 
 
 def default_results_dir() -> Path:
@@ -54,37 +55,6 @@ def default_results_dir() -> Path:
 
 class ConfigError(ValueError):
     """Invalid experiment configuration (the message names the value and the fix)."""
-
-
-def jsonable(value: Any) -> Any:
-    """``value`` with dataclasses, tuples and NumPy scalars turned into JSON types."""
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return jsonable(dataclasses.asdict(value))
-    if isinstance(value, Mapping):
-        return {str(k): jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [jsonable(v) for v in value]
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, Path):
-        return str(value)
-    return value
-
-
-def as_tuples(value: Any) -> Any:
-    """JSON lists back into the tuples the registries expect (recursively; mappings kept)."""
-    if isinstance(value, list | tuple):
-        return tuple(as_tuples(v) for v in value)
-    if isinstance(value, Mapping):
-        return {k: as_tuples(v) for k, v in value.items()}
-    return value
-
-
-def format_label(name: str, options: Mapping[str, Any]) -> str:
-    """``name[k=v,...]`` with the options sorted and JSON-encoded; just ``name`` if none."""
-    if not options:
-        return name
-    return name + "[" + ",".join(f"{k}={json.dumps(v)}" for k, v in sorted(options.items())) + "]"
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,1 @@
+"""Analysis of stored runs: indicators, statistics and the report tables."""

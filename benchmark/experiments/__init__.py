@@ -1,0 +1,1 @@
+"""Experiments: validated configuration, the per-run executor and the campaign engine."""

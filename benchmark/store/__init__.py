@@ -1,0 +1,17 @@
+"""The run store: one crash-safe record per run, and how configurations are encoded in it."""
+
+from .encoding import RunResult, as_tuples, config_key, format_label, jsonable
+from .runs import FORMAT_VERSION, RunStore, StoredRun, StoreError, environment
+
+__all__ = [
+    "FORMAT_VERSION",
+    "RunResult",
+    "RunStore",
+    "StoreError",
+    "StoredRun",
+    "as_tuples",
+    "config_key",
+    "environment",
+    "format_label",
+    "jsonable",
+]
