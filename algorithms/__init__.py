@@ -1,10 +1,34 @@
 """Optimisers: the paper's MOPSO and a registry of pymoo peers.
 
-``create(name, **options)`` returns a fresh pymoo algorithm; ``names()`` lists them and
-``describe(name)`` gives the description, constraint handling and options.
+``create(name, **options)`` returns a fresh pymoo algorithm; ``names()`` lists the registered
+ones and ``describe(name)`` gives an entry's facts (description, constraint handling,
+options, tags, origin). ``register(name, factory, ...)`` adds your own:
+
+>>> import algorithms
+>>> from pymoo.algorithms.moo.nsga2 import NSGA2
+>>> def make(pop_size=100, eta=20):
+...     from pymoo.operators.crossover.sbx import SBX
+...     return NSGA2(pop_size=pop_size, crossover=SBX(eta=eta))
+>>> algorithms.register("my-nsga2", make, description="NSGA-II with SBX eta as an option")
+... # doctest: +ELLIPSIS
+AlgorithmEntry(name='my-nsga2', ...)
+
+``algorithms.testing`` holds the contract checks a plug-in's own tests can call.
 """
 
-from ._registry import AlgorithmEntry, create, describe, names
+from ._builtins import register_builtins
+from ._registry import AlgorithmEntry, create, describe, names, register
 from .mopso import MOPSO, PAPER, MOPSOConfig
 
-__all__ = ["MOPSO", "PAPER", "AlgorithmEntry", "MOPSOConfig", "create", "describe", "names"]
+__all__ = [
+    "MOPSO",
+    "PAPER",
+    "AlgorithmEntry",
+    "MOPSOConfig",
+    "create",
+    "describe",
+    "names",
+    "register",
+]
+
+register_builtins()

@@ -1,4 +1,4 @@
-"""The built-in optimisers (imported once by the registry).
+"""The built-in optimisers (registered once, when ``algorithms`` is imported).
 
 Defaults make every entry comparable at one budget: ``pop_size`` individuals (particles,
 weight vectors) are evaluated per generation in one ``evaluate`` call. Constraint handling is
@@ -55,11 +55,6 @@ def _mopso(options: dict[str, Any]) -> MOPSO:
 _MOPSO_CONSTRAINTS = "constrained dominance; infeasible points never enter the repository"
 
 
-@register(
-    "mopso",
-    "the paper's MOPSO (spec §7): constriction, adaptive-grid repository, roulette leaders",
-    _MOPSO_CONSTRAINTS,
-)
 def mopso(
     *, pop_size: int = 100, archive_size: int | None = None, c1: float = 2.05, c2: float = 2.05,
     divisions: int = 30, grid_update: str = "outside", mutation: bool = True,
@@ -70,28 +65,12 @@ def mopso(
     return _mopso(locals())
 
 
-register(
-    "mopso-hv",
-    "our MOPSO with hypervolume-contribution repository truncation and leader roulette (SMPSOhv-like)",
-    _MOPSO_CONSTRAINTS,
-)(functools.partial(mopso, truncation="hypervolume", leaders="hypervolume"))
-
-register(
-    "mopso-paper",
-    "our MOPSO at the paper's scale: n_P = 1000 particles, n_R = 1500 repository",
-    _MOPSO_CONSTRAINTS,
-)(functools.partial(mopso, pop_size=1000, archive_size=1500))
 
 
 class _NSGA2(FeasibleFront, BudgetedGA, NSGA2):
     pass
 
 
-@register(
-    "nsga2",
-    "NSGA-II (pymoo defaults: SBX η=15, PM η=20)",
-    "constrained domination in survival and tournaments",
-)
 def nsga2(*, pop_size: int = 100) -> NSGA2:
     return _NSGA2(pop_size=_pop(pop_size))
 
@@ -102,11 +81,6 @@ class _NSGA3(FeasibleFront, BudgetedGA, LazyReferenceDirections, NSGA3):
         self.survival = ReferenceDirectionSurvival(self.ref_dirs)
 
 
-@register(
-    "nsga3",
-    "NSGA-III with the largest Das–Dennis lattice of at most pop_size directions",
-    "constrained domination (feasible first) in survival",
-)
 def nsga3(*, pop_size: int = 100) -> NSGA3:
     size = _pop(pop_size)
     alg = _NSGA3(das_dennis(3, size), pop_size=size)
@@ -114,11 +88,6 @@ def nsga3(*, pop_size: int = 100) -> NSGA3:
     return alg
 
 
-@register(
-    "moead",
-    "batched MOEA/D (one offspring per weight, one evaluate call per generation), 15 neighbours, p_nb = 0.7",
-    "Deb's feasibility rules in the neighbour replacement (our addition)",
-)
 def moead(
     *, pop_size: int = 100, n_neighbors: int = 15, prob_neighbor_mating: float = 0.7
 ) -> ConstrainedParallelMOEAD:
@@ -133,11 +102,6 @@ class _SMSEMOA(FeasibleFront, BudgetedGA, SMSEMOA):
     pass
 
 
-@register(
-    "smsemoa",
-    "SMS-EMOA, generational: pop_size offspring per generation",
-    "constrained domination in survival",
-)
 def smsemoa(*, pop_size: int = 100) -> SMSEMOA:
     return _SMSEMOA(pop_size=_pop(pop_size))
 
@@ -146,16 +110,10 @@ class _SPEA2(FeasibleFront, BudgetedGA, SPEA2):
     pass
 
 
-@register(
-    "spea2", "SPEA2 (archive = population)", "infeasible solutions filtered first in survival"
-)
 def spea2(*, pop_size: int = 100) -> SPEA2:
     return _SPEA2(pop_size=_pop(pop_size))
 
 
-@register(
-    "agemoea", "AGE-MOEA (adaptive geometry estimation)", "constrained domination in survival"
-)
 def agemoea(*, pop_size: int = 100) -> Any:
     from pymoo.algorithms.moo.age import AGEMOEA  # needs numba: imported only when used
 
@@ -169,11 +127,6 @@ class _MOPSOCD(FeasibleFront, WholeIterations, MOPSO_CD):
     pass
 
 
-@register(
-    "mopso-cd",
-    "pymoo's MOPSO with a crowding-distance archive",
-    "none during search (Pareto dominance on F only); the reported front is filtered to feasible points",
-)
 def mopso_cd(*, pop_size: int = 100, archive_size: int | None = None) -> MOPSO_CD:
     size = _pop(pop_size)
     return _MOPSOCD(
@@ -185,19 +138,36 @@ class _CMOPSO(FeasibleFront, WholeIterations, CMOPSO):
     pass
 
 
-@register(
-    "cmopso",
-    "pymoo's competitive-mechanism MOPSO (Zhang et al. 2018)",
-    "SPEA2 survival with infeasible solutions filtered first",
-)
 def cmopso(*, pop_size: int = 100) -> CMOPSO:
     return _CMOPSO(pop_size=_pop(pop_size))
 
 
-@register(
-    "random",
-    "uniform random search in the bounds (the floor)",
-    "feasible non-dominated archive of all samples",
-)
 def random_search(*, pop_size: int = 100) -> RandomSearch:
     return RandomSearch(pop_size=_pop(pop_size))
+
+
+def register_builtins() -> None:
+    """Register the built-in optimisers (called once, when the package is imported)."""
+    register("mopso", mopso, description="the paper's MOPSO (spec §7): constriction, adaptive-grid repository, roulette leaders", constraints=_MOPSO_CONSTRAINTS)
+    register(
+        "mopso-hv",
+        functools.partial(mopso, truncation="hypervolume", leaders="hypervolume"),
+        description="our MOPSO with hypervolume-contribution repository truncation and leader roulette (SMPSOhv-like)",
+        constraints=_MOPSO_CONSTRAINTS,
+    )
+    register(
+        "mopso-paper",
+        functools.partial(mopso, pop_size=1000, archive_size=1500),
+        description="our MOPSO at the paper's scale: n_P = 1000 particles, n_R = 1500 repository",
+        constraints=_MOPSO_CONSTRAINTS,
+        tags=("paper-scale",),
+    )
+    register("nsga2", nsga2, description="NSGA-II (pymoo defaults: SBX η=15, PM η=20)", constraints="constrained domination in survival and tournaments")
+    register("nsga3", nsga3, description="NSGA-III with the largest Das–Dennis lattice of at most pop_size directions", constraints="constrained domination (feasible first) in survival")
+    register("moead", moead, description="batched MOEA/D (one offspring per weight, one evaluate call per generation), 15 neighbours, p_nb = 0.7", constraints="Deb's feasibility rules in the neighbour replacement (our addition)")
+    register("smsemoa", smsemoa, description="SMS-EMOA, generational: pop_size offspring per generation", constraints="constrained domination in survival")
+    register("spea2", spea2, description="SPEA2 (archive = population)", constraints="infeasible solutions filtered first in survival")
+    register("agemoea", agemoea, description="AGE-MOEA (adaptive geometry estimation)", constraints="constrained domination in survival")
+    register("mopso-cd", mopso_cd, description="pymoo's MOPSO with a crowding-distance archive", constraints="none during search (Pareto dominance on F only); the reported front is filtered to feasible points")
+    register("cmopso", cmopso, description="pymoo's competitive-mechanism MOPSO (Zhang et al. 2018)", constraints="SPEA2 survival with infeasible solutions filtered first")
+    register("random", random_search, description="uniform random search in the bounds (the floor)", constraints="feasible non-dominated archive of all samples")

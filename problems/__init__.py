@@ -1,9 +1,14 @@
 """Benchmark problems: the paper's trajectory-planning MOP and the ZDT/DTLZ test suites.
 
-Use :func:`get_problem` with a name from :func:`names`; every problem is a pymoo ``Problem``
-with a vectorised ``_evaluate``.
+``get_problem(name, **options)`` builds a pymoo ``Problem`` with a vectorised ``_evaluate``;
+``names()`` lists the registered ones, ``describe(name)`` gives an entry's facts, and
+``register(name, factory, ...)`` adds your own. ``problems.testing`` holds the contract
+checks a plug-in's own tests can call.
 """
 
-from ._registry import ProblemEntry, describe, get_problem, names
+from ._builtins import register_builtins
+from ._registry import ProblemEntry, describe, get_problem, names, register
 
-__all__ = ["ProblemEntry", "describe", "get_problem", "names"]
+__all__ = ["ProblemEntry", "describe", "get_problem", "names", "register"]
+
+register_builtins()

@@ -1,4 +1,4 @@
-"""Registers the built-in problems (imported once by the registry)."""
+"""The built-in problems (registered once, when ``problems`` is imported)."""
 
 from __future__ import annotations
 
@@ -8,39 +8,50 @@ from typing import Any
 from ._registry import register
 from .planning.problem import TrajectoryProblem, default_options, settings_from_options
 from .robot.arms import paper_arm
+from .suites import suite_entries
 
-_EVALUATOR_OPTIONS = ("backend", "threads", "cache_dir")
+#: options of the compiled evaluator: they change how, never what, is computed
+EVALUATOR_OPTIONS = ("backend", "threads", "cache_dir")
+
+#: the paper's objectives (spec §5), minimised
+ROBOT_OBJECTIVES = (
+    "f1: mean Σ|q̇| + obstacle term (rad/s)",
+    "f2: mean Σ|q⃛| (rad/s³)",
+    "f3: Σ∫(q̇τ)² dt (W² s)",
+)
 
 
 def _planning_factory(variant: str) -> Callable[..., TrajectoryProblem]:
     def factory(**options: Any) -> TrajectoryProblem:
-        evaluator = {k: options.pop(k) for k in _EVALUATOR_OPTIONS if k in options}
+        evaluator = {k: options.pop(k) for k in EVALUATOR_OPTIONS if k in options}
         settings = settings_from_options(options)
         return TrajectoryProblem(paper_arm(variant), settings, name=variant, **evaluator)
 
     return factory
 
 
-register(
-    "paper",
-    _planning_factory("paper"),
-    "Liu et al. (2022) 7-DOF trajectory MOP, calibrated arm ψ0 = 213° (61% collision-free)",
-    default_options(),
-    family="robot",
-)
-register(
-    "paper-tight",
-    _planning_factory("paper-tight"),
-    "as 'paper' with ψ0 = 210°: the near-straight path collides (33% collision-free)",
-    default_options(),
-    family="robot",
-)
-
-try:
-    from .suites import suite_entries
-except ImportError:  # pragma: no cover - suites are optional while under construction
-    suite_entries = None  # type: ignore[assignment]
-
-if suite_entries is not None:
-    for _name, _factory, _description, _options in suite_entries():
-        register(_name, _factory, _description, _options, family="test suite")
+def register_builtins() -> None:
+    """Register the paper's problems and the ZDT/DTLZ suites."""
+    variants = {
+        "paper": "Liu et al. (2022) 7-DOF trajectory MOP, calibrated arm ψ0 = 213° (61% collision-free)",
+        "paper-tight": "as 'paper' with ψ0 = 210°: the near-straight path collides (33% collision-free)",
+    }
+    for variant, description in variants.items():
+        register(
+            variant,
+            _planning_factory(variant),
+            description=description,
+            options=default_options(),
+            objectives=ROBOT_OBJECTIVES,
+            execution_options=EVALUATOR_OPTIONS,
+            tags=("robot",),
+        )
+    for name, factory, description, options in suite_entries():
+        register(
+            name,
+            factory,
+            description=description,
+            options=options,
+            analytic_front=True,
+            tags=("test-suite",),
+        )

@@ -48,7 +48,22 @@ def test_keys_follow_the_resolved_configuration(tmp_path: Path) -> None:
     assert [x.key for x in a] == [x.key for x in b]
     assert not {x.key for x in a} & {x.key for x in c}
     assert len({x.key for x in a}) == len(a) == 9
-    assert a[0].config["seed"]["run_seed"] == run_seed(0, 0)
+    assert a[0].config.run_seed == run_seed(0, 0)
+
+
+def test_keys_are_those_of_stores_written_before_the_typed_configuration(tmp_path: Path) -> None:
+    """Keys computed by the code before plug-ins and typed configurations existed (commit
+    c23df87): existing stores must stay valid."""
+    exp = build_experiment(
+        {"problems": [{"name": "paper", "options": {"n_steps": 40}}, "zdt1"],
+         "algorithms": ["nsga2", {"name": "mopso", "options": {"archive_size": 30}}]},
+        name="k", out=str(tmp_path), seeds=2, budget=600, pop=20,
+    )  # fmt: skip
+    keys = [c.key for c in plan(exp)]
+    assert keys == [
+        "ef8d4a16fcae9747", "4ac1062a0d4d5f22", "764d3e1c24be03d7", "9da0eb85843dc706",
+        "3c0cd8cb95f31a58", "ed5df9f1e99754d7", "fc282622133eecf0", "157cfd4c26b25112",
+    ]  # fmt: skip
 
 
 def test_run_then_skip_and_records_are_complete(tmp_path: Path) -> None:
@@ -335,7 +350,7 @@ def test_progress_line_shows_counts_best_objectives_and_eta(capsys) -> None:
     from benchmark.store import RunResult
 
     bar = Progress(2, enabled=True)
-    cfg = {"problem": {"name": "zdt1"}, "algorithm": {"name": "mopso"}, "seed": {"index": 0}}
+    cfg = plan(small(Path("unused"), algorithm_names=["mopso"], seeds=1))[0].config
     bar.update(
         Cell("k", cfg),
         RunResult("k", cfg, "ok", f=np.array([[0.5, 0.2], [0.1, 0.9]]), counts={"front_size": 2}),
@@ -380,7 +395,7 @@ def test_spelled_out_defaults_are_the_same_record_and_entry_populations_hold(
         )
     )  # fmt: skip
     assert [c.key for c in plain] == [c.key for c in explicit]
-    assert explicit[0].config["algorithm"]["label"] == "mopso"
+    assert explicit[0].config.algorithm.label == "mopso"
     paper_scale = plan(
         build_experiment(
             name="p",
@@ -391,10 +406,7 @@ def test_spelled_out_defaults_are_the_same_record_and_entry_populations_hold(
             budget=5000,
         )
     )
-    sizes = {
-        c.config["algorithm"]["name"]: c.config["algorithm"]["resolved"]["pop_size"]
-        for c in paper_scale
-    }
+    sizes = {c.config.algorithm.name: c.config.algorithm.resolved["pop_size"] for c in paper_scale}
     assert sizes == {"mopso-paper": 1000, "nsga2": 100}
 
 

@@ -81,3 +81,22 @@ def test_igd_plus_by_definition() -> None:
 def test_normalize() -> None:
     f = np.array([[1.0, 10.0], [3.0, 10.0]])
     np.testing.assert_allclose(normalize(f, [1.0, 10.0], [3.0, 10.0]), [[0, 0], [1, 0]])
+
+
+@pytest.mark.parametrize(
+    "front",
+    [np.array([[0.5, 0.5]]), np.array([[0.2, 0.8]] * 4), np.array([[0.0, 1.0], [0.0, 1.0]])],
+    ids=["one point", "duplicates of one point", "duplicates of a reference extreme"],
+)
+def test_both_spreads_are_undefined_without_two_distinct_points(front: np.ndarray) -> None:
+    # no gap (Δ) or neighbour distance (Δ*) exists; Δ used to return 1.0 or 0.0 here
+    assert np.isnan(spread(front, REF))
+    assert np.isnan(generalized_spread(front, REF))
+
+
+def test_spread_of_two_points_is_defined() -> None:
+    # one gap of length sqrt(2); d_f = d_l = 0 -> (0 + 0 + 0) / (0 + 0 + sqrt(2)) = 0
+    assert spread(np.array([[0.0, 1.0], [1.0, 0.0]]), REF) == 0.0
+    # d_f = |(0.5, 0.5) − (0, 1)| = sqrt(0.5), d_l = 0, one gap sqrt(0.5), no deviation
+    # -> sqrt(0.5) / (sqrt(0.5) + sqrt(0.5)) = 0.5
+    assert spread(np.array([[0.5, 0.5], [1.0, 0.0]]), REF) == pytest.approx(0.5)

@@ -10,7 +10,6 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from benchmark.analysis.report import a12, holm, summary_table
 from benchmark.cli import main
 from benchmark.experiments.campaign import run_campaign
 from benchmark.experiments.config import build_experiment
@@ -61,35 +60,6 @@ def test_missing_experiment_is_a_usage_error(
 ) -> None:
     assert main(["report", "--out", str(tmp_path), "--name", "nothing"]) == 2
     assert "no finished runs" in capsys.readouterr().err
-
-
-def test_a12_and_holm_by_hand() -> None:
-    assert a12(np.array([3.0, 4.0]), np.array([1.0, 2.0]), higher_is_better=True) == 1.0
-    assert a12(np.array([1.0, 2.0]), np.array([1.0, 2.0]), higher_is_better=True) == 0.5
-    # pairs: (1,1) tie, (1,3) worse, (2,1) better, (2,3) worse -> (1 + 0.5) / 4
-    assert a12(np.array([1.0, 2.0]), np.array([1.0, 3.0]), higher_is_better=True) == pytest.approx(
-        0.375
-    )
-    assert a12(np.array([1.0, 2.0]), np.array([1.0, 3.0]), higher_is_better=False) == pytest.approx(
-        0.625
-    )
-    np.testing.assert_allclose(holm([0.01, 0.04, 0.03]), [0.03, 0.06, 0.06])
-
-
-def test_friedman_ranks_and_best_by_direction() -> None:
-    rows = []
-    values = {"a": [0.9, 0.8, 0.7], "b": [0.5, 0.85, 0.6], "c": [0.1, 0.2, 0.3]}
-    for alg, vals in values.items():
-        for seed, v in enumerate(vals):
-            rows += [("p", alg, seed, "hv", v), ("p", alg, seed, "igd_plus", 1 - v)]
-    tidy = pd.DataFrame(rows, columns=["problem", "algorithm", "seed", "indicator", "value"])
-    summary = summary_table(tidy).set_index(["indicator", "algorithm"])
-    # per seed ranks for hv: (1,2,3), (2,1,3), (1,2,3) -> a 4/3, b 5/3, c 3
-    assert summary.loc[("hv", "a"), "friedman_rank"] == pytest.approx(4 / 3)
-    assert summary.loc[("hv", "b"), "friedman_rank"] == pytest.approx(5 / 3)
-    assert summary.loc[("hv", "c"), "friedman_rank"] == pytest.approx(3)
-    assert summary.loc[("hv", "c"), "best"] == "a" and summary.loc[("igd_plus", "c"), "best"] == "a"
-    assert summary.loc[("igd_plus", "a"), "friedman_rank"] == pytest.approx(4 / 3)
 
 
 def test_plots_are_written_from_the_store(experiment: Path) -> None:

@@ -14,7 +14,8 @@ nadir points).
 * :func:`spacing` — Schott's spacing (Manhattan nearest neighbours, divided by n − 1).
 
 Spread indicators measure distribution only and are **not** Pareto compliant: a set can be
-better spread and dominated. Read them next to hypervolume and IGD+.
+better spread and dominated. Read them next to hypervolume and IGD+. Δ and Δ* are
+NaN (undefined) for a set with fewer than two distinct points.
 """
 
 from __future__ import annotations
@@ -75,21 +76,23 @@ def _extremes_first_last(reference: np.ndarray) -> tuple[np.ndarray, np.ndarray]
 def spread(F: np.ndarray, reference: np.ndarray) -> float:
     """Deb's Δ for two objectives: (d_f + d_l + Σ|d_i − d̄|) / (d_f + d_l + (n − 1) d̄).
 
-    ``F`` sorted by f1 gives consecutive Euclidean gaps d_i (mean d̄); d_f and d_l are the
-    distances from the reference front's extremes (smallest and largest f1) to the first and
-    last point of ``F``. 0 is a perfectly even set that reaches both extremes.
+    ``F`` (n, 2) with duplicates removed and sorted by f1 gives consecutive Euclidean gaps d_i
+    (mean d̄); d_f and d_l are the distances from the reference front's (r, 2) extremes
+    (smallest and largest f1) to the first and last point of ``F``. 0 is a perfectly even set
+    that reaches both extremes. Returns NaN ("undefined", as :func:`generalized_spread` does)
+    for fewer than two distinct points: no gap exists.
     """
     f = _as_set(F)
     ref = _as_set(reference, "reference")
     if f.shape[1] != 2 or ref.shape[1] != 2:
         raise ValueError("spread (Deb's Δ) is defined for two objectives; use generalized_spread")
     f = np.unique(f, axis=0)
+    if len(f) < 2:
+        return float("nan")
     f = f[np.lexsort((f[:, 1], f[:, 0]))]
     first, last = _extremes_first_last(ref)
     d_f = float(np.linalg.norm(f[0] - first))
     d_l = float(np.linalg.norm(f[-1] - last))
-    if len(f) < 2:
-        return 1.0 if d_f + d_l > 0 else 0.0
     gaps = np.linalg.norm(np.diff(f, axis=0), axis=1)
     mean = gaps.mean()
     return float((d_f + d_l + np.abs(gaps - mean).sum()) / (d_f + d_l + (len(f) - 1) * mean))
@@ -100,8 +103,9 @@ def generalized_spread(F: np.ndarray, reference: np.ndarray) -> float:
 
     e_k is the reference point with the largest k-th objective; d(e_k, S) its distance to the
     nearest point of S; d(X, S) the distance from X to the nearest *other* point of S (zero
-    distances, i.e. duplicates, skipped); d̄ their mean. Returns NaN for fewer than two
-    distinct points (no neighbour distance exists).
+    distances, i.e. duplicates, skipped); d̄ their mean. ``F`` is (n, m), ``reference``
+    (r, m). Returns NaN ("undefined", as :func:`spread` does) for fewer than two distinct
+    points: no neighbour distance exists.
     """
     s = _as_set(F)
     ref = _as_set(reference, "reference")

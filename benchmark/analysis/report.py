@@ -2,19 +2,13 @@
 
 Per problem configuration of an experiment:
 
-* reference set: the problem's analytic Pareto front when it has one (ZDT/DTLZ), otherwise the
-  non-dominated union of every run's feasible front in the experiment; which one is recorded;
+* reference set: the problem's analytic Pareto front when its registry entry says it has one
+  (ZDT/DTLZ), otherwise the non-dominated union of every run's feasible front in the
+  experiment; which one is recorded;
 * normalisation by the reference set's ideal and nadir points;
-* indicators per run: ``hv`` (exact, moocore, reference point 1.1 in every objective),
-  ``rel_hv`` = hv / hv(reference set), ``gspread`` (generalised spread Δ*; Deb's Δ for two
-  objectives; not Pareto compliant), ``igd_plus``. A run with no feasible point gets hv = 0,
-  rel_hv = 0, igd_plus = inf and gspread = NaN.
-
-Statistics per (problem, indicator): median, IQR, mean, std per algorithm; against the
-algorithm with the best median, the two-sided Wilcoxon rank-sum (Mann–Whitney U) p-value with
-Holm's correction over the other algorithms, and the Vargha–Delaney A12 = P(algorithm better
-than the best) + ½ P(tie); and the Friedman average rank of each algorithm over the seeds all
-algorithms share (rank 1 = best).
+* every indicator of the table in :mod:`benchmark.indicators` per run (an empty front gets
+  the indicator's declared value: hv = 0, igd_plus = inf, gspread undefined);
+* statistics (:mod:`benchmark.analysis.statistics`): undefined values count as the worst.
 """
 
 from __future__ import annotations
@@ -29,16 +23,14 @@ from typing import Any
 import numpy as np
 import pandas as pd
 from moocore import is_nondominated
-from scipy import stats
 
 import problems
 
-from ..store import RunStore, StoredRun, format_label
-from .indicators import generalized_spread, hypervolume, igd_plus, normalize, spread
+from .. import indicators, plugins
+from ..store import RunStore, StoredRun, as_tuples
+from .statistics import COLUMNS, summary_table
 
-INDICATORS = ("hv", "rel_hv", "gspread", "igd_plus")
-HIGHER_IS_BETTER = {"hv": True, "rel_hv": True, "gspread": False, "igd_plus": False}
-REF_POINT = 1.1
+REF_POINT = indicators.REF_POINT
 
 
 @dataclass(frozen=True)
@@ -50,28 +42,22 @@ class ReferenceSet:
     nadir: np.ndarray
 
 
-def _label_of(part: dict[str, Any], skip: tuple[str, ...] = ()) -> str:
-    if "label" in part:
-        return str(part["label"])
-    # records written before labels were stored: name plus the user's options
-    opts = {k: v for k, v in part.get("options", {}).items() if k not in skip}
-    return format_label(str(part["name"]), opts)
-
-
 def problem_label(run: StoredRun) -> str:
     """Problem name plus the resolved settings that differ from its defaults."""
-    return _label_of(run.config["problem"])
+    return run.config.problem.label
+
+
+def algorithm_label(run: StoredRun) -> str:
+    """Algorithm name plus the resolved options (but pop_size) that differ from its defaults."""
+    return run.config.algorithm.label
 
 
 def _analytic_front(run: StoredRun) -> np.ndarray | None:
-    cfg = run.config["problem"]
-    if problems.describe(cfg["name"]).family == "robot":
+    cfg = run.config.problem
+    if not plugins.resolve("problems", cfg.name).analytic_front:
         return None
-    problem = problems.get_problem(cfg["name"], **cfg["options"])
-    try:
-        front = problem.pareto_front()
-    except Exception:
-        return None
+    problem = problems.get_problem(cfg.name, **as_tuples(dict(cfg.options)))
+    front = problem.pareto_front()
     return None if front is None else np.atleast_2d(np.asarray(front, dtype=float))
 
 
@@ -90,21 +76,10 @@ def reference_set(label: str, runs: list[StoredRun]) -> ReferenceSet:
 
 
 def run_indicators(f: np.ndarray, ref: ReferenceSet) -> dict[str, float]:
-    m = ref.points.shape[1]
-    if len(f) == 0 or len(ref.points) == 0:
-        return {"hv": 0.0, "rel_hv": 0.0, "gspread": float("nan"), "igd_plus": float("inf")}
-    fn = normalize(f, ref.ideal, ref.nadir)
-    rn = normalize(ref.points, ref.ideal, ref.nadir)
-    point = np.full(m, REF_POINT)
-    hv = hypervolume(fn, point)
-    hv_ref = hypervolume(rn, point)
-    gs = spread(fn, rn) if m == 2 else generalized_spread(fn, rn)
-    return {
-        "hv": hv,
-        "rel_hv": hv / hv_ref if hv_ref > 0 else float("nan"),
-        "gspread": gs,
-        "igd_plus": igd_plus(fn, rn),
-    }
+    """Every registered indicator of the front ``f`` (n, m) against ``ref``."""
+    fn = indicators.normalize(f, ref.ideal, ref.nadir) if len(f) else f
+    rn = indicators.normalize(ref.points, ref.ideal, ref.nadir)
+    return {name: indicators.describe(name).compute(fn, rn) for name in indicators.names()}
 
 
 def tidy_table(runs: list[StoredRun]) -> tuple[pd.DataFrame, dict[str, ReferenceSet]]:
@@ -120,8 +95,8 @@ def tidy_table(runs: list[StoredRun]) -> tuple[pd.DataFrame, dict[str, Reference
         for run in members:
             values = run_indicators(run.objectives(), ref)
             alg = algorithm_label(run)
-            seed = int(run.config["seed"]["index"])
-            rows += [(label, alg, seed, name, values[name]) for name in INDICATORS]
+            seed = run.config.seed_index
+            rows += [(label, alg, seed, name, value) for name, value in values.items()]
     table = pd.DataFrame(rows, columns=["problem", "algorithm", "seed", "indicator", "value"])
     table = table.sort_values(
         ["problem", "algorithm", "seed", "indicator"], kind="stable"
@@ -129,100 +104,10 @@ def tidy_table(runs: list[StoredRun]) -> tuple[pd.DataFrame, dict[str, Reference
     return table, refs
 
 
-def algorithm_label(run: StoredRun) -> str:
-    """Algorithm name plus the resolved options (but pop_size) that differ from its defaults."""
-    return _label_of(run.config["algorithm"], skip=("pop_size",))
-
-
-def a12(x: np.ndarray, y: np.ndarray, higher_is_better: bool) -> float:
-    """Vargha–Delaney A12: P(x better than y) + ½ P(tie) over all pairs."""
-    x, y = np.asarray(x, dtype=float)[:, None], np.asarray(y, dtype=float)[None, :]
-    # comparisons, not differences, so that inf against inf is a tie
-    better = (x > y) if higher_is_better else (x < y)
-    return float(better.mean() + 0.5 * (x == y).mean())
-
-
-def holm(pvalues: list[float]) -> list[float]:
-    """Holm's step-down adjusted p-values, in the input order."""
-    p = np.asarray(pvalues, dtype=float)
-    order = np.argsort(p)
-    adjusted = np.empty_like(p)
-    running = 0.0
-    for rank, idx in enumerate(order):
-        running = max(running, min(1.0, (len(p) - rank) * p[idx]))
-        adjusted[idx] = running
-    return adjusted.tolist()
-
-
-def summary_table(tidy: pd.DataFrame) -> pd.DataFrame:
-    """Per problem, indicator and algorithm: median, iqr, mean, std, best (the reference
-    algorithm), p_holm and a12 against it, and the Friedman average rank."""
-    rows = []
-    for (problem, indicator), block in tidy.groupby(["problem", "indicator"], sort=True):
-        higher = HIGHER_IS_BETTER[indicator]
-        by_alg = {a: g.set_index("seed")["value"] for a, g in block.groupby("algorithm")}
-        med = {a: _median(v.to_numpy(dtype=float)) for a, v in by_alg.items()}
-        best = min(sorted(by_alg), key=lambda a: _badness(med[a], higher))
-        others = [a for a in by_alg if a != best]
-        raw_p = []
-        for a in others:
-            x, y = _finite(by_alg[a]), _finite(by_alg[best])
-            if len(x) and len(y) and not (np.ptp(np.r_[x, y]) == 0):
-                raw_p.append(float(stats.mannwhitneyu(x, y, alternative="two-sided").pvalue))
-            else:
-                raw_p.append(1.0)
-        adj = dict(zip(others, holm(raw_p), strict=True)) if others else {}
-        ranks = _friedman_ranks(by_alg, higher)
-        for a, v in by_alg.items():
-            vals = v.to_numpy(dtype=float)
-            finite = vals[np.isfinite(vals)]
-            q1, q3 = np.percentile(finite, [25, 75]) if len(finite) else (np.nan, np.nan)
-            rows.append(
-                {
-                    "problem": problem,
-                    "indicator": indicator,
-                    "algorithm": a,
-                    "n": len(vals),
-                    "median": med[a],
-                    "iqr": float(q3 - q1),
-                    "mean": float(np.mean(finite)) if len(finite) else np.nan,
-                    "std": float(np.std(finite, ddof=1)) if len(finite) > 1 else np.nan,
-                    "best": best,
-                    "p_holm": np.nan if a == best else adj[a],
-                    "a12": np.nan if a == best else a12(_finite(v), _finite(by_alg[best]), higher),
-                    "friedman_rank": ranks.get(a, np.nan),
-                }
-            )
-    return pd.DataFrame(rows)
-
-
-def _median(values: np.ndarray) -> float:
-    """Median ignoring NaN; NaN if nothing is left."""
-    values = values[~np.isnan(values)]
-    return float(np.median(values)) if len(values) else float("nan")
-
-
-def _badness(value: float, higher: bool) -> float:
-    """Sort key of a median: smaller is better; NaN last."""
-    if np.isnan(value):
-        return float("inf")
-    return -value if higher else value
-
-
-def _finite(v: pd.Series) -> np.ndarray:
-    arr = v.to_numpy(dtype=float)
-    return arr[~np.isnan(arr)]
-
-
-def _friedman_ranks(by_alg: dict[str, pd.Series], higher: bool) -> dict[str, float]:
-    common = sorted(set.intersection(*(set(v.index) for v in by_alg.values()))) if by_alg else []
-    if not common or len(by_alg) < 2:
-        return {}
-    names = sorted(by_alg)
-    mat = np.array([[by_alg[a].loc[s] for a in names] for s in common], dtype=float)
-    mat = np.where(np.isnan(mat), -np.inf if higher else np.inf, mat)
-    ranks = stats.rankdata(-mat if higher else mat, axis=1)
-    return dict(zip(names, ranks.mean(axis=0).tolist(), strict=True))
+def summarise(tidy: pd.DataFrame) -> pd.DataFrame:
+    """The summary of a tidy table with the registered indicators' directions."""
+    direction = {n: indicators.describe(n).higher_is_better for n in indicators.names()}
+    return summary_table(tidy, direction)
 
 
 def current_keys(root: Path) -> list[str] | None:
@@ -251,7 +136,7 @@ def build_report(root: Path) -> tuple[pd.DataFrame, pd.DataFrame, dict[str, Refe
             f"no finished runs under {str(root)!r}; run `bench run` first (or check --out/--name)"
         )
     tidy, refs = tidy_table(runs)
-    return tidy, summary_table(tidy), refs
+    return tidy, summarise(tidy), refs
 
 
 def write_report(
@@ -297,20 +182,7 @@ def _atomic_text(path: Path, text: str) -> None:
 def render(summary: pd.DataFrame, fmt: str) -> str:
     """The summary in ``table`` (plain text), ``markdown`` or ``latex`` form."""
     view = summary.copy()
-    cols = [
-        "problem",
-        "indicator",
-        "algorithm",
-        "n",
-        "median",
-        "iqr",
-        "mean",
-        "std",
-        "p_holm",
-        "a12",
-        "friedman_rank",
-    ]
-    view = view[cols]
+    view = view[[c for c in COLUMNS if c != "best"]]
     if fmt == "markdown":
         return (
             view.to_markdown(index=False, floatfmt=".4g")

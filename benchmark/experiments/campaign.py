@@ -17,40 +17,37 @@ import dataclasses
 import multiprocessing as mp
 import sys
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-import algorithms
 import problems
 
-from ..store import RunResult, RunStore, config_key, format_label, jsonable
+from .. import plugins
+from ..store import ComponentConfig, RunConfig, RunResult, RunStore, format_label, jsonable
 from .config import Component, Experiment, run_seed
 from .runner import checkpoint_schedule, execute
 
-#: problem options that change how, not what, is computed: passed to the run, not hashed
-EXECUTION_OPTIONS = ("threads", "cache_dir", "backend")
-
 
 def _label(
-    name: str, resolved: dict[str, Any], defaults: dict[str, Any], skip: tuple[str, ...] = ()
+    name: str, resolved: dict[str, Any], defaults: Mapping[str, Any], skip: tuple[str, ...] = ()
 ) -> str:
     """``name`` plus the resolved options that differ from the entry's defaults."""
     diff = {k: v for k, v in resolved.items() if k not in skip and jsonable(defaults.get(k)) != v}
     return format_label(name, diff)
 
 
-def _resolved_problem(problem: Component) -> dict[str, Any]:
+def _resolved_problem(problem: Component, entry: Any) -> dict[str, Any]:
     """Every setting of the built problem (defaults included, derived ones as built)."""
     built = problems.get_problem(problem.name, **problem.options_dict)
     settings = getattr(built, "settings", None)
     if settings is not None and hasattr(settings, "as_dict"):
         return dict(jsonable(settings.as_dict()))
-    entry = problems.describe(problem.name).options
-    defaults = {k: v for k, v in entry.items() if k not in EXECUTION_OPTIONS}
-    user = {k: v for k, v in problem.options_dict.items() if k not in EXECUTION_OPTIONS}
+    execution = entry.execution_options
+    defaults = {k: v for k, v in entry.options.items() if k not in execution}
+    user = {k: v for k, v in problem.options_dict.items() if k not in execution}
     resolved = defaults | user
     for attr in ("n_var", "n_obj"):
         if attr in resolved:
@@ -58,67 +55,60 @@ def _resolved_problem(problem: Component) -> dict[str, Any]:
     return dict(jsonable(resolved))
 
 
-def resolve_cell(
-    exp: Experiment, problem: Component, algorithm: Component, seed: int
-) -> dict[str, Any]:
-    """The full configuration of one run (JSON-ready). ``options`` are what the user gave
-    (the run is built from them), ``resolved`` every value in force; the key hashes the
-    resolved values, so spelling out a default gives the same record, and leaves out the
-    ``execution`` options (backend, threads, cache), which change how, not what, is computed."""
+def _component_config(
+    kind: str, comp: Component, resolved: dict[str, Any], user: dict[str, Any], entry: Any
+) -> ComponentConfig:
+    defaults = {k: v for k, v in entry.options.items() if k not in entry.execution_options}
+    skip = ("pop_size",) if kind == "algorithms" else ()
+    return ComponentConfig(
+        name=comp.name,
+        label=_label(comp.name, resolved, defaults, skip=skip),
+        options=jsonable(user),
+        resolved=resolved,
+        plugin=plugins.provenance(kind, comp.name),
+    )
+
+
+def resolve_cell(exp: Experiment, problem: Component, algorithm: Component, seed: int) -> RunConfig:
+    """The full configuration of one run. The key hashes the resolved values, so spelling
+    out a default gives the same record, and leaves out the execution options (for the robot
+    problems: backend, threads, cache), which change how, not what, is computed."""
+    p_entry = plugins.resolve("problems", problem.name)
+    a_entry = plugins.resolve("algorithms", algorithm.name)
     p_opts = problem.options_dict
-    execution = {k: p_opts.pop(k) for k in EXECUTION_OPTIONS if k in p_opts}
-    p_entry = problems.describe(problem.name).options
-    p_defaults = {k: v for k, v in p_entry.items() if k not in EXECUTION_OPTIONS}
+    execution = {k: p_opts.pop(k) for k in p_entry.execution_options if k in p_opts}
     a_user = algorithm.options_dict
     if exp.pop is not None and "pop_size" not in a_user:
         a_user["pop_size"] = exp.pop
-    a_defaults = dict(algorithms.describe(algorithm.name).options)
-    p_resolved = _resolved_problem(problem)
-    a_resolved = dict(jsonable(a_defaults | a_user))
+    a_execution = {k: a_user[k] for k in a_entry.execution_options if k in a_user}
+    a_defaults = {k: v for k, v in a_entry.options.items() if k not in a_entry.execution_options}
+    a_resolved = dict(
+        jsonable(a_defaults | {k: v for k, v in a_user.items() if k not in a_execution})
+    )
     pop = int(a_resolved["pop_size"])
-    return {
-        "problem": {
-            "name": problem.name,
-            "label": _label(problem.name, p_resolved, p_defaults),
-            "options": jsonable(p_opts),
-            "resolved": p_resolved,
-        },
-        "algorithm": {
-            "name": algorithm.name,
-            "label": _label(algorithm.name, a_resolved, a_defaults, skip=("pop_size",)),
-            "options": jsonable(a_user),
-            "resolved": a_resolved,
-        },
-        "seed": {
-            "master": exp.master_seed,
-            "index": seed,
-            "run_seed": run_seed(exp.master_seed, seed),
-        },
-        "budget": exp.budget,
-        "checkpoints": checkpoint_schedule(pop, exp.budget, exp.checkpoints).tolist(),
-        "execution": jsonable(execution),
-    }
-
-
-def run_key(config: dict[str, Any]) -> str:
-    """Hash of the run's identity: names and resolved values, seed, budget, checkpoints."""
-    identity = {
-        "problem": {k: config["problem"][k] for k in ("name", "resolved")},
-        "algorithm": {k: config["algorithm"][k] for k in ("name", "resolved")},
-        **{k: config[k] for k in ("seed", "budget", "checkpoints")},
-    }
-    return config_key(identity)
+    return RunConfig(
+        problem=_component_config(
+            "problems", problem, _resolved_problem(problem, p_entry), p_opts, p_entry
+        ),
+        algorithm=_component_config("algorithms", algorithm, a_resolved, a_user, a_entry),
+        seed_master=exp.master_seed,
+        seed_index=seed,
+        run_seed=run_seed(exp.master_seed, seed),
+        budget=exp.budget,
+        checkpoints=tuple(checkpoint_schedule(pop, exp.budget, exp.checkpoints).tolist()),
+        execution=jsonable(execution),
+    )
 
 
 @dataclass(frozen=True)
 class Cell:
     key: str
-    config: dict[str, Any]
+    config: RunConfig
 
     @property
     def label(self) -> str:
         c = self.config
-        return f"{c['problem']['name']}/{c['algorithm']['name']}/seed {c['seed']['index']}"
+        return f"{c.problem.name}/{c.algorithm.name}/seed {c.seed_index}"
 
 
 def plan(exp: Experiment) -> list[Cell]:
@@ -126,7 +116,7 @@ def plan(exp: Experiment) -> list[Cell]:
     out = []
     for p, a, s in exp.cells():
         cfg = resolve_cell(exp, p, a, s)
-        out.append(Cell(run_key(cfg), cfg))
+        out.append(Cell(cfg.key(), cfg))
     return out
 
 
@@ -145,7 +135,7 @@ class Progress:
     def update(self, cell: Cell, result: RunResult) -> None:
         self.done += 1
         self.errors += result.status != "ok"
-        problem = str(cell.config["problem"].get("label", cell.config["problem"]["name"]))
+        problem = cell.config.problem.label
         if result.f is not None and len(result.f):
             low = result.f.min(axis=0)
             seen = self.best.get(problem)

@@ -24,11 +24,12 @@ TOML layout::
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import re
 import tomllib
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -38,6 +39,7 @@ import numpy as np
 import algorithms
 import problems
 
+from .. import plugins
 from ..store import as_tuples, format_label, jsonable
 
 
@@ -145,8 +147,10 @@ def _component(kind: str, raw: Any) -> Component:
             raise ConfigError(f"{kind} {name!r}: options must be a table, got {options!r}")
     else:
         raise ConfigError(f"a {kind} entry must be a name or a table; got {raw!r}")
+    if not isinstance(name, str):
+        raise ConfigError(f"a {kind} name must be a string; got {name!r}")
     try:
-        entry = (problems.describe if kind == "problem" else algorithms.describe)(name)
+        entry = plugins.resolve(f"{kind}s", name)
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
     bad = sorted(set(options) - set(entry.options))
@@ -293,18 +297,14 @@ def build_experiment(
         source=source,
     )
     for comp in exp.problems:  # build once so bad option values fail here, not in every run
-        try:
-            problems.get_problem(comp.name, **comp.options_dict)
-        except (ValueError, TypeError) as exc:
-            raise ConfigError(f"problem {comp.label()}: {exc}") from None
+        _try_build(
+            "problem", comp, functools.partial(problems.get_problem, comp.name, **comp.options_dict)
+        )
     for comp in exp.algorithms:
         opts = comp.options_dict
         if exp.pop is not None and "pop_size" not in opts:
             opts["pop_size"] = exp.pop
-        try:
-            algorithms.create(comp.name, **opts)
-        except (ValueError, TypeError) as exc:
-            raise ConfigError(f"algorithm {comp.label()}: {exc}") from None
+        _try_build("algorithm", comp, functools.partial(algorithms.create, comp.name, **opts))
         size = opts.get("pop_size", algorithms.describe(comp.name).options.get("pop_size", 1))
         if exp.budget < size:
             raise ConfigError(
@@ -312,6 +312,18 @@ def build_experiment(
                 f"(pop_size={size}); raise --budget or lower --pop"
             )
     return exp
+
+
+def _try_build(kind: str, comp: Component, build: Callable[[], object]) -> None:
+    """Build a component once; any failure is a configuration error naming it."""
+    try:
+        build()
+    except (ValueError, TypeError) as exc:
+        raise ConfigError(f"{kind} {comp.label()}: {exc}") from None
+    except Exception as exc:  # a plug-in's factory may raise anything: name it, don't crash
+        raise ConfigError(
+            f"{kind} {comp.label()}: the factory raised {type(exc).__name__}: {exc}"
+        ) from None
 
 
 def _optional_pop(value: Any) -> int | None:

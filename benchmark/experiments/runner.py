@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import time
 import traceback
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -21,7 +22,8 @@ from pymoo.optimize import minimize
 import algorithms
 import problems
 
-from ..store import RunResult, as_tuples
+from .. import plugins
+from ..store import RunConfig, RunResult, as_tuples
 
 
 class ArchivingProblem(Problem):
@@ -84,31 +86,31 @@ def checkpoint_schedule(pop: int, budget: int, count: int) -> np.ndarray:
     return pts
 
 
-def execute(key: str, config: dict[str, Any], threads: int | None = None) -> RunResult:
-    """Run the cell described by ``config`` (see :func:`benchmark.campaign.resolve_cell`).
+def execute(key: str, config: RunConfig, threads: int | None = None) -> RunResult:
+    """Run the cell described by ``config`` (see :func:`~benchmark.experiments.campaign.resolve_cell`).
 
-    Exceptions are caught and returned as an ``"error"`` result with the traceback, so one
-    failing run never stops a campaign.
+    Plug-ins are loaded first (this may run in a fresh worker process). Exceptions are caught
+    and returned as an ``"error"`` result with the traceback, so one failing run never stops
+    a campaign.
     """
     started = time.time()
     wall = time.perf_counter()
     try:
-        p_opts = dict(config["problem"]["options"]) | dict(config.get("execution", {}))
-        p_name = config["problem"]["name"]
+        p_entry = plugins.resolve("problems", config.problem.name)
+        plugins.resolve("algorithms", config.algorithm.name)
+        for kind, part in (("problems", config.problem), ("algorithms", config.algorithm)):
+            _check_same_code(kind, part.name, part.plugin)
+        p_opts = dict(config.problem.options) | dict(config.execution)
         if (
             threads is not None
             and "threads" not in p_opts
-            and "threads" in problems.describe(p_name).options
+            and "threads" in p_entry.execution_options
         ):
             p_opts["threads"] = threads
-        inner = problems.get_problem(p_name, **as_tuples(p_opts))
-        alg = algorithms.create(
-            config["algorithm"]["name"], **as_tuples(config["algorithm"]["options"])
-        )
-        wrapped = ArchivingProblem(inner, np.asarray(config["checkpoints"], dtype=np.int64))
-        res = minimize(
-            wrapped, alg, ("n_eval", int(config["budget"])), seed=int(config["seed"]["run_seed"])
-        )
+        inner = problems.get_problem(config.problem.name, **as_tuples(p_opts))
+        alg = algorithms.create(config.algorithm.name, **as_tuples(dict(config.algorithm.options)))
+        wrapped = ArchivingProblem(inner, np.asarray(config.checkpoints, dtype=np.int64))
+        res = minimize(wrapped, alg, ("n_eval", config.budget), seed=config.run_seed)
         elapsed = time.perf_counter() - wall
         counts = {
             "evaluations": wrapped.n_eval,
@@ -152,6 +154,20 @@ def execute(key: str, config: dict[str, Any], threads: int | None = None) -> Run
             started=started,
             finished=time.time(),
         )
+
+
+def _check_same_code(kind: str, name: str, planned: Mapping[str, Any] | None) -> None:
+    """A plug-in must run the code the run was planned (and keyed) with."""
+    if planned is None:
+        return
+    here = plugins.provenance(kind, name) or {}
+    for fact in ("version", "source_sha256"):
+        if here.get(fact) != planned.get(fact):
+            raise RuntimeError(
+                f"plug-in {name!r} differs from the code this run was planned with "
+                f"({fact} {here.get(fact)!r} here, {planned.get(fact)!r} planned); run the "
+                "experiment again so that its key follows the code"
+            )
 
 
 def _backend_of(problem: Problem) -> str | None:

@@ -18,37 +18,36 @@ from __future__ import annotations
 import functools
 import json
 import os
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
+import matplotlib as mpl
 import numpy as np
 import pandas as pd
+from matplotlib.figure import Figure
 
 import problems
-from problems.planning.problem import Simulation, TrajectoryProblem
+from problems.planning.problem import TrajectoryProblem
 
-from ..analysis.indicators import hypervolume, normalize
-from ..analysis.report import REF_POINT, algorithm_label, build_report, problem_label
+from .. import indicators, plugins
+from ..analysis.report import algorithm_label, build_report, problem_label
+from ..indicators import REF_POINT, hypervolume, normalize
 from ..store import RunStore, StoredRun, as_tuples
 
-OBJECTIVE_LABELS = {
-    "robot": (
-        "f1: mean Σ|q̇| + obstacle term (rad/s)",
-        "f2: mean Σ|q⃛| (rad/s³)",
-        "f3: Σ∫(q̇τ)² dt (W² s)",
-    ),
-}
+
+def objective_labels(run: StoredRun, m: int) -> list[str]:
+    """Axis labels of the run's problem (its registry entry's objectives, else f1..fm)."""
+    try:
+        entry = plugins.resolve("problems", run.config.problem.name)
+    except ValueError:  # a plug-in that is not installed here: plain labels
+        return [f"f{i + 1}" for i in range(m)]
+    return entry.objective_labels(m)
 
 
-def _labels(family: str, m: int) -> list[str]:
-    return list(OBJECTIVE_LABELS.get(family, ()))[:m] or [f"f{i + 1}" for i in range(m)]
-
-
-def _save(fig: plt.Figure, folder: Path, stem: str) -> list[Path]:
+def save_figure(fig: Figure, folder: Path, stem: str) -> list[Path]:
+    """Write ``fig`` as ``stem.png`` and ``stem.pdf`` in ``folder`` (atomically) and return
+    the paths."""
     folder.mkdir(parents=True, exist_ok=True)
     paths = []
     for ext in ("png", "pdf"):
@@ -57,7 +56,6 @@ def _save(fig: plt.Figure, folder: Path, stem: str) -> list[Path]:
         fig.savefig(tmp, dpi=130, bbox_inches="tight")
         tmp.replace(path)
         paths.append(path)
-    plt.close(fig)
     return paths
 
 
@@ -75,61 +73,54 @@ def best_median_runs(runs: list[StoredRun], tidy: pd.DataFrame, label: str) -> d
         for run in runs:
             if (
                 problem_label(run) == label
-                and _alg(run) == alg
-                and int(run.config["seed"]["index"]) == seed
+                and algorithm_label(run) == alg
+                and run.config.seed_index == seed
             ):
                 out[str(alg)] = run
     return out
 
 
-def _alg(run: StoredRun) -> str:
-    return algorithm_label(run)
-
-
-def plot_fronts(
-    label: str, chosen: dict[str, list[StoredRun]], family: str, folder: Path
-) -> list[Path]:
-    m = next(
-        len([c for c in r.front.columns if c.startswith("f")]) for rs in chosen.values() for r in rs
-    )
-    names = _labels(family, m)
+def fronts_figure(
+    fronts: Mapping[str, Sequence[np.ndarray]], labels: Sequence[str], title: str = ""
+) -> Figure:
+    """Fronts per algorithm: ``fronts[alg]`` is a list of (n, m) objective arrays (one per
+    run). A 3-D scatter for three objectives plus every pairwise projection (the paper's
+    Fig. 7 is f2 against f3)."""
+    m = next((len(f[0]) for fs in fronts.values() for f in fs if len(f)), len(labels))
     pairs = [(i, j) for i in range(m) for j in range(i + 1, m)]
     ncols = len(pairs) + (1 if m == 3 else 0)
-    fig = plt.figure(figsize=(5.2 * ncols, 4.4))
-    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    col = 1
-    if m == 3:
-        ax3 = fig.add_subplot(1, ncols, 1, projection="3d")
-        col = 2
-    axes = [fig.add_subplot(1, ncols, col + k) for k in range(len(pairs))]
-    for n, (alg, runs) in enumerate(sorted(chosen.items())):
-        c = colors[n % len(colors)]
-        for k, run in enumerate(runs):
-            f = run.objectives()
+    fig = Figure(figsize=(5.2 * ncols, 4.4))
+    colors = mpl.rcParams["axes.prop_cycle"].by_key()["color"]
+    ax3 = fig.add_subplot(1, ncols, 1, projection="3d") if m == 3 else None
+    first = 2 if m == 3 else 1
+    axes = [fig.add_subplot(1, ncols, first + k) for k in range(len(pairs))]
+    for n, (alg, arrays) in enumerate(sorted(fronts.items())):
+        for k, f in enumerate(arrays):
             if not len(f):
                 continue
             kw = {
                 "s": 10,
-                "color": c,
-                "alpha": 0.8 if len(runs) == 1 else 0.35,
+                "color": colors[n % len(colors)],
+                "alpha": 0.8 if len(arrays) == 1 else 0.35,
                 "label": alg if k == 0 else None,
             }
-            if m == 3:
+            if ax3 is not None:
                 ax3.scatter(f[:, 0], f[:, 1], f[:, 2], **kw)
             for ax, (i, j) in zip(axes, pairs, strict=True):
                 ax.scatter(f[:, i], f[:, j], **kw)
     for ax, (i, j) in zip(axes, pairs, strict=True):
-        ax.set_xlabel(names[i])
-        ax.set_ylabel(names[j])
+        ax.set_xlabel(labels[i])
+        ax.set_ylabel(labels[j])
         ax.grid(alpha=0.3)
-    if m == 3:
-        ax3.set_xlabel(names[0], fontsize=7)
-        ax3.set_ylabel(names[1], fontsize=7)
-        ax3.set_zlabel(names[2], fontsize=7)
-    axes[-1].legend(fontsize=8, loc="best")
+    if ax3 is not None:
+        ax3.set_xlabel(labels[0], fontsize=7)
+        ax3.set_ylabel(labels[1], fontsize=7)
+        ax3.set_zlabel(labels[2], fontsize=7)
+    if axes:
+        axes[-1].legend(fontsize=8, loc="best")
     fig.subplots_adjust(wspace=0.4)
-    fig.suptitle(f"{label}: feasible non-dominated fronts")
-    return _save(fig, folder, f"fronts_{_slug(label)}")
+    fig.suptitle(title or "feasible non-dominated fronts")
+    return fig
 
 
 def anytime_frames(runs: list[StoredRun], ideal: np.ndarray, nadir: np.ndarray) -> pd.DataFrame:
@@ -150,8 +141,9 @@ def anytime_frames(runs: list[StoredRun], ideal: np.ndarray, nadir: np.ndarray) 
             mins = f.min(axis=0) if len(f) else np.full(len(fcols), np.nan)
             rows.append(
                 {
-                    "algorithm": _alg(run),
-                    "seed": run.config["seed"]["index"],
+                    "problem": problem_label(run),
+                    "algorithm": algorithm_label(run),
+                    "seed": run.config.seed_index,
                     "n_eval": int(n_eval),
                     "hv": hv,
                     **{f"min_{c}": v for c, v in zip(fcols, mins, strict=True)},
@@ -160,9 +152,11 @@ def anytime_frames(runs: list[StoredRun], ideal: np.ndarray, nadir: np.ndarray) 
     return pd.DataFrame(rows)
 
 
-def plot_anytime(label: str, frame: pd.DataFrame, family: str, folder: Path) -> list[Path]:
-    paths = []
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+def anytime_figure(frame: pd.DataFrame, title: str = "") -> Figure:
+    """Normalised hypervolume against evaluations: median and IQR band per algorithm, from
+    an :func:`anytime_frames` table of one problem."""
+    fig = Figure(figsize=(6.4, 4.4))
+    ax = fig.add_subplot()
     for alg, block in frame.groupby("algorithm"):
         q = block.groupby("n_eval")["hv"].quantile([0.25, 0.5, 0.75]).unstack()
         ax.plot(q.index, q[0.5], label=str(alg))
@@ -170,14 +164,19 @@ def plot_anytime(label: str, frame: pd.DataFrame, family: str, folder: Path) -> 
     ax.set_xscale("log")
     ax.set_xlabel("function evaluations")
     ax.set_ylabel(f"hypervolume (normalised, ref {REF_POINT})")
-    ax.set_title(f"{label}: median and IQR over seeds")
+    ax.set_title(title or "median and IQR over seeds")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    paths += _save(fig, folder, f"anytime_{_slug(label)}")
+    return fig
+
+
+def min_objectives_figure(frame: pd.DataFrame, labels: Sequence[str], title: str = "") -> Figure:
+    """The minimum of each objective in the archive against evaluations, median over seeds
+    (the paper's Fig. 6), from an :func:`anytime_frames` table of one problem."""
     mins = [c for c in frame.columns if c.startswith("min_")]
-    names = _labels(family, len(mins))
-    fig, axes = plt.subplots(1, len(mins), figsize=(4.6 * len(mins), 3.8))
-    for ax, col, name in zip(np.atleast_1d(axes), mins, names, strict=True):
+    fig = Figure(figsize=(4.6 * len(mins), 3.8))
+    axes = np.atleast_1d(fig.subplots(1, len(mins)))
+    for ax, col, name in zip(axes, mins, labels, strict=False):
         for alg, block in frame.groupby("algorithm"):
             med = block.groupby("n_eval")[col].median()
             ax.plot(med.index, med.values, label=str(alg))
@@ -185,29 +184,37 @@ def plot_anytime(label: str, frame: pd.DataFrame, family: str, folder: Path) -> 
         ax.set_xlabel("function evaluations")
         ax.set_ylabel(f"minimum {name}")
         ax.grid(alpha=0.3)
-    np.atleast_1d(axes)[-1].legend(fontsize=8)
-    fig.suptitle(f"{label}: minimum objective values in the archive (median over seeds)")
-    paths += _save(fig, folder, f"minobj_{_slug(label)}")
-    return paths
+    axes[-1].legend(fontsize=8)
+    fig.suptitle(title or "minimum objective values in the archive (median over seeds)")
+    return fig
 
 
-def plot_boxes(label: str, tidy: pd.DataFrame, folder: Path) -> list[Path]:
-    block = tidy[tidy.problem == label]
-    inds = sorted(block.indicator.unique())
-    fig, axes = plt.subplots(1, len(inds), figsize=(4.2 * len(inds), 3.8))
-    for ax, ind in zip(np.atleast_1d(axes), inds, strict=True):
+def boxes_figure(tidy: pd.DataFrame, problem: str) -> Figure:
+    """Each registered indicator over seeds per algorithm for one problem label of a tidy
+    table. Runs whose value is undefined or infinite cannot be drawn: their count is shown
+    under the algorithm's name, so a failing algorithm never looks better than it is."""
+    block = tidy[tidy.problem == problem]
+    inds = [n for n in indicators.names() if n in set(block.indicator)]
+    fig = Figure(figsize=(4.2 * len(inds), 3.8))
+    axes = np.atleast_1d(fig.subplots(1, len(inds)))
+    for ax, ind in zip(axes, inds, strict=True):
         sub = block[block.indicator == ind]
         algs = sorted(sub.algorithm.unique())
-        data = [
-            sub[sub.algorithm == a]["value"].replace([np.inf], np.nan).dropna().to_numpy()
-            for a in algs
+        values = [sub[sub.algorithm == a]["value"].to_numpy(dtype=float) for a in algs]
+        data = [v[np.isfinite(v)] for v in values]
+        ticks = [
+            a if np.isfinite(v).all() else f"{a}\n({int((~np.isfinite(v)).sum())} undefined)"
+            for a, v in zip(algs, values, strict=True)
         ]
-        ax.boxplot(data, tick_labels=algs)
-        ax.set_title(ind + (" (not Pareto compliant)" if ind == "gspread" else ""), fontsize=9)
+        ax.boxplot(data, tick_labels=ticks)
+        entry = indicators.describe(ind)
+        note = "" if entry.pareto_compliant else " (not Pareto compliant)"
+        arrow = "↑" if entry.higher_is_better else "↓"
+        ax.set_title(f"{ind} {arrow}{note}", fontsize=9)
         ax.tick_params(axis="x", rotation=45, labelsize=7)
         ax.grid(alpha=0.3)
-    fig.suptitle(f"{label}: indicators over seeds")
-    return _save(fig, folder, f"box_{_slug(label)}")
+    fig.suptitle(f"{problem}: indicators over seeds")
+    return fig
 
 
 def pick_solution(run: StoredRun, pick: str, ideal: np.ndarray, nadir: np.ndarray) -> np.ndarray:
@@ -229,13 +236,22 @@ def _robot_problem(name: str, options_json: str) -> Any:
     return problems.get_problem(name, **as_tuples(json.loads(options_json)))
 
 
-def plot_trajectory(run: StoredRun, x: np.ndarray, stem: str, folder: Path) -> list[Path]:
-    cfg = run.config["problem"]
-    problem = _robot_problem(cfg["name"], json.dumps(cfg["options"], sort_keys=True))
+def problem_of(run: StoredRun) -> Any:
+    """The run's problem, rebuilt from its stored options (cached per configuration)."""
+    cfg = run.config.problem
+    plugins.resolve("problems", cfg.name)
+    return _robot_problem(cfg.name, json.dumps(dict(cfg.options), sort_keys=True))
+
+
+def trajectory_figure(problem: TrajectoryProblem, x: np.ndarray, title: str = "") -> Figure:
+    """Joint angles with the limits, rates, jerks, end-effector position and orientation
+    against the target, and link clearances over time (the paper's Figs. 8, 10-12) for one
+    decision vector ``x`` (n_var,)."""
     if not isinstance(problem, TrajectoryProblem):
-        raise ValueError(f"{cfg['name']!r} is not a robot problem: no trajectory to draw")
+        raise ValueError(f"{problem!r} is not a trajectory problem: no trajectory to draw")
     sim = problem.simulate(x)
-    fig, axes = plt.subplots(2, 3, figsize=(15, 7.5))
+    fig = Figure(figsize=(15, 7.5))
+    axes = fig.subplots(2, 3)
     t = sim.t
     ax = axes[0, 0]
     ax.plot(t, np.rad2deg(sim.q))
@@ -267,24 +283,25 @@ def plot_trajectory(run: StoredRun, x: np.ndarray, stem: str, folder: Path) -> l
         a.set_xlabel("time (s)")
         a.grid(alpha=0.3)
     fig.suptitle(
-        f"{stem}: F = {np.array2string(sim.F, precision=4)}, d_min = {sim.clearance.min():.4f} m"
+        f"{title}: F = {np.array2string(sim.F, precision=4)}, d_min = {sim.clearance.min():.4f} m"
     )
-    paths = _save(fig, folder, f"trajectory_{stem}")
-    paths += plot_arm(problem, sim, stem, folder)
-    return paths
+    return fig
 
 
-def plot_arm(
-    problem: TrajectoryProblem, sim: Simulation, stem: str, folder: Path, snapshots: int = 6
-) -> list[Path]:
+def arm_figure(
+    problem: TrajectoryProblem, x: np.ndarray, title: str = "", snapshots: int = 6
+) -> Figure:
+    """Snapshots of the arm's capsules along the motion of decision vector ``x``, the tool
+    path and the obstacles (the paper's Fig. 9), in metres."""
     from problems.robot.kinematics import kinematics_function
 
+    sim = problem.simulate(x)
     robot = problem.robot
     kin = kinematics_function(robot)
-    fig = plt.figure(figsize=(7, 7))
+    fig = Figure(figsize=(7, 7))
     ax = fig.add_subplot(projection="3d")
     idx = np.linspace(0, len(sim.t) - 1, snapshots).astype(int)
-    cmap = plt.get_cmap("viridis")
+    cmap = mpl.colormaps["viridis"]
     for k, n in enumerate(idx):
         _, pos, _ = kin(sim.q[n])
         frames = np.array(pos)
@@ -315,37 +332,56 @@ def plot_arm(
     ax.set_zlabel("z (m)")
     ax.set_box_aspect((1, 1, 1.4))
     ax.legend(fontsize=7, loc="upper left")
-    ax.set_title(f"{stem}: arm snapshots and obstacle")
-    return _save(fig, folder, f"arm_{stem}")
+    ax.set_title(f"{title}: arm snapshots and obstacle")
+    return fig
 
 
 def make_plots(
     root: Path, runs_mode: str = "best", picks: tuple[str, ...] = ("knee", "min-f2", "min-f3")
 ) -> list[Path]:
-    """Every figure of the module docstring for the experiment at ``root``."""
-    store = RunStore(root)
-    runs = store.load_all()
+    """Every figure of the module docstring for the experiment at ``root``, saved under
+    ``root/plots``; returns the paths."""
+    runs = RunStore(root).load_all()
     tidy, _, refs = build_report(root)
     folder = root / "plots"
     paths: list[Path] = []
     for label, ref in sorted(refs.items()):
         members = [r for r in runs if problem_label(r) == label]
-        family = problems.describe(members[0].config["problem"]["name"]).family
+        m = ref.points.shape[1]
+        names = objective_labels(members[0], m)
         best = best_median_runs(members, tidy, label)
-        if runs_mode == "all":
-            chosen: dict[str, list[StoredRun]] = {}
-            for r in members:
-                chosen.setdefault(_alg(r), []).append(r)
-        else:
-            chosen = {a: [r] for a, r in best.items()}
-        paths += plot_fronts(label, chosen, family, folder)
-        paths += plot_anytime(label, anytime_frames(members, ref.ideal, ref.nadir), family, folder)
-        paths += plot_boxes(label, tidy, folder)
-        if family == "robot":
-            for alg, run in sorted(best.items()):
-                if not len(run.front):
-                    continue
-                for pick in picks:
-                    x = pick_solution(run, pick, ref.ideal, ref.nadir)
-                    paths += plot_trajectory(run, x, f"{_slug(label)}_{_slug(alg)}_{pick}", folder)
+        fronts: dict[str, list[np.ndarray]] = {}
+        for r in members if runs_mode == "all" else best.values():
+            fronts.setdefault(algorithm_label(r), []).append(r.objectives())
+        slug = _slug(label)
+        paths += save_figure(
+            fronts_figure(fronts, names, f"{label}: feasible non-dominated fronts"),
+            folder,
+            f"fronts_{slug}",
+        )
+        frame = anytime_frames(members, ref.ideal, ref.nadir)
+        paths += save_figure(
+            anytime_figure(frame, f"{label}: median and IQR over seeds"), folder, f"anytime_{slug}"
+        )
+        paths += save_figure(
+            min_objectives_figure(
+                frame,
+                names,
+                f"{label}: minimum objective values in the archive (median over seeds)",
+            ),
+            folder,
+            f"minobj_{slug}",
+        )
+        paths += save_figure(boxes_figure(tidy, label), folder, f"box_{slug}")
+        for alg, run in sorted(best.items()):
+            problem = problem_of(run) if len(run.front) else None
+            if not isinstance(problem, TrajectoryProblem):
+                continue
+            for pick in picks:
+                x = pick_solution(run, pick, ref.ideal, ref.nadir)
+                stem = f"{slug}_{_slug(alg)}_{pick}"
+                paths += save_figure(
+                    trajectory_figure(problem, x, stem), folder, f"trajectory_{stem}"
+                )
+                paths += save_figure(arm_figure(problem, x, stem), folder, f"arm_{stem}")
     return paths

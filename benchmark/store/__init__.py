@@ -1,10 +1,20 @@
 """The run store: one crash-safe record per run, and how configurations are encoded in it."""
 
-from .encoding import RunResult, as_tuples, config_key, format_label, jsonable
+from .encoding import (
+    ComponentConfig,
+    RunConfig,
+    RunResult,
+    as_tuples,
+    config_key,
+    format_label,
+    jsonable,
+)
 from .runs import FORMAT_VERSION, RunStore, StoredRun, StoreError, environment
 
 __all__ = [
     "FORMAT_VERSION",
+    "ComponentConfig",
+    "RunConfig",
     "RunResult",
     "RunStore",
     "StoreError",

@@ -29,7 +29,11 @@ def jsonable(value: Any) -> Any:
         return value.item()
     if isinstance(value, Path):
         return str(value)
-    return value
+    if value is None or isinstance(value, str | int | float | bool):
+        return value
+    # an object default (e.g. a pymoo operator of a plug-in's signature): its type is stable
+    # across processes, its repr (with a memory address) is not
+    return f"<{type(value).__module__}.{type(value).__qualname__}>"
 
 
 def as_tuples(value: Any) -> Any:
@@ -54,12 +58,123 @@ def config_key(config: Mapping[str, Any]) -> str:
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
+@dataclass(frozen=True)
+class ComponentConfig:
+    """A problem or algorithm of one run.
+
+    ``options`` are what the user gave (the run is built from them), ``resolved`` every value
+    in force (hashed into the key, so spelling out a default is the same run), ``label`` the
+    name plus the resolved values that differ from the defaults, ``plugin`` where a plug-in's
+    code came from (import path, distribution, version, SHA-256 of its source file; ``None``
+    for built-ins).
+    """
+
+    name: str
+    label: str
+    options: Mapping[str, Any]
+    resolved: Mapping[str, Any]
+    plugin: Mapping[str, Any] | None = None
+
+    def identity(self) -> dict[str, Any]:
+        """What the run key hashes: name and resolved values, plus the plug-in's version and
+        source hash (a built-in's identity is exactly what it was before plug-ins existed)."""
+        ident: dict[str, Any] = {"name": self.name, "resolved": dict(self.resolved)}
+        if self.plugin is not None:
+            ident["plugin"] = {k: self.plugin.get(k) for k in ("version", "source_sha256")}
+        return ident
+
+    def to_json(self) -> dict[str, Any]:
+        out: dict[str, Any] = {
+            "name": self.name,
+            "label": self.label,
+            "options": dict(self.options),
+            "resolved": dict(self.resolved),
+        }
+        if self.plugin is not None:
+            out["plugin"] = dict(self.plugin)
+        return out
+
+    @classmethod
+    def from_json(cls, data: Mapping[str, Any], skip: tuple[str, ...] = ()) -> ComponentConfig:
+        options = dict(data.get("options", {}))
+        label = data.get("label")
+        if label is None:  # records written before labels were stored: name + user options
+            label = format_label(
+                str(data["name"]), {k: v for k, v in options.items() if k not in skip}
+            )
+        return cls(
+            name=str(data["name"]),
+            label=str(label),
+            options=options,
+            resolved=dict(data.get("resolved", {})),
+            plugin=data.get("plugin"),
+        )
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """The full, resolved configuration of one run, as stored in ``record.json["config"]``.
+
+    ``seed_master``/``seed_index``/``run_seed``: the experiment's master seed, the seed index
+    and the integer seed pymoo gets; ``checkpoints``: evaluation counts of the archive
+    snapshots; ``execution``: options that change how, not what, is computed (not hashed).
+    """
+
+    problem: ComponentConfig
+    algorithm: ComponentConfig
+    seed_master: int
+    seed_index: int
+    run_seed: int
+    budget: int
+    checkpoints: tuple[int, ...]
+    execution: Mapping[str, Any] = field(default_factory=dict)
+
+    def key(self) -> str:
+        """Hash of the run's identity: components, seed, budget, checkpoints."""
+        return config_key(
+            {
+                "problem": self.problem.identity(),
+                "algorithm": self.algorithm.identity(),
+                "seed": self._seed(),
+                "budget": self.budget,
+                "checkpoints": list(self.checkpoints),
+            }
+        )
+
+    def _seed(self) -> dict[str, int]:
+        return {"master": self.seed_master, "index": self.seed_index, "run_seed": self.run_seed}
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "problem": self.problem.to_json(),
+            "algorithm": self.algorithm.to_json(),
+            "seed": self._seed(),
+            "budget": self.budget,
+            "checkpoints": list(self.checkpoints),
+            "execution": dict(self.execution),
+        }
+
+    @classmethod
+    def from_json(cls, data: Mapping[str, Any]) -> RunConfig:
+        seed = data["seed"]
+        return cls(
+            problem=ComponentConfig.from_json(data["problem"]),
+            algorithm=ComponentConfig.from_json(data["algorithm"], skip=("pop_size",)),
+            seed_master=int(seed["master"]),
+            seed_index=int(seed["index"]),
+            run_seed=int(seed["run_seed"]),
+            budget=int(data["budget"]),
+            checkpoints=tuple(int(c) for c in data["checkpoints"]),
+            execution=dict(data.get("execution", {})),
+        )
+
+
 @dataclass
 class RunResult:
     """Everything one run produced, ready to be stored."""
 
     key: str
-    config: dict[str, Any]
+    config: RunConfig
     status: str  # "ok" or "error"
     error: str | None = None
     x: np.ndarray | None = None

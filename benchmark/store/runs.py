@@ -33,7 +33,7 @@ from typing import IO, Any
 import numpy as np
 import pandas as pd
 
-from .encoding import RunResult
+from .encoding import RunConfig, RunResult
 
 FORMAT_VERSION = 1
 
@@ -95,8 +95,9 @@ class StoredRun:
     checkpoints: pd.DataFrame
 
     @property
-    def config(self) -> dict[str, Any]:
-        return dict(self.record["config"])
+    def config(self) -> RunConfig:
+        """The run's typed configuration."""
+        return RunConfig.from_json(self.record["config"])
 
     def objectives(self) -> np.ndarray:
         cols = [c for c in self.front.columns if c.startswith("f")]
@@ -188,7 +189,7 @@ class RunStore:
             "format": FORMAT_VERSION,
             "key": result.key,
             "status": result.status,
-            "config": result.config,
+            "config": result.config.to_json(),
             "counts": result.counts,
             "timings": result.timings,
             "details": result.details,

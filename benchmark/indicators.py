@@ -1,0 +1,187 @@
+"""The indicator table: every quality indicator the report, the plots and the CLI compute.
+
+An indicator is a function ``value = fn(front, reference)`` of two ``(n, m)`` arrays of
+*minimised* objective vectors, both normalised by the reference set's ideal and nadir points
+(so the reference set spans [0, 1] in every objective), returning a float. Its entry says
+whether higher is better, whether it is Pareto compliant, and its value for an empty front
+(the function is never called with one). A value that the indicator cannot define for a
+degenerate front (e.g. a spread of one point) is returned as NaN and counted as the worst
+value in every statistic.
+
+Register your own with :func:`register` (or the ``trajbench.indicators`` entry-point group);
+adding one is one registration: report, summary, box plots and the CLI loop over the table.
+
+The built-ins (on the normalised sets, hypervolume reference point 1.1 in every objective):
+``hv``, ``rel_hv`` (hv / hv of the reference set), ``gspread`` (Δ* of Zhou et al. 2006, Deb's Δ
+for two objectives; not Pareto compliant) and ``igd_plus``. The underlying functions
+(:func:`hypervolume`, :func:`igd_plus`, :func:`spread`, :func:`generalized_spread`,
+:func:`spacing`, :func:`normalize`) take raw arrays and are re-exported here.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import catalogue
+import numpy as np
+
+from .analysis.indicators import (
+    generalized_spread,
+    hypervolume,
+    igd_plus,
+    normalize,
+    spacing,
+    spread,
+)
+
+__all__ = [
+    "REF_POINT",
+    "IndicatorEntry",
+    "describe",
+    "generalized_spread",
+    "hypervolume",
+    "igd_plus",
+    "names",
+    "normalize",
+    "register",
+    "spacing",
+    "spread",
+]
+
+#: hypervolume reference point in every normalised objective
+REF_POINT = 1.1
+BUILTIN = "built-in"
+IndicatorFunction = Callable[[np.ndarray, np.ndarray], float]
+
+_STORE = catalogue.create("trajbench", "indicators")
+
+
+@dataclass(frozen=True)
+class IndicatorEntry:
+    """A registered indicator and its facts (see the module docstring)."""
+
+    name: str
+    function: IndicatorFunction
+    higher_is_better: bool
+    pareto_compliant: bool
+    empty_value: float
+    description: str = ""
+    origin: str = BUILTIN
+
+    def compute(self, front: np.ndarray, reference: np.ndarray) -> float:
+        """The indicator of a normalised ``front`` (n, m) against the normalised
+        ``reference`` (r, m); ``empty_value`` for an empty front or reference set."""
+        if len(front) == 0 or len(reference) == 0:
+            return float(self.empty_value)
+        return float(self.function(front, reference))
+
+
+def register(
+    name: str,
+    function: IndicatorFunction,
+    *,
+    higher_is_better: bool,
+    pareto_compliant: bool,
+    empty_value: float | None = None,
+    description: str = "",
+    origin: str = BUILTIN,
+    replace: bool = False,
+) -> IndicatorEntry:
+    """Add an indicator; ``empty_value`` defaults to the worst value (−inf or +inf).
+
+    Raises ``ValueError`` for a taken name (unless ``replace=True``) and ``TypeError`` for a
+    function that is not callable.
+    """
+    if not isinstance(name, str) or not name or name != name.strip():
+        raise ValueError(f"indicator name {name!r} must be a non-empty string")
+    if name in _STORE and not replace:
+        raise ValueError(
+            f"indicator {name!r} is already registered ({describe(name).origin}); pass "
+            "replace=True to replace it or choose another name"
+        )
+    if not callable(function):
+        raise TypeError(f"indicator {name!r}: {function!r} is not callable")
+    if not isinstance(higher_is_better, bool) or not isinstance(pareto_compliant, bool):
+        raise TypeError(f"indicator {name!r}: higher_is_better and pareto_compliant must be bool")
+    worst = -math.inf if higher_is_better else math.inf
+    entry = IndicatorEntry(
+        name=name,
+        function=function,
+        higher_is_better=higher_is_better,
+        pareto_compliant=pareto_compliant,
+        empty_value=worst if empty_value is None else float(empty_value),
+        description=description or (function.__doc__ or "").strip().split("\n")[0],
+        origin=origin,
+    )
+    _STORE.register(name, func=entry)
+    return entry
+
+
+def names() -> list[str]:
+    """Registered indicator names, in registration order (the built-ins first)."""
+    return list(_STORE.get_all())
+
+
+def describe(name: str) -> IndicatorEntry:
+    """The entry for ``name``; unknown names raise ``ValueError`` with the closest match."""
+    if name not in _STORE:
+        valid = names()
+        close = difflib.get_close_matches(str(name), valid, n=3)
+        hint = f" Did you mean {', '.join(map(repr, close))}?" if close else ""
+        raise ValueError(f"unknown indicator {name!r}.{hint} Valid indicators: {', '.join(valid)}")
+    entry: IndicatorEntry = _STORE.get(name)
+    return entry
+
+
+def _hv(front: np.ndarray, reference: np.ndarray) -> float:
+    return hypervolume(front, np.full(front.shape[1], REF_POINT))
+
+
+def _rel_hv(front: np.ndarray, reference: np.ndarray) -> float:
+    full = hypervolume(reference, np.full(reference.shape[1], REF_POINT))
+    return _hv(front, reference) / full if full > 0 else math.nan
+
+
+def _gspread(front: np.ndarray, reference: np.ndarray) -> float:
+    fn = spread if front.shape[1] == 2 else generalized_spread
+    return fn(front, reference)
+
+
+def _igd_plus(front: np.ndarray, reference: np.ndarray) -> float:
+    return igd_plus(front, reference)
+
+
+register(
+    "hv",
+    _hv,
+    higher_is_better=True,
+    pareto_compliant=True,
+    empty_value=0.0,
+    description=f"hypervolume of the normalised front, reference point {REF_POINT}",
+)
+register(
+    "rel_hv",
+    _rel_hv,
+    higher_is_better=True,
+    pareto_compliant=True,
+    empty_value=0.0,
+    description="hv / hv of the reference set",
+)
+register(
+    "gspread",
+    _gspread,
+    higher_is_better=False,
+    pareto_compliant=False,
+    empty_value=math.nan,
+    description="generalised spread Δ* (Deb's Δ for two objectives); NaN below two points",
+)
+register(
+    "igd_plus",
+    _igd_plus,
+    higher_is_better=False,
+    pareto_compliant=True,
+    description="IGD+ to the normalised reference set (weakly Pareto compliant)",
+)

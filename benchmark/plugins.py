@@ -1,0 +1,257 @@
+"""Plug-ins: optimisers, problems and indicators from outside the project.
+
+Two ways in, both registered into the same registries as the built-ins:
+
+* **Entry points** of an installed distribution, in the groups ``trajbench.algorithms``,
+  ``trajbench.problems`` and ``trajbench.indicators``; the entry's name is the registry name,
+  its object the factory (for indicators: the function). Optional registration facts
+  (``description``, ``tags``, ``constraints``, ``objectives``, ``analytic_front``,
+  ``options``, ``higher_is_better``, ...) are read from a mapping attribute
+  ``trajbench_info`` on the object. They are loaded once per process on first use, in the
+  main process and in every worker.
+* **Import paths** ``module:callable`` given where a name is expected (``--algo``,
+  ``--problem``, TOML, the Python API), with the current folder on ``sys.path``; the
+  registry name is the import path itself.
+
+A plug-in that fails to import, or whose name clashes with a registered one, is kept out and
+reported (:func:`broken`) in one line naming it and its distribution; everything else keeps
+working, and asking for that name raises :class:`PluginError` (a ``ValueError``).
+
+Every plug-in's provenance (:func:`provenance`: the import path, the distribution and its
+version when there is one, the SHA-256 of the source file) is stored in its runs' records;
+version and source hash are part of the run key, so edited plug-in code never reuses runs
+made by its old code.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import inspect
+import os
+import sys
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import algorithms
+import problems
+
+from . import indicators
+
+KINDS = ("algorithms", "problems", "indicators")
+GROUP = {kind: f"trajbench.{kind}" for kind in KINDS}
+_SINGULAR = {"algorithms": "algorithm", "problems": "problem", "indicators": "indicator"}
+
+
+class PluginError(ValueError):
+    """A plug-in cannot be used (the message names it, its origin and what went wrong)."""
+
+
+@dataclass(frozen=True)
+class _Kind:
+    register: Callable[..., Any]
+    names: Callable[[], list[str]]
+    describe: Callable[[str], Any]
+    #: registration facts a plug-in may declare in ``trajbench_info``
+    facts: tuple[str, ...]
+
+
+_KINDS: dict[str, _Kind] = {
+    "algorithms": _Kind(
+        algorithms.register,
+        algorithms.names,
+        algorithms.describe,
+        ("description", "constraints", "tags", "execution_options"),
+    ),
+    "problems": _Kind(
+        problems.register,
+        problems.names,
+        problems.describe,
+        (
+            "description",
+            "options",
+            "objectives",
+            "analytic_front",
+            "execution_options",
+            "tags",
+        ),
+    ),
+    "indicators": _Kind(
+        indicators.register,
+        indicators.names,
+        indicators.describe,
+        ("description", "higher_is_better", "pareto_compliant", "empty_value"),
+    ),
+}
+
+_loaded = False
+_broken: dict[tuple[str, str], str] = {}
+_provenance: dict[tuple[str, str], dict[str, Any]] = {}
+
+
+def _dist_label(ep: metadata.EntryPoint) -> tuple[str | None, str | None]:
+    dist = getattr(ep, "dist", None)
+    if dist is None:
+        return None, None
+    return str(dist.metadata["Name"]), str(dist.version)
+
+
+def load_entry_points(*, reload: bool = False) -> None:
+    """Register every installed plug-in (once per process unless ``reload``)."""
+    global _loaded
+    if _loaded and not reload:
+        return
+    _loaded = True
+    for kind in KINDS:
+        for ep in metadata.entry_points(group=GROUP[kind]):
+            _load_one(kind, ep)
+
+
+def _load_one(kind: str, ep: metadata.EntryPoint) -> None:
+    spec = _KINDS[kind]
+    dist, version = _dist_label(ep)
+    where = f"{dist} {version}" if dist else ep.value
+    what = f"plug-in {_SINGULAR[kind]} {ep.name!r} ({ep.value}, from {where})"
+    origin = f"{dist} {version}" if dist else f"entry point {ep.value}"
+    if ep.name in spec.names():
+        held = spec.describe(ep.name).origin
+        if held != origin:
+            _broken[(kind, ep.name)] = (
+                f"{what} is ignored: its name clashes with the {held} entry {ep.name!r}"
+            )
+        return
+    try:
+        obj = ep.load()
+        info = dict(getattr(obj, "trajbench_info", None) or {})
+        unknown = sorted(set(info) - set(spec.facts))
+        if unknown:
+            raise ValueError(
+                f"trajbench_info has unknown key(s) {unknown}; allowed: {list(spec.facts)}"
+            )
+        spec.register(ep.name, obj, origin=origin, **info)
+    except Exception as exc:  # a broken plug-in must never take the host down
+        _broken[(kind, ep.name)] = f"{what} failed to load: {type(exc).__name__}: {exc}"
+        return
+    _provenance[(kind, ep.name)] = {
+        "entry_point": f"{GROUP[kind]}:{ep.name} = {ep.value}",
+        "import_path": ep.value,
+        "distribution": dist,
+        "version": version,
+        "source_sha256": _source_hash(obj),
+    }
+
+
+def broken() -> list[str]:
+    """One line per plug-in that could not be registered (after loading the entry points)."""
+    load_entry_points()
+    return [_broken[k] for k in sorted(_broken)]
+
+
+def is_import_path(name: str) -> bool:
+    """Whether ``name`` has the ``module:callable`` form."""
+    module, sep, attr = name.partition(":")
+    return bool(sep and module and attr) and " " not in name
+
+
+def resolve(kind: str, name: str) -> Any:
+    """The registry entry for ``name`` of ``kind`` (``algorithms``, ``problems`` or
+    ``indicators``), loading entry points and importing a ``module:callable`` path first.
+
+    Raises :class:`PluginError` for a broken plug-in or an import path that does not
+    resolve, and the registry's ``ValueError`` for an unknown name.
+    """
+    load_entry_points()
+    spec = _KINDS[kind]
+    if (kind, name) in _broken:
+        raise PluginError(_broken[(kind, name)])
+    if is_import_path(name) and name not in spec.names():
+        _import_path(kind, name)
+    return spec.describe(name)
+
+
+def _import_path(kind: str, name: str) -> None:
+    module_name, _, attr = name.partition(":")
+    cwd = os.getcwd()
+    if cwd not in sys.path:
+        sys.path.insert(0, cwd)  # the documented rule: modules in the current folder are found
+    what = f"{_SINGULAR[kind]} {name!r}"
+    try:
+        module = importlib.import_module(module_name)
+    except Exception as exc:
+        raise PluginError(
+            f"{what}: cannot import module {module_name!r} ({type(exc).__name__}: {exc}); "
+            "check the path (module:callable, the module in the current folder or installed)"
+        ) from None
+    obj: Any = module
+    for part in attr.split("."):
+        if not hasattr(obj, part):
+            raise PluginError(f"{what}: module {module_name!r} has no attribute {attr!r}")
+        obj = getattr(obj, part)
+    info = dict(getattr(obj, "trajbench_info", None) or {})
+    source = _source_file(obj)
+    dist, version = _distribution_of(module_name)
+    try:
+        _KINDS[kind].register(name, obj, origin=f"module {source or module_name}", **info)
+    except (TypeError, ValueError) as exc:
+        raise PluginError(f"{what}: {exc}") from None
+    _provenance[(kind, name)] = {
+        "import_path": name,
+        "file": source,
+        "distribution": dist,
+        "version": version,
+        "source_sha256": _source_hash(obj),
+    }
+
+
+def provenance(kind: str, name: str) -> dict[str, Any] | None:
+    """Where a plug-in's code came from (``None`` for built-ins)."""
+    return _provenance.get((kind, name))
+
+
+def module_file(kind: str, name: str) -> Path | None:
+    """The single source file of a ``module:callable`` plug-in that belongs to no
+    distribution (what a Dask cluster must receive), else ``None``."""
+    prov = _provenance.get((kind, name))
+    if not prov or prov.get("distribution") or not prov.get("file") or "entry_point" in prov:
+        return None
+    return Path(prov["file"])
+
+
+def _source_file(obj: Any) -> str | None:
+    target = getattr(obj, "func", obj)  # functools.partial
+    try:
+        path = inspect.getsourcefile(target)
+    except TypeError:
+        return None
+    return str(Path(path).resolve()) if path else None
+
+
+def _source_hash(obj: Any) -> str | None:
+    path = _source_file(obj)
+    if path is None:
+        return None
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except OSError:
+        return None
+
+
+def _distribution_of(module_name: str) -> tuple[str | None, str | None]:
+    top = module_name.split(".")[0]
+    dists = metadata.packages_distributions().get(top, [])
+    if not dists:
+        return None, None
+    try:
+        return dists[0], metadata.version(dists[0])
+    except metadata.PackageNotFoundError:
+        return dists[0], None
+
+
+def entries(kind: str) -> Mapping[str, Any]:
+    """Every registered entry of ``kind`` (built-ins and loaded plug-ins), by name."""
+    load_entry_points()
+    spec = _KINDS[kind]
+    return {name: spec.describe(name) for name in spec.names()}
