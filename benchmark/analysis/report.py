@@ -27,7 +27,7 @@ from moocore import is_nondominated
 import problems
 
 from .. import indicators, plugins
-from ..store import RunStore, StoredRun, as_tuples
+from ..store import StoredRun, as_tuples
 from .statistics import COLUMNS, summary_table
 
 REF_POINT = indicators.REF_POINT
@@ -119,24 +119,6 @@ def current_keys(root: Path) -> list[str] | None:
     except (OSError, ValueError):
         return None
     return list(cells) if isinstance(cells, list) else None
-
-
-def build_report(root: Path) -> tuple[pd.DataFrame, pd.DataFrame, dict[str, ReferenceSet]]:
-    """Indicators of the runs of the experiment's last ``bench run`` configuration (runs of
-    earlier configurations stay in the store but would mix budgets or populations)."""
-    store = RunStore(root)
-    keys = current_keys(root)
-    stored = set(store.keys())
-    runs = [
-        store.load(k)
-        for k in (sorted(stored) if keys is None else [k for k in keys if k in stored])
-    ]
-    if not runs:
-        raise ValueError(
-            f"no finished runs under {str(root)!r}; run `bench run` first (or check --out/--name)"
-        )
-    tidy, refs = tidy_table(runs)
-    return tidy, summarise(tidy), refs
 
 
 def write_report(

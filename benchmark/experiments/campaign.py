@@ -94,8 +94,8 @@ def resolve_cell(exp: Experiment, problem: Component, algorithm: Component, seed
         seed_master=exp.master_seed,
         seed_index=seed,
         run_seed=run_seed(exp.master_seed, seed),
-        budget=exp.budget,
-        checkpoints=tuple(checkpoint_schedule(pop, exp.budget, exp.checkpoints).tolist()),
+        budget=exp.resolved_budget,
+        checkpoints=tuple(checkpoint_schedule(pop, exp.resolved_budget, exp.checkpoints).tolist()),
         execution=jsonable(execution),
     )
 
@@ -121,12 +121,16 @@ def plan(exp: Experiment) -> list[Cell]:
 
 
 class Progress:
-    """One status line on a terminal: done/total, errors, the best value of each objective
-    found so far (the ideal point of all stored fronts), the last run, ETA."""
+    """A status line per finished run: done/total, errors, the best value of each objective
+    found so far (the ideal point of all stored fronts), the last run, ETA. Redrawn in place
+    on a terminal; one plain line each elsewhere (a notebook, a pipe, a log file)."""
 
-    def __init__(self, total: int, enabled: bool) -> None:
+    def __init__(self, total: int, enabled: bool, stream: Any = None) -> None:
         self.total = total
         self.enabled = enabled
+        self.stream = stream if stream is not None else sys.stderr
+        isatty = getattr(self.stream, "isatty", None)
+        self.in_place = bool(isatty and isatty())
         self.done = 0
         self.errors = 0
         self.best: dict[str, np.ndarray] = {}
@@ -148,16 +152,19 @@ class Progress:
         seen = self.best.get(problem)
         best = "–" if seen is None else "(" + ", ".join(f"{v:.3g}" for v in seen) + ")"
         line = (
-            f"\r[{self.done}/{self.total}] {self.errors} error(s) | best f of {problem} so far {best} "
+            f"[{self.done}/{self.total}] {self.errors} error(s) | best f of {problem} so far {best} "
             f"| last {cell.label}: {last} | elapsed {_fmt(elapsed)}, ETA {_fmt(eta)}"
         )
-        sys.stderr.write(line.ljust(120)[:200])
-        sys.stderr.flush()
+        if self.in_place:
+            self.stream.write("\r" + line.ljust(120)[:200])
+        else:
+            self.stream.write(line + "\n")
+        self.stream.flush()
 
     def close(self) -> None:
-        if self.enabled and self.done:
-            sys.stderr.write("\n")
-            sys.stderr.flush()
+        if self.enabled and self.done and self.in_place:
+            self.stream.write("\n")
+            self.stream.flush()
 
 
 def _fmt(seconds: float) -> str:
@@ -200,6 +207,8 @@ def run_campaign(
     skipped = len(cells) - len(pending)
     threads = 1 if (jobs > 1 or scheduler) else None
     with _backend(jobs, scheduler) as backend:
+        if isinstance(backend, _Dask):
+            backend.ship_plugins(cells)
         inflight: dict[Any, tuple[Cell, Any]] = {}
         while pending or inflight:
             while pending and len(inflight) < backend.capacity:
@@ -263,6 +272,33 @@ class _Dask(_Backend):
 
     def submit(self, cell: Cell, threads: int | None) -> Any:
         return self.client.submit(execute, cell.key, cell.config, threads, pure=False)
+
+    def ship_plugins(self, cells: list[Cell]) -> None:
+        """Upload the single-file ``module:callable`` plug-ins to the workers; refuse those a
+        file upload cannot carry (a module inside a package folder)."""
+        shipped: set[str] = set()
+        for cell in cells:
+            for kind, part in (
+                ("problems", cell.config.problem),
+                ("algorithms", cell.config.algorithm),
+            ):
+                if (
+                    part.plugin is None
+                    or part.plugin.get("distribution")
+                    or "entry_point" in part.plugin
+                ):
+                    continue
+                module = part.name.partition(":")[0]
+                path = plugins.module_file(kind, part.name)
+                if path is None or "." in module or path.name == "__init__.py":
+                    raise plugins.PluginError(
+                        f"{kind[:-1]} {part.name!r} is a module of a package folder, which cannot "
+                        "be sent to Dask workers; install it as a package (pip install -e DIR) on "
+                        "every worker, or run without --scheduler"
+                    )
+                if str(path) not in shipped:
+                    self.client.upload_file(str(path))
+                    shipped.add(str(path))
 
     def wait_any(self, futures: list[Any]) -> list[Any]:
         from distributed import wait

@@ -85,30 +85,6 @@ class Component:
         return format_label(self.name, self.options)
 
 
-@dataclass(frozen=True)
-class Experiment:
-    """Everything that defines a campaign; see the module docstring for the TOML form."""
-
-    name: str = "default"
-    out: Path = field(default_factory=default_results_dir)
-    problems: tuple[Component, ...] = (Component("paper"),)
-    algorithms: tuple[Component, ...] = (Component("mopso"),)
-    seeds: tuple[int, ...] = tuple(range(10))
-    master_seed: int = 0
-    budget: int = 20_000
-    pop: int | None = None
-    checkpoints: int = 20
-    preset: str | None = None
-    source: str = field(default="command line", compare=False)
-
-    @property
-    def directory(self) -> Path:
-        return self.out / self.name
-
-    def cells(self) -> list[tuple[Component, Component, int]]:
-        return [(p, a, s) for p in self.problems for a in self.algorithms for s in self.seeds]
-
-
 #: ``--preset paper``: the paper's scale (n_P = 1000, n_R = 1500); the paper gives no iteration
 #: count, 100 flights of the swarm are our choice.
 PRESETS: dict[str, dict[str, Any]] = {
@@ -121,6 +97,163 @@ PRESETS: dict[str, dict[str, Any]] = {
     },
 }
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
+#: the keys of an experiment file: exactly the fields of :class:`Experiment`
+TOML_KEYS = (
+    "name",
+    "out",
+    "budget",
+    "pop",
+    "seeds",
+    "seed_list",
+    "master_seed",
+    "checkpoints",
+    "preset",
+    "problems",
+    "algorithms",
+)
+
+ComponentSpec = str | tuple[str, Mapping[str, Any]] | Mapping[str, Any] | Component
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """Everything that defines a campaign, validated at construction.
+
+    The fields are the experiment file's keys (see the module docstring). A problem or an
+    algorithm is a registry name, a ``(name, {options})`` pair, a ``{"name": ..., "options":
+    ...}`` table or a ``module:callable`` import path. ``seeds`` is a count (indices
+    0..seeds−1 of the master seed sequence) or ``seed_list`` gives the indices; ``budget``
+    and ``pop`` default to the preset's (else 20,000 and each algorithm's own). After
+    construction every field holds its resolved value (``problems``/``algorithms`` as
+    :class:`Component`, ``out`` as a ``Path``, both ``seeds`` and ``seed_list``), so
+    ``dataclasses.replace`` works. Invalid values raise :class:`ConfigError` (a
+    ``ValueError``) with the message the command line prints.
+    """
+
+    name: str = "default"
+    out: Path | str | None = None
+    budget: int | None = None
+    pop: int | None = None
+    seeds: int | None = None
+    seed_list: Sequence[int] | str | None = None
+    master_seed: int = 0
+    checkpoints: int = 20
+    preset: str | None = None
+    problems: Sequence[ComponentSpec] = ("paper",)
+    algorithms: Sequence[ComponentSpec] = ("mopso",)
+    source: str = field(default="Python", compare=False)
+
+    def __post_init__(self) -> None:
+        put = functools.partial(object.__setattr__, self)
+        if self.preset is not None and self.preset not in PRESETS:
+            raise ConfigError(
+                f"preset={self.preset!r} is unknown; valid presets: {', '.join(PRESETS)}"
+            )
+        pre = PRESETS.get(self.preset or "", {})
+        if not isinstance(self.name, str) or not _NAME.match(self.name):
+            raise ConfigError(
+                f"name={self.name!r} is not allowed; use 1-64 letters, digits, '.', '_' or '-'"
+            )
+        put("out", default_results_dir() if self.out is None else Path(self.out))
+        for kind in ("problems", "algorithms"):
+            raw = getattr(self, kind)
+            if isinstance(raw, str | Mapping | Component) or (
+                isinstance(raw, tuple) and len(raw) == 2 and isinstance(raw[1], Mapping)
+            ):
+                raw = [raw]  # one component given without a list
+            if not raw:
+                flag = "--problem" if kind == "problems" else "--algo"
+                raise ConfigError(f"no {kind[:-1]} given; use {flag} NAME (see `bench list`)")
+            put(kind, tuple(_component(kind[:-1], r) for r in raw))
+        algs = list(self.algorithm_components)
+        for i, alg in enumerate(algs):
+            extra = pre.get("algorithm_options", {}).get(alg.name, {})
+            if extra:
+                algs[i] = Component.of(alg.name, dict(extra) | alg.options)
+        put("algorithms", tuple(algs))
+        if len(set(self.problems)) != len(self.problems) or len(set(self.algorithms)) != len(
+            self.algorithms
+        ):
+            raise ConfigError(
+                "the same problem or algorithm (with the same options) is listed twice"
+            )
+        indices = _seed_indices(self.seeds, self.seed_list)
+        put("seed_list", indices)
+        put("seeds", len(indices))
+        put("master_seed", _int(self.master_seed, "master_seed", 0, 2**63 - 1))
+        budget = self.budget if self.budget is not None else pre.get("budget", 20_000)
+        put("budget", _int(budget, "budget", 1, 10**12))
+        put("pop", _optional_pop(self.pop if self.pop is not None else pre.get("pop")))
+        put("checkpoints", _int(self.checkpoints, "checkpoints", 1, 10_000))
+        _check_buildable(self)
+
+    @property
+    def directory(self) -> Path:
+        """``out / name``: the experiment's store."""
+        return Path(self.out or ".") / self.name
+
+    @property
+    def seed_indices(self) -> tuple[int, ...]:
+        return tuple(int(i) for i in (self.seed_list or ()))
+
+    @property
+    def problem_components(self) -> tuple[Component, ...]:
+        return tuple(_as_component(c) for c in self.problems)
+
+    @property
+    def algorithm_components(self) -> tuple[Component, ...]:
+        return tuple(_as_component(c) for c in self.algorithms)
+
+    @property
+    def resolved_budget(self) -> int:
+        return int(self.budget or 0)
+
+    def cells(self) -> list[tuple[Component, Component, int]]:
+        """Every (problem, algorithm, seed index) of the campaign, in a fixed order."""
+        pairs = [(p, a) for p in self.problem_components for a in self.algorithm_components]
+        return [(p, a, s) for p, a in pairs for s in self.seed_indices]
+
+
+def _as_component(value: Any) -> Component:
+    if not isinstance(value, Component):  # only before __post_init__ has run
+        raise TypeError(f"{value!r} is not a resolved component")
+    return value
+
+
+def _seed_indices(seeds: Any, seed_list: Any) -> tuple[int, ...]:
+    if seed_list is not None:
+        items = seed_list.split(",") if isinstance(seed_list, str) else list(seed_list)
+        try:
+            idx = tuple(int(str(s).strip()) for s in items if str(s).strip())
+        except ValueError:
+            raise ConfigError(
+                f"seed list {seed_list!r} must be comma-separated integers >= 0, e.g. 0,1,5"
+            ) from None
+        if not idx or min(idx) < 0 or len(set(idx)) != len(idx):
+            raise ConfigError(f"seed list {seed_list!r} must hold distinct integers >= 0")
+        if seeds is not None and seeds != len(idx):
+            raise ConfigError("give either seeds (a count) or seed_list, not both")
+        return idx
+    return tuple(range(_int(10 if seeds is None else seeds, "seeds", 1, 100_000)))
+
+
+def _check_buildable(exp: Experiment) -> None:
+    """Build every component once so bad option values fail here, not in every run."""
+    for comp in exp.problem_components:
+        _try_build(
+            "problem", comp, functools.partial(problems.get_problem, comp.name, **comp.options_dict)
+        )
+    for comp in exp.algorithm_components:
+        opts = comp.options_dict
+        if exp.pop is not None and "pop_size" not in opts:
+            opts["pop_size"] = exp.pop
+        _try_build("algorithm", comp, functools.partial(algorithms.create, comp.name, **opts))
+        size = opts.get("pop_size", algorithms.describe(comp.name).options.get("pop_size", 1))
+        if exp.budget is not None and exp.budget < size:
+            raise ConfigError(
+                f"budget={exp.budget} is smaller than one population of {comp.label()} "
+                f"(pop_size={size}); raise --budget or lower --pop"
+            )
 
 
 def _int(value: Any, what: str, lo: int, hi: int) -> int:
@@ -134,8 +267,13 @@ def _int(value: Any, what: str, lo: int, hi: int) -> int:
 
 
 def _component(kind: str, raw: Any) -> Component:
-    if isinstance(raw, str):
+    options: Mapping[str, Any]
+    if isinstance(raw, Component):
+        name, options = raw.name, raw.options
+    elif isinstance(raw, str):
         name, options = raw, {}
+    elif isinstance(raw, tuple | list) and len(raw) == 2 and isinstance(raw[1], Mapping):
+        name, options = raw[0], raw[1]
     elif isinstance(raw, Mapping):
         unknown = set(raw) - {"name", "options"}
         if unknown or "name" not in raw:
@@ -146,7 +284,9 @@ def _component(kind: str, raw: Any) -> Component:
         if not isinstance(options, Mapping):
             raise ConfigError(f"{kind} {name!r}: options must be a table, got {options!r}")
     else:
-        raise ConfigError(f"a {kind} entry must be a name or a table; got {raw!r}")
+        raise ConfigError(
+            f"a {kind} entry must be a name, a (name, options) pair or a table; got {raw!r}"
+        )
     if not isinstance(name, str):
         raise ConfigError(f"a {kind} name must be a string; got {name!r}")
     try:
@@ -156,7 +296,7 @@ def _component(kind: str, raw: Any) -> Component:
     bad = sorted(set(options) - set(entry.options))
     if bad:
         raise ConfigError(
-            f"{kind} {name!r} has no option(s) {', '.join(map(repr, bad))}; valid options: {', '.join(entry.options)}"
+            f"{kind} {name!r} has no option(s) {', '.join(map(repr, bad))}; valid options: {', '.join(entry.options) or '(none)'}"
         )
     return Component.of(name, options)
 
@@ -179,23 +319,10 @@ def load_toml(path: Path) -> dict[str, Any]:
         raise ConfigError(f"config file {str(path)!r} cannot be read: {exc.strerror}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"config file {str(path)!r} is not valid TOML: {exc}") from None
-    known = {
-        "name",
-        "out",
-        "budget",
-        "pop",
-        "seeds",
-        "seed_list",
-        "master_seed",
-        "checkpoints",
-        "problems",
-        "algorithms",
-        "preset",
-    }
-    unknown = sorted(set(data) - known)
+    unknown = sorted(set(data) - set(TOML_KEYS))
     if unknown:
         raise ConfigError(
-            f"config file {str(path)!r}: unknown key(s) {', '.join(unknown)}; valid: {', '.join(sorted(known))}"
+            f"config file {str(path)!r}: unknown key(s) {', '.join(unknown)}; valid: {', '.join(sorted(TOML_KEYS))}"
         )
     return data
 
@@ -216,102 +343,29 @@ def build_experiment(
     preset: str | None = None,
     source: str = "command line",
 ) -> Experiment:
-    """Merge a parsed TOML mapping with command-line values (which win) and validate."""
-    f = dict(file or {})
-    preset = preset if preset is not None else f.get("preset")
-    if preset is not None and preset not in PRESETS:
-        raise ConfigError(f"preset={preset!r} is unknown; valid presets: {', '.join(PRESETS)}")
-    pre = PRESETS.get(preset or "", {})
-
-    exp_name = name if name is not None else f.get("name", "default")
-    if not isinstance(exp_name, str) or not _NAME.match(exp_name):
-        raise ConfigError(
-            f"name={exp_name!r} is not allowed; use 1-64 letters, digits, '.', '_' or '-'"
-        )
-    out_dir = (
-        Path(out) if out is not None else Path(f["out"]) if "out" in f else default_results_dir()
-    )
-
-    cli_problems = _split_names(problem_names)
-    raw_problems: list[Any] = cli_problems or list(f.get("problems", ["paper"]))
-    cli_algs = _split_names(algorithm_names)
-    raw_algs: list[Any] = cli_algs or list(f.get("algorithms", ["mopso"]))
-    if not raw_problems:
-        raise ConfigError("no problem given; use --problem NAME (see `bench list`)")
-    if not raw_algs:
-        raise ConfigError("no algorithm given; use --algo NAME (see `bench list`)")
-    probs = tuple(_component("problem", p) for p in raw_problems)
-    algs = list(_component("algorithm", a) for a in raw_algs)
-    for i, alg in enumerate(algs):
-        extra = pre.get("algorithm_options", {}).get(alg.name, {})
-        if extra:
-            algs[i] = Component.of(alg.name, dict(extra) | alg.options)
-    if len(set(probs)) != len(probs) or len(set(algs)) != len(algs):
-        raise ConfigError("the same problem or algorithm (with the same options) is listed twice")
-
+    """Merge a parsed TOML mapping with command-line values (which win) into a validated
+    :class:`Experiment`."""
+    merged = dict(file or {})
     if seeds is not None and seed_list is not None:
         raise ConfigError("give either --seeds N or --seed-list, not both")
-    if seed_list is None and seeds is None:
-        seed_list = f.get("seed_list")
-        seeds = f.get("seeds") if seed_list is None else None
-    if seed_list is not None:
-        items = seed_list.split(",") if isinstance(seed_list, str) else list(seed_list)
-        try:
-            idx = tuple(int(str(s).strip()) for s in items if str(s).strip())
-        except ValueError:
-            raise ConfigError(
-                f"seed list {seed_list!r} must be comma-separated integers >= 0, e.g. 0,1,5"
-            ) from None
-        if not idx or min(idx) < 0 or len(set(idx)) != len(idx):
-            raise ConfigError(f"seed list {seed_list!r} must hold distinct integers >= 0")
-    else:
-        n = _int(10 if seeds is None else seeds, "seeds", 1, 100_000)
-        idx = tuple(range(n))
-
-    exp = Experiment(
-        name=exp_name,
-        out=out_dir,
-        problems=probs,
-        algorithms=tuple(algs),
-        seeds=idx,
-        master_seed=_int(
-            master_seed if master_seed is not None else f.get("master_seed", 0),
-            "master_seed",
-            0,
-            2**63 - 1,
-        ),
-        budget=_int(
-            budget if budget is not None else f.get("budget", pre.get("budget", 20_000)),
-            "budget",
-            1,
-            10**12,
-        ),
-        pop=_optional_pop(pop if pop is not None else f.get("pop", pre.get("pop"))),
-        checkpoints=_int(
-            checkpoints if checkpoints is not None else f.get("checkpoints", 20),
-            "checkpoints",
-            1,
-            10_000,
-        ),
-        preset=preset,
-        source=source,
-    )
-    for comp in exp.problems:  # build once so bad option values fail here, not in every run
-        _try_build(
-            "problem", comp, functools.partial(problems.get_problem, comp.name, **comp.options_dict)
-        )
-    for comp in exp.algorithms:
-        opts = comp.options_dict
-        if exp.pop is not None and "pop_size" not in opts:
-            opts["pop_size"] = exp.pop
-        _try_build("algorithm", comp, functools.partial(algorithms.create, comp.name, **opts))
-        size = opts.get("pop_size", algorithms.describe(comp.name).options.get("pop_size", 1))
-        if exp.budget < size:
-            raise ConfigError(
-                f"budget={exp.budget} is smaller than one population of {comp.label()} "
-                f"(pop_size={size}); raise --budget or lower --pop"
-            )
-    return exp
+    if seeds is not None or seed_list is not None:  # a flag replaces the file's seed choice
+        merged.pop("seeds", None)
+        merged.pop("seed_list", None)
+    flags = {
+        "name": name,
+        "out": out,
+        "problems": _split_names(problem_names) or None,
+        "algorithms": _split_names(algorithm_names) or None,
+        "seeds": seeds,
+        "seed_list": seed_list,
+        "master_seed": master_seed,
+        "budget": budget,
+        "pop": pop,
+        "checkpoints": checkpoints,
+        "preset": preset,
+    }
+    merged |= {k: v for k, v in flags.items() if v is not None}
+    return Experiment(**merged, source=source)
 
 
 def _try_build(kind: str, comp: Component, build: Callable[[], object]) -> None:

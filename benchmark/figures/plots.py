@@ -1,14 +1,17 @@
-"""``bench plot``: figures drawn from the run store only (PNG and PDF under
-``<out>/<experiment>/plots/``).
+"""Figures of stored runs: functions of data that return a matplotlib ``Figure``.
+
+They never touch pyplot's global state (a notebook shows and restyles what they return);
+:func:`save_figure` writes one as PNG and PDF. :class:`benchmark.results.Results` composes
+them per problem, and ``bench plot`` saves that set under ``<out>/<experiment>/plots/``:
 
 * ``fronts_<problem>``: feasible fronts of every algorithm, 3-D scatter plus the pairwise
   projections (the paper's Fig. 7 is f2 vs f3); the best-median run by hypervolume or all runs.
 * ``anytime_<problem>``: hypervolume (normalised as in the report) against evaluations, median
   and IQR band per algorithm; ``minobj_<problem>``: the minimum of each objective in the
   archive against evaluations (the paper's Fig. 6).
-* ``box_<problem>``: each indicator over seeds.
-* ``trajectory_<problem>_<algorithm>_<pick>`` (robot problems): for the knee (closest to the
-  ideal point after normalisation), or the minimum of f2 or f3 (the paper's S2, S3) of the
+* ``box_<problem>``: each indicator over seeds (undefined runs counted under the names).
+* ``trajectory_<problem>_<algorithm>_<pick>`` (trajectory problems): for the knee (closest to
+  the ideal point after normalisation), or the minimum of f2 or f3 (the paper's S2, S3) of the
   best-median run: joint angles, rates, end-effector position and orientation, clearance over
   time (Figs. 8, 10-12), and ``arm_...`` snapshots of the arm with the obstacle (Fig. 9).
 """
@@ -31,9 +34,9 @@ import problems
 from problems.planning.problem import TrajectoryProblem
 
 from .. import indicators, plugins
-from ..analysis.report import algorithm_label, build_report, problem_label
+from ..analysis.report import algorithm_label, problem_label
 from ..indicators import REF_POINT, hypervolume, normalize
-from ..store import RunStore, StoredRun, as_tuples
+from ..store import StoredRun, as_tuples
 
 
 def objective_labels(run: StoredRun, m: int) -> list[str]:
@@ -59,7 +62,8 @@ def save_figure(fig: Figure, folder: Path, stem: str) -> list[Path]:
     return paths
 
 
-def _slug(text: str) -> str:
+def slug(text: str) -> str:
+    """``text`` as a file-name stem (at most 80 characters)."""
     return "".join(c if c.isalnum() or c in "-_" else "_" for c in text)[:80]
 
 
@@ -243,6 +247,14 @@ def problem_of(run: StoredRun) -> Any:
     return _robot_problem(cfg.name, json.dumps(dict(cfg.options), sort_keys=True))
 
 
+def draws_trajectories(run: StoredRun) -> bool:
+    """Whether the run's problem has trajectories to draw (a trajectory problem)."""
+    try:
+        return isinstance(problem_of(run), TrajectoryProblem)
+    except ValueError:
+        return False
+
+
 def trajectory_figure(problem: TrajectoryProblem, x: np.ndarray, title: str = "") -> Figure:
     """Joint angles with the limits, rates, jerks, end-effector position and orientation
     against the target, and link clearances over time (the paper's Figs. 8, 10-12) for one
@@ -334,54 +346,3 @@ def arm_figure(
     ax.legend(fontsize=7, loc="upper left")
     ax.set_title(f"{title}: arm snapshots and obstacle")
     return fig
-
-
-def make_plots(
-    root: Path, runs_mode: str = "best", picks: tuple[str, ...] = ("knee", "min-f2", "min-f3")
-) -> list[Path]:
-    """Every figure of the module docstring for the experiment at ``root``, saved under
-    ``root/plots``; returns the paths."""
-    runs = RunStore(root).load_all()
-    tidy, _, refs = build_report(root)
-    folder = root / "plots"
-    paths: list[Path] = []
-    for label, ref in sorted(refs.items()):
-        members = [r for r in runs if problem_label(r) == label]
-        m = ref.points.shape[1]
-        names = objective_labels(members[0], m)
-        best = best_median_runs(members, tidy, label)
-        fronts: dict[str, list[np.ndarray]] = {}
-        for r in members if runs_mode == "all" else best.values():
-            fronts.setdefault(algorithm_label(r), []).append(r.objectives())
-        slug = _slug(label)
-        paths += save_figure(
-            fronts_figure(fronts, names, f"{label}: feasible non-dominated fronts"),
-            folder,
-            f"fronts_{slug}",
-        )
-        frame = anytime_frames(members, ref.ideal, ref.nadir)
-        paths += save_figure(
-            anytime_figure(frame, f"{label}: median and IQR over seeds"), folder, f"anytime_{slug}"
-        )
-        paths += save_figure(
-            min_objectives_figure(
-                frame,
-                names,
-                f"{label}: minimum objective values in the archive (median over seeds)",
-            ),
-            folder,
-            f"minobj_{slug}",
-        )
-        paths += save_figure(boxes_figure(tidy, label), folder, f"box_{slug}")
-        for alg, run in sorted(best.items()):
-            problem = problem_of(run) if len(run.front) else None
-            if not isinstance(problem, TrajectoryProblem):
-                continue
-            for pick in picks:
-                x = pick_solution(run, pick, ref.ideal, ref.nadir)
-                stem = f"{slug}_{_slug(alg)}_{pick}"
-                paths += save_figure(
-                    trajectory_figure(problem, x, stem), folder, f"trajectory_{stem}"
-                )
-                paths += save_figure(arm_figure(problem, x, stem), folder, f"arm_{stem}")
-    return paths

@@ -22,6 +22,15 @@ import problems
 from ..analysis.indicators import hypervolume
 
 DEFAULT_PROBLEMS = ("zdt1", "zdt2", "zdt4", "zdt6", "dtlz1", "dtlz2", "dtlz3", "dtlz4")
+#: entries with this tag are too large for the protocol's 25,000 evaluations
+SKIP_TAG = "paper-scale"
+
+
+def default_algorithms() -> list[str]:
+    """Every registered algorithm (plug-ins included) not tagged ``paper-scale``."""
+    from .. import plugins
+
+    return [n for n, e in plugins.entries("algorithms").items() if SKIP_TAG not in e.tags]
 
 
 def front_hypervolume(f: np.ndarray | None, n_obj: int, ref: float = 1.1) -> float:
@@ -45,8 +54,12 @@ def run_cell(cell: Cell) -> tuple[Cell, float, float]:
     import sys
     import traceback
 
+    from .. import plugins
+
     start = time.perf_counter()
     try:
+        plugins.resolve("problems", cell.problem)  # a plug-in must be loaded in the worker too
+        plugins.resolve("algorithms", cell.algorithm)
         problem = problems.get_problem(cell.problem)
         algorithm = algorithms.create(cell.algorithm, pop_size=cell.pop_size)
         res = minimize(problem, algorithm, ("n_eval", cell.budget), seed=cell.seed)

@@ -1,0 +1,39 @@
+"""The Python API's two entry points; the ``bench`` command calls the same functions."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from .experiments.campaign import run_campaign
+from .experiments.config import Experiment, default_results_dir
+from .results import Results
+
+
+def run_experiment(
+    experiment: Experiment,
+    *,
+    jobs: int = 1,
+    scheduler: Any = None,
+    progress: bool = False,
+) -> Results:
+    """Run every cell of ``experiment`` that is not stored yet and return its results.
+
+    ``jobs`` local worker processes, or ``scheduler`` (a Dask scheduler address or a
+    ``distributed.Client``); ``progress`` prints one status line per finished run to stderr
+    (redrawn in place on a terminal, one line each in a notebook or a pipe). Runs that raise
+    are recorded with their tracebacks (``Results.errors()``) and the campaign goes on.
+    Raises ``ValueError`` for ``jobs < 1`` and :class:`~benchmark.store.StoreError` for an
+    output folder that cannot be written.
+    """
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise ValueError(f"jobs={jobs!r} must be an integer >= 1")
+    summary = run_campaign(experiment, jobs=jobs, scheduler=scheduler, progress=progress)
+    return Results(experiment.directory, campaign=summary)
+
+
+def open_results(out: Path | str | None = None, name: str = "default") -> Results:
+    """The results stored under ``out/name`` (``out`` defaults to the project's
+    ``results/`` or ``$TRAJBENCH_RESULTS``): the runs of the experiment's last configuration.
+    Raises ``ValueError`` when nothing is stored there."""
+    return Results((Path(out) if out is not None else default_results_dir()) / name)

@@ -1,0 +1,270 @@
+"""``bench run``, ``report``, ``plot`` and ``list``: thin shells over the Python API."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from ._common import (
+    EXIT_OK,
+    EXIT_RUN_ERRORS,
+    Command,
+    UsageError,
+    add_store_options,
+    positive_int,
+    usage_errors,
+)
+
+
+def _configure_run(p: argparse.ArgumentParser) -> None:
+    names = "name, module:callable, repeatable or a comma list"
+    p.add_argument(
+        "--problem", action="append", metavar="NAME", help=f"problem ({names}; default paper)"
+    )
+    p.add_argument(
+        "--algo", action="append", metavar="NAME", help=f"algorithm ({names}; default mopso)"
+    )
+    p.add_argument("--seeds", type=int, metavar="N", help="seed indices 0..N-1 (default 10)")
+    p.add_argument("--seed-list", metavar="I,J,..", help="explicit seed indices, e.g. 0,3,7")
+    p.add_argument("--master-seed", type=int, help="master seed of the SeedSequence (default 0)")
+    p.add_argument(
+        "--budget", type=int, metavar="EVALS", help="evaluations per run (default 20000)"
+    )
+    p.add_argument(
+        "--pop",
+        type=int,
+        metavar="SIZE",
+        help="pop_size of every algorithm (default: each algorithm's own, 100 for all but mopso-paper)",
+    )
+    p.add_argument(
+        "--checkpoints", type=int, help="archive snapshots per run for anytime curves (default 20)"
+    )
+    p.add_argument(
+        "--preset",
+        help="'paper': the paper's scale (pop 1000, repository 1500, 101000 evaluations)",
+    )
+    add_store_options(p, None)
+    p.add_argument(
+        "--jobs",
+        type=positive_int,
+        default=1,
+        metavar="N",
+        help="local worker processes (default 1)",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run on a Dask distributed scheduler, e.g. tcp://host:8786",
+    )
+    p.add_argument("--config", metavar="FILE.toml", help="experiment file; flags override it")
+    p.add_argument("--quiet", action="store_true", help="no progress display")
+
+
+def _run(args: argparse.Namespace) -> int:
+    from ..api import run_experiment
+    from ..experiments.config import build_experiment, load_toml
+    from ..store import RunStore
+
+    data = load_toml(Path(args.config)) if args.config else None
+    exp = build_experiment(
+        data,
+        name=args.name,
+        out=args.out,
+        problem_names=args.problem,
+        algorithm_names=args.algo,
+        seeds=args.seeds,
+        seed_list=args.seed_list,
+        master_seed=args.master_seed,
+        budget=args.budget,
+        pop=args.pop,
+        checkpoints=args.checkpoints,
+        preset=args.preset,
+        source=args.config or "command line",
+    )
+    _warn_broken_plugins()
+    scheduler = None
+    if args.scheduler:
+        try:
+            from distributed import Client
+
+            scheduler = Client(args.scheduler, timeout=15)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise UsageError(
+                f"cannot reach the Dask scheduler {args.scheduler!r} ({exc}); check --scheduler"
+            ) from None
+    try:
+        RunStore(exp.directory).ensure_writable()
+        if not args.quiet:
+            print(
+                f"experiment {exp.name!r}: {len(exp.problems)} problem(s) x {len(exp.algorithms)} "
+                f"algorithm(s) x {exp.seeds} seed(s) = {len(exp.cells())} runs, budget {exp.budget}, "
+                f"pop {exp.pop if exp.pop is not None else 'per algorithm'} -> {exp.directory}",
+                file=sys.stderr,
+            )
+        results = run_experiment(exp, jobs=args.jobs, scheduler=scheduler, progress=not args.quiet)
+    finally:
+        if scheduler is not None:
+            scheduler.close()
+    s = results.campaign
+    assert s is not None
+    print(
+        f"{s.ran} run(s) done ({s.errors} error(s)), {s.skipped_done} already stored, "
+        f"{s.skipped_busy} in progress elsewhere; {s.seconds:.1f} s; store: {exp.directory}"
+    )
+    return EXIT_RUN_ERRORS if s.errors else EXIT_OK
+
+
+def _warn_broken_plugins() -> None:
+    from .. import plugins
+
+    for line in plugins.broken():
+        print(f"bench: warning: {line}", file=sys.stderr)
+
+
+def _configure_report(p: argparse.ArgumentParser) -> None:
+    add_store_options(p, "default")
+    p.add_argument(
+        "--format",
+        choices=["table", "csv", "markdown", "latex"],
+        default="table",
+        help="table (default), csv (the tidy table), markdown or latex",
+    )
+
+
+def _report(args: argparse.Namespace) -> int:
+    from .. import indicators
+    from ..analysis.report import render
+    from ..api import open_results
+
+    with usage_errors():
+        results = open_results(args.out, args.name)
+        summary = results.summary()
+    try:
+        where = results.write_report()
+    except OSError as exc:
+        raise UsageError(
+            f"cannot write the report under {str(results.directory)!r}: {exc.strerror}"
+        ) from None
+    if args.format == "csv":
+        sys.stdout.write(results.tidy().to_csv(index=False))
+        return EXIT_OK
+    print(render(summary, args.format))
+    refs = results.reference_sets()
+    kinds = ", ".join(f"{k}: {r.kind} ({len(r.points)} points)" for k, r in sorted(refs.items()))
+    print(f"\nreference sets: {kinds}; tables in {where}", file=sys.stderr)
+    loose = [n for n in indicators.names() if not indicators.describe(n).pareto_compliant]
+    if loose:
+        print(f"note: {', '.join(loose)} not Pareto compliant", file=sys.stderr)
+    undefined = summary[summary.n_undefined > 0]
+    if len(undefined):
+        print(
+            "note: undefined or infinite values (e.g. no feasible point, a one-point front) count "
+            "as the worst value in every statistic; see the n_undefined column",
+            file=sys.stderr,
+        )
+    return EXIT_OK
+
+
+def _configure_plot(p: argparse.ArgumentParser) -> None:
+    add_store_options(p, "default")
+    p.add_argument(
+        "--runs",
+        choices=["best", "all"],
+        default="best",
+        help="fronts of the best-median run (default) or all runs",
+    )
+    p.add_argument(
+        "--pick",
+        action="append",
+        choices=["knee", "min-f1", "min-f2", "min-f3"],
+        help="solutions to decode (default knee, min-f2, min-f3)",
+    )
+
+
+def _plot(args: argparse.Namespace) -> int:
+    from ..api import open_results
+
+    with usage_errors():
+        results = open_results(args.out, args.name)
+        paths = results.save_plots(args.runs, tuple(args.pick or ("knee", "min-f2", "min-f3")))
+    for path in paths:
+        if path.suffix == ".png":
+            print(path)
+    return EXIT_OK
+
+
+def _configure_list(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "-v", "--verbose", action="store_true", help="also list every option with its default"
+    )
+
+
+def _list(args: argparse.Namespace) -> int:
+    from .. import plugins
+
+    for kind in plugins.KINDS:
+        print(f"{kind}:")
+        for name, entry in plugins.entries(kind).items():
+            print(f"  {name:14s} {entry.description}  [{entry.origin}]")
+            if not args.verbose:
+                continue
+            if kind == "algorithms":
+                print(f"      constraints: {entry.constraints}")
+            if kind == "indicators":
+                direction = "higher" if entry.higher_is_better else "lower"
+                compliant = "" if entry.pareto_compliant else ", not Pareto compliant"
+                print(f"      {direction} is better{compliant}; empty front: {entry.empty_value}")
+                continue
+            if entry.tags:
+                print(f"      tags: {', '.join(sorted(entry.tags))}")
+            for opt, default in entry.options.items():
+                execution = "  (execution only)" if opt in entry.execution_options else ""
+                print(f"      {opt} = {default!r}{execution}")
+    for line in plugins.broken():
+        print(f"broken plug-in: {line}")
+    return EXIT_OK
+
+
+COMMANDS = (
+    Command(
+        "run",
+        "run an experiment: problems x algorithms x seeds, stored under results/",
+        "Run every (problem, algorithm, seed) cell at one evaluation budget and store each run "
+        "under OUT/NAME/runs/. Finished runs are skipped, so re-running the same command after a "
+        "crash completes the experiment. Defaults: problem paper, algorithm mopso, 10 seeds, "
+        "budget 20000 evaluations, each algorithm's default population (100). A name may be an "
+        "import path module:callable (the current folder is on the path).",
+        _configure_run,
+        _run,
+    ),
+    Command(
+        "report",
+        "indicators and statistics from the stored fronts",
+        "Compute every registered indicator (hv, rel_hv, gspread, igd_plus, and plug-ins) for "
+        "every stored run of an experiment (normalised by the reference set's ideal and nadir: "
+        "the analytic front, or the non-dominated union of all runs), and a summary with median, "
+        "IQR, mean, std, Holm-corrected Wilcoxon rank-sum p-values and Vargha-Delaney A12 against "
+        "the best algorithm, and Friedman average ranks; undefined values count as the worst. "
+        "Tables and the reference sets are written to OUT/NAME/report/.",
+        _configure_report,
+        _report,
+    ),
+    Command(
+        "plot",
+        "figures from the stored runs (fronts, anytime curves, box plots, trajectories)",
+        "Draw, from the run store only, the Pareto fronts, anytime hypervolume and "
+        "minimum-objective curves, indicator box plots and, for trajectory problems, the "
+        "trajectory and arm snapshots of chosen solutions, as PNG and PDF under OUT/NAME/plots/.",
+        _configure_plot,
+        _plot,
+    ),
+    Command(
+        "list",
+        "show the registered problems, algorithms and indicators, with their origin",
+        "List every registered problem, algorithm and indicator (built-in or from a plug-in, "
+        "with the distribution and version), and any plug-in that failed to load.",
+        _configure_list,
+        _list,
+    ),
+)

@@ -1,0 +1,197 @@
+"""``bench perf``, ``calibrate``, ``convergence``, ``overhead`` and ``validate``: the
+measurement commands behind the README's figures."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from ._common import EXIT_OK, Command, UsageError, check_writable_file, positive_int, usage_errors
+
+
+def _progress(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+def _configure_perf(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--problem", default="paper", help="robot problem (default: paper)")
+    p.add_argument("--pop", type=positive_int, default=1000, help="population size (default 1000)")
+    p.add_argument("--steps", type=positive_int, default=400, help="time steps N (default 400)")
+    p.add_argument(
+        "--repeats", type=positive_int, default=5, help="timed repeats, best kept (default 5)"
+    )
+    p.add_argument("--threads", type=positive_int, help="worker threads (default: all cores)")
+    p.add_argument(
+        "--numpy-pop", type=positive_int, help="rollouts for the NumPy baseline (default: --pop)"
+    )
+    p.add_argument("--json", metavar="FILE", help="also write the figures to this JSON file")
+
+
+def _perf(args: argparse.Namespace) -> int:
+    from ..studies.perf import measure, to_json
+
+    check_writable_file(args.json, "--json")
+    with usage_errors():
+        report = measure(
+            args.problem,
+            population=args.pop,
+            n_steps=args.steps,
+            repeats=args.repeats,
+            threads=args.threads,
+            numpy_pop=args.numpy_pop,
+            progress=_progress,
+        )
+    print("\n".join(report.lines()))
+    if args.json:
+        Path(args.json).write_text(to_json(report))
+    return EXIT_OK
+
+
+def _configure_calibrate(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--problem", action="append", help="paper and/or paper-tight (default both)")
+    p.add_argument("--samples", type=positive_int, default=400, help="random ξ (default 400)")
+    p.add_argument(
+        "--seed", type=int, default=0, help="seed of numpy.random.default_rng (default 0)"
+    )
+
+
+def _calibrate(args: argparse.Namespace) -> int:
+    from ..studies.calibration import calibrate
+
+    for name in args.problem or ["paper", "paper-tight"]:
+        with usage_errors():
+            print("\n".join(calibrate(name, n=args.samples, seed=args.seed).lines()))
+    return EXIT_OK
+
+
+def _configure_convergence(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--problem", default="paper", help="robot problem (default paper)")
+    p.add_argument(
+        "--grids", default="100,200,400,800", help="comma list of N (default 100,200,400,800)"
+    )
+    p.add_argument("--samples", type=positive_int, default=300, help="random ξ (default 300)")
+    p.add_argument("--seed", type=int, default=0, help="seed (default 0)")
+
+
+def _convergence(args: argparse.Namespace) -> int:
+    from ..studies.calibration import convergence
+
+    try:
+        grids = tuple(int(v) for v in args.grids.split(","))
+    except ValueError:
+        raise UsageError(f"--grids {args.grids!r} must be a comma list of integers") from None
+    print(f"{args.problem}: {args.samples} uniform ξ (seed {args.seed}), each grid vs 10x finer")
+    with usage_errors():
+        for row in convergence(args.problem, grids=grids, n=args.samples, seed=args.seed):
+            print(row.line())
+    return EXIT_OK
+
+
+def _configure_overhead(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--problem", default="paper", help="robot problem (default paper)")
+    p.add_argument(
+        "--iterations",
+        type=positive_int,
+        default=20,
+        help="iterations after the initial swarm (default 20)",
+    )
+
+
+def _overhead(args: argparse.Namespace) -> int:
+    from ..studies.overhead import measure
+
+    with usage_errors():
+        report = measure(args.problem, args.iterations)
+    print("\n".join(report.lines()))
+    return EXIT_OK
+
+
+def _configure_validate(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--algo",
+        action="append",
+        help="algorithm (repeatable; default: every entry not tagged paper-scale)",
+    )
+    p.add_argument(
+        "--problem", action="append", help="problem (repeatable; default ZDT1,2,4,6, DTLZ1-4)"
+    )
+    p.add_argument("--seeds", type=positive_int, default=10, help="pymoo seeds 1..N (default 10)")
+    p.add_argument(
+        "--budget", type=positive_int, default=25_000, help="evaluations per run (default 25000)"
+    )
+    p.add_argument("--pop", type=positive_int, default=100, help="population/archive (default 100)")
+    p.add_argument("--jobs", type=positive_int, default=1, help="worker processes (default 1)")
+    p.add_argument("--markdown", metavar="FILE", help="also write the markdown table to this file")
+    p.add_argument("--quiet", action="store_true", help="no per-run progress lines")
+
+
+def _validate(args: argparse.Namespace) -> int:
+    from .. import plugins
+    from ..studies.validation import DEFAULT_PROBLEMS, default_algorithms, markdown_table, validate
+
+    with usage_errors():
+        algs = args.algo or default_algorithms()
+        for a in algs:
+            plugins.resolve("algorithms", a)
+        probs = args.problem or list(DEFAULT_PROBLEMS)
+        for p in probs:
+            plugins.resolve("problems", p)
+    check_writable_file(args.markdown, "--markdown")
+    results = validate(
+        algs, probs, args.seeds, args.budget, args.pop, args.jobs, None if args.quiet else _progress
+    )
+    table = markdown_table(results, probs)
+    print(table)
+    if args.markdown:
+        Path(args.markdown).write_text(table + "\n")
+    return EXIT_OK
+
+
+COMMANDS = (
+    Command(
+        "perf",
+        "measure rollouts/s of the compiled, VM and NumPy evaluators",
+        "Measure, in one process, the rollouts per second of the compiled CasADi path, of "
+        "CasADi's virtual machine and of a plain NumPy implementation vectorised over the "
+        "population, the one-time compile time and the peak memory.",
+        _configure_perf,
+        _perf,
+    ),
+    Command(
+        "calibrate",
+        "reproduce the calibration figures of the reconstructed arm (spec §9)",
+        "Feasible fraction, clearance quantiles, joint-limit violations and the reference paths "
+        "of spec §9, measured on uniform random decision vectors.",
+        _configure_calibrate,
+        _calibrate,
+    ),
+    Command(
+        "convergence",
+        "grid-convergence study that justifies the default number of steps (spec §4)",
+        "For each grid N, the share of random ξ whose f1, f3 are within 1%% and f2 within 2%% of "
+        "the grid 10x finer, and how many feasibility verdicts change.",
+        _configure_convergence,
+        _convergence,
+    ),
+    Command(
+        "overhead",
+        "the MOPSO's own time per iteration against one swarm evaluation",
+        "Time mopso-paper (n_P = 1000, n_R = 1500) per iteration on a robot problem, split into "
+        "evaluation and the algorithm's own work, and the repository's worst case.",
+        _configure_overhead,
+        _overhead,
+    ),
+    Command(
+        "validate",
+        "hypervolume of every optimiser on ZDT/DTLZ (median, IQR over seeds)",
+        "Run optimisers on test problems with analytic fronts under the reference protocol of "
+        "shared/reference/algorithms.md (25,000 evaluations, population 100, pymoo seeds 1..10, "
+        "hypervolume of the reported front at 1.1 in the objectives' own scale) and print a "
+        "markdown table of median (IQR). This protocol differs from `bench run` on purpose "
+        "(raw pymoo seeds, reported front instead of the run's archive) so that its figures "
+        "compare with the published ones.",
+        _configure_validate,
+        _validate,
+    ),
+)

@@ -1,0 +1,301 @@
+"""The stored runs of one experiment as data: tables (pandas) and figures (matplotlib).
+
+:class:`Results` is what :func:`benchmark.run_experiment` returns and
+:func:`benchmark.open_results` opens. Everything is computed from the store, never from live
+objects, so a notebook, ``bench report`` and ``bench plot`` see the same numbers. Tables are
+long ("tidy") frames with predictable columns; figures are returned, never shown or saved
+behind your back (:meth:`Results.save_plots` writes the set ``bench plot`` writes).
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+from .analysis.report import (
+    ReferenceSet,
+    algorithm_label,
+    current_keys,
+    problem_label,
+    summarise,
+    tidy_table,
+    write_report,
+)
+from .experiments.campaign import CampaignSummary
+from .figures import plots
+from .store import RunStore, StoredRun
+
+PICKS = ("knee", "min-f1", "min-f2", "min-f3")
+
+
+class Results:
+    """The runs of the experiment folder ``directory`` (``out/name``).
+
+    By default the runs of the experiment's last configuration (the cells recorded in
+    ``experiment.json`` by the last run); ``keys`` selects others, ``keys=()`` with
+    ``all_runs=True`` every stored run. ``campaign`` is the summary of the campaign that
+    produced them when they come from :func:`benchmark.run_experiment`.
+    """
+
+    def __init__(
+        self,
+        directory: Path | str,
+        *,
+        keys: Sequence[str] | None = None,
+        all_runs: bool = False,
+        campaign: CampaignSummary | None = None,
+    ) -> None:
+        self.directory = Path(directory)
+        self.campaign = campaign
+        self._store = RunStore(self.directory)
+        stored = set(self._store.keys())
+        wanted = (
+            None if all_runs else (list(keys) if keys is not None else current_keys(self.directory))
+        )
+        self.keys: list[str] = (
+            sorted(stored) if wanted is None else [k for k in wanted if k in stored]
+        )
+        if not self.keys:
+            raise ValueError(
+                f"no finished runs under {str(self.directory)!r}; run `bench run` first (or "
+                "check --out/--name)"
+            )
+
+    def __repr__(self) -> str:
+        return f"Results({str(self.directory)!r}, {len(self.keys)} runs)"
+
+    # --- data ----------------------------------------------------------------------------------
+    @functools.cached_property
+    def runs(self) -> list[StoredRun]:
+        """The stored runs, in key order."""
+        return [self._store.load(k) for k in self.keys]
+
+    @functools.cached_property
+    def _tables(self) -> tuple[pd.DataFrame, dict[str, ReferenceSet]]:
+        return tidy_table(self.runs)
+
+    def tidy(self) -> pd.DataFrame:
+        """One row per (problem, algorithm, seed, indicator): columns problem, algorithm,
+        seed, indicator, value — the table ``bench report --format csv`` prints."""
+        return self._tables[0].copy()
+
+    def summary(self) -> pd.DataFrame:
+        """Per problem, indicator and algorithm: n, n_undefined, median, iqr, mean, std,
+        best, p_holm, a12, friedman_rank — the table ``bench report`` prints."""
+        return summarise(self._tables[0])
+
+    def reference_sets(self) -> dict[str, ReferenceSet]:
+        """Per problem label: the reference set (analytic front or union of the runs)."""
+        return dict(self._tables[1])
+
+    def problems(self) -> list[str]:
+        """The problem labels of the runs."""
+        return sorted({problem_label(r) for r in self.runs})
+
+    def fronts(self) -> pd.DataFrame:
+        """Every stored front point: problem, algorithm, seed, key, then the objective
+        (``f0..``), constraint (``g0..``) and decision-variable (``x0..``) columns."""
+        parts = []
+        for run in self.runs:
+            frame = run.front.copy()
+            cols = sorted(frame.columns, key=lambda c: ("fgx".index(c[0]), int(c[1:])))
+            frame = frame[cols]
+            frame.insert(0, "key", run.key)
+            frame.insert(0, "seed", run.config.seed_index)
+            frame.insert(0, "algorithm", algorithm_label(run))
+            frame.insert(0, "problem", problem_label(run))
+            parts.append(frame)
+        return pd.concat(parts, ignore_index=True)
+
+    def records(self) -> pd.DataFrame:
+        """One row per run: key, problem, algorithm, seed, budget, then the flattened
+        configuration (``config.*``), counts (``counts.*``), timings (``timings.*``), details
+        and versions (``environment.*``)."""
+        rows = []
+        for run in self.runs:
+            rec = run.record
+            rows.append(
+                {
+                    "key": run.key,
+                    "problem": problem_label(run),
+                    "algorithm": algorithm_label(run),
+                    "seed": run.config.seed_index,
+                    "budget": run.config.budget,
+                    **{k: rec.get(k) for k in ("config", "counts", "timings", "details")},
+                    "environment": rec.get("environment"),
+                    "started": rec.get("started"),
+                    "finished": rec.get("finished"),
+                }
+            )
+        return pd.json_normalize(rows, max_level=3)
+
+    def anytime(self) -> pd.DataFrame:
+        """The checkpoint curves: problem, algorithm, seed, n_eval, hv (normalised as in the
+        report) and the minimum of each objective in the archive (``min_f0..``)."""
+        parts = []
+        for label, ref in sorted(self.reference_sets().items()):
+            members = [r for r in self.runs if problem_label(r) == label]
+            parts.append(plots.anytime_frames(members, ref.ideal, ref.nadir))
+        return pd.concat(parts, ignore_index=True)
+
+    def errors(self) -> list[dict[str, Any]]:
+        """Records of runs that raised (with their tracebacks); the next run retries them."""
+        return self._store.errors()
+
+    # --- figures -------------------------------------------------------------------------------
+    def _problem(self, problem: str | None) -> str:
+        labels = self.problems()
+        if problem is None:
+            if len(labels) == 1:
+                return labels[0]
+            raise ValueError(f"choose a problem: one of {', '.join(labels)}")
+        if problem not in labels:
+            raise ValueError(
+                f"problem {problem!r} is not in these results; one of {', '.join(labels)}"
+            )
+        return problem
+
+    def _members(self, label: str) -> list[StoredRun]:
+        return [r for r in self.runs if problem_label(r) == label]
+
+    def _labels(self, label: str) -> list[str]:
+        ref = self.reference_sets()[label]
+        return plots.objective_labels(self._members(label)[0], ref.points.shape[1])
+
+    def best_median_runs(self, problem: str | None = None) -> dict[str, StoredRun]:
+        """Per algorithm, the run whose hv is the median (lower median for even counts)."""
+        label = self._problem(problem)
+        return plots.best_median_runs(self._members(label), self._tables[0], label)
+
+    def plot_fronts(self, problem: str | None = None, *, runs: str = "best") -> Figure:
+        """The feasible fronts of every algorithm: its best-median run, or ``runs="all"``."""
+        if runs not in ("best", "all"):
+            raise ValueError(f"runs={runs!r}; use 'best' or 'all'")
+        label = self._problem(problem)
+        chosen = self._members(label) if runs == "all" else self.best_median_runs(label).values()
+        fronts: dict[str, list[np.ndarray]] = {}
+        for r in chosen:
+            fronts.setdefault(algorithm_label(r), []).append(r.objectives())
+        return plots.fronts_figure(
+            fronts, self._labels(label), f"{label}: feasible non-dominated fronts"
+        )
+
+    def plot_anytime(self, problem: str | None = None) -> Figure:
+        """Normalised hypervolume against evaluations, median and IQR over seeds."""
+        label = self._problem(problem)
+        frame = self.anytime()
+        return plots.anytime_figure(
+            frame[frame.problem == label], f"{label}: median and IQR over seeds"
+        )
+
+    def plot_min_objectives(self, problem: str | None = None) -> Figure:
+        """The minimum of each objective in the archive against evaluations (Fig. 6)."""
+        label = self._problem(problem)
+        frame = self.anytime()
+        return plots.min_objectives_figure(
+            frame[frame.problem == label],
+            self._labels(label),
+            f"{label}: minimum objective values in the archive (median over seeds)",
+        )
+
+    def plot_boxes(self, problem: str | None = None) -> Figure:
+        """Every indicator over seeds, per algorithm."""
+        return plots.boxes_figure(self._tables[0], self._problem(problem))
+
+    def solution(
+        self,
+        problem: str | None = None,
+        algorithm: str | None = None,
+        *,
+        seed: int | None = None,
+        pick: str = "knee",
+    ) -> tuple[StoredRun, np.ndarray]:
+        """(run, decision vector) of the ``pick`` (knee, min-f1, min-f2, min-f3) in the front
+        of ``algorithm``'s run with ``seed`` (default: its best-median run)."""
+        label = self._problem(problem)
+        if pick not in PICKS:
+            raise ValueError(f"pick={pick!r}; use one of {', '.join(PICKS)}")
+        candidates = [r for r in self._members(label) if algorithm in (None, algorithm_label(r))]
+        algs = sorted({algorithm_label(r) for r in candidates})
+        if len(algs) != 1:
+            valid = sorted({algorithm_label(r) for r in self._members(label)})
+            raise ValueError(f"choose an algorithm: one of {', '.join(valid)}")
+        if seed is None:
+            run = self.best_median_runs(label)[algs[0]]
+        else:
+            found = [r for r in candidates if r.config.seed_index == seed]
+            if not found:
+                raise ValueError(f"no run of {algs[0]} with seed {seed} for {label}")
+            run = found[0]
+        if not len(run.front):
+            raise ValueError(
+                f"run {run.key} ({algs[0]}, seed {run.config.seed_index}) has no feasible point"
+            )
+        ref = self.reference_sets()[label]
+        return run, plots.pick_solution(run, pick, ref.ideal, ref.nadir)
+
+    def plot_trajectory(
+        self,
+        problem: str | None = None,
+        algorithm: str | None = None,
+        *,
+        seed: int | None = None,
+        pick: str = "knee",
+    ) -> Figure:
+        """Joint angles, rates, jerks, end-effector pose and clearances over time of a chosen
+        solution (trajectory problems only), see :meth:`solution`."""
+        run, x = self.solution(problem, algorithm, seed=seed, pick=pick)
+        title = f"{problem_label(run)} {algorithm_label(run)} seed {run.config.seed_index} {pick}"
+        return plots.trajectory_figure(plots.problem_of(run), x, title)
+
+    def plot_arm(
+        self,
+        problem: str | None = None,
+        algorithm: str | None = None,
+        *,
+        seed: int | None = None,
+        pick: str = "knee",
+    ) -> Figure:
+        """Snapshots of the arm along a chosen solution's motion, with the obstacles."""
+        run, x = self.solution(problem, algorithm, seed=seed, pick=pick)
+        title = f"{problem_label(run)} {algorithm_label(run)} seed {run.config.seed_index} {pick}"
+        return plots.arm_figure(plots.problem_of(run), x, title)
+
+    # --- files ---------------------------------------------------------------------------------
+    def write_report(self) -> Path:
+        """Write the tables of ``bench report`` under ``directory/report`` and return it."""
+        return write_report(self.directory, self.tidy(), self.summary(), self.reference_sets())
+
+    def save_plots(
+        self, runs: str = "best", picks: Sequence[str] = ("knee", "min-f2", "min-f3")
+    ) -> list[Path]:
+        """Save every figure ``bench plot`` draws (PNG and PDF) under ``directory/plots``:
+        per problem the fronts, anytime and minimum-objective curves, box plots and, for
+        trajectory problems, each pick of every algorithm's best-median run."""
+        folder = self.directory / "plots"
+        paths: list[Path] = []
+        save = plots.save_figure
+        for label in self.problems():
+            slug = plots.slug(label)
+            paths += save(self.plot_fronts(label, runs=runs), folder, f"fronts_{slug}")
+            paths += save(self.plot_anytime(label), folder, f"anytime_{slug}")
+            paths += save(self.plot_min_objectives(label), folder, f"minobj_{slug}")
+            paths += save(self.plot_boxes(label), folder, f"box_{slug}")
+            for alg, run in sorted(self.best_median_runs(label).items()):
+                if not len(run.front) or not plots.draws_trajectories(run):
+                    continue
+                for pick in picks:
+                    stem = f"{slug}_{plots.slug(alg)}_{pick}"
+                    seed = run.config.seed_index
+                    fig = self.plot_trajectory(label, alg, seed=seed, pick=pick)
+                    paths += save(fig, folder, f"trajectory_{stem}")
+                    paths += save(
+                        self.plot_arm(label, alg, seed=seed, pick=pick), folder, f"arm_{stem}"
+                    )
+        return paths
