@@ -65,8 +65,6 @@ def mopso(
     return _mopso(locals())
 
 
-
-
 class _NSGA2(FeasibleFront, BudgetedGA, NSGA2):
     pass
 
@@ -148,7 +146,12 @@ def random_search(*, pop_size: int = 100) -> RandomSearch:
 
 def register_builtins() -> None:
     """Register the built-in optimisers (called once, when the package is imported)."""
-    register("mopso", mopso, description="the paper's MOPSO (spec §7): constriction, adaptive-grid repository, roulette leaders", constraints=_MOPSO_CONSTRAINTS)
+    register(
+        "mopso",
+        mopso,
+        description="the paper's MOPSO (spec §7): constriction, adaptive-grid repository, roulette leaders",
+        constraints=_MOPSO_CONSTRAINTS,
+    )
     register(
         "mopso-hv",
         functools.partial(mopso, truncation="hypervolume", leaders="hypervolume"),
@@ -162,12 +165,57 @@ def register_builtins() -> None:
         constraints=_MOPSO_CONSTRAINTS,
         tags=("paper-scale",),
     )
-    register("nsga2", nsga2, description="NSGA-II (pymoo defaults: SBX η=15, PM η=20)", constraints="constrained domination in survival and tournaments")
-    register("nsga3", nsga3, description="NSGA-III with the largest Das–Dennis lattice of at most pop_size directions", constraints="constrained domination (feasible first) in survival")
-    register("moead", moead, description="batched MOEA/D (one offspring per weight, one evaluate call per generation), 15 neighbours, p_nb = 0.7", constraints="Deb's feasibility rules in the neighbour replacement (our addition)")
-    register("smsemoa", smsemoa, description="SMS-EMOA, generational: pop_size offspring per generation", constraints="constrained domination in survival")
-    register("spea2", spea2, description="SPEA2 (archive = population)", constraints="infeasible solutions filtered first in survival")
-    register("agemoea", agemoea, description="AGE-MOEA (adaptive geometry estimation)", constraints="constrained domination in survival")
-    register("mopso-cd", mopso_cd, description="pymoo's MOPSO with a crowding-distance archive", constraints="none during search (Pareto dominance on F only); the reported front is filtered to feasible points")
-    register("cmopso", cmopso, description="pymoo's competitive-mechanism MOPSO (Zhang et al. 2018)", constraints="SPEA2 survival with infeasible solutions filtered first")
-    register("random", random_search, description="uniform random search in the bounds (the floor)", constraints="feasible non-dominated archive of all samples")
+    register(
+        "nsga2",
+        nsga2,
+        description="NSGA-II (pymoo defaults: SBX η=15, PM η=20)",
+        constraints="constrained domination in survival and tournaments",
+    )
+    register(
+        "nsga3",
+        nsga3,
+        description="NSGA-III with the largest Das–Dennis lattice of at most pop_size directions",
+        constraints="constrained domination (feasible first) in survival",
+    )
+    register(
+        "moead",
+        moead,
+        description="batched MOEA/D (one offspring per weight, one evaluate call per generation), 15 neighbours, p_nb = 0.7",
+        constraints="Deb's feasibility rules in the neighbour replacement (our addition)",
+    )
+    register(
+        "smsemoa",
+        smsemoa,
+        description="SMS-EMOA, generational: pop_size offspring per generation",
+        constraints="constrained domination in survival",
+    )
+    register(
+        "spea2",
+        spea2,
+        description="SPEA2 (archive = population)",
+        constraints="infeasible solutions filtered first in survival",
+    )
+    register(
+        "agemoea",
+        agemoea,
+        description="AGE-MOEA (adaptive geometry estimation)",
+        constraints="constrained domination in survival",
+    )
+    register(
+        "mopso-cd",
+        mopso_cd,
+        description="pymoo's MOPSO with a crowding-distance archive",
+        constraints="none during search (Pareto dominance on F only); the reported front is filtered to feasible points",
+    )
+    register(
+        "cmopso",
+        cmopso,
+        description="pymoo's competitive-mechanism MOPSO (Zhang et al. 2018)",
+        constraints="SPEA2 survival with infeasible solutions filtered first",
+    )
+    register(
+        "random",
+        random_search,
+        description="uniform random search in the bounds (the floor)",
+        constraints="feasible non-dominated archive of all samples",
+    )

@@ -89,6 +89,8 @@ _KINDS: dict[str, _Kind] = {
 
 _loaded = False
 _broken: dict[tuple[str, str], str] = {}
+#: plug-ins left out because their name is taken: reported, but the name keeps working
+_clashes: dict[tuple[str, str], str] = {}
 _provenance: dict[tuple[str, str], dict[str, Any]] = {}
 
 
@@ -119,7 +121,7 @@ def _load_one(kind: str, ep: metadata.EntryPoint) -> None:
     if ep.name in spec.names():
         held = spec.describe(ep.name).origin
         if held != origin:
-            _broken[(kind, ep.name)] = (
+            _clashes[(kind, ep.name)] = (
                 f"{what} is ignored: its name clashes with the {held} entry {ep.name!r}"
             )
         return
@@ -147,7 +149,8 @@ def _load_one(kind: str, ep: metadata.EntryPoint) -> None:
 def broken() -> list[str]:
     """One line per plug-in that could not be registered (after loading the entry points)."""
     load_entry_points()
-    return [_broken[k] for k in sorted(_broken)]
+    found = _broken | _clashes
+    return [found[k] for k in sorted(found)]
 
 
 def is_import_path(name: str) -> bool:

@@ -54,9 +54,11 @@ class ProblemEntry:
 
     def objective_labels(self, n_obj: int) -> list[str]:
         """``n_obj`` axis labels: the declared ones, else ``f1 .. fm``."""
-        return list(self.objectives[:n_obj]) if len(self.objectives) >= n_obj else [
-            f"f{i + 1}" for i in range(n_obj)
-        ]
+        return (
+            list(self.objectives[:n_obj])
+            if len(self.objectives) >= n_obj
+            else [f"f{i + 1}" for i in range(n_obj)]
+        )
 
 
 def _qualname(obj: Any) -> str:
@@ -68,7 +70,9 @@ def _signature_options(name: str, factory: Callable[..., Any]) -> tuple[dict[str
     try:
         params = inspect.signature(factory).parameters.values()
     except (TypeError, ValueError):
-        raise TypeError(f"problem {name!r}: factory {factory!r} has no inspectable signature") from None
+        raise TypeError(
+            f"problem {name!r}: factory {factory!r} has no inspectable signature"
+        ) from None
     options, var_keyword = {}, False
     for p in params:
         if p.kind is p.VAR_KEYWORD:

@@ -1,97 +1,102 @@
-"""One contract, every registered optimiser: bounds, budget, reproducibility, valid fronts."""
+"""One contract, every registered optimiser: the kit plug-ins use (``algorithms.testing``)
+applied to each entry, plus proof that the kit fails broken optimisers."""
 
 from __future__ import annotations
 
-import hashlib
+import copy
+import functools
 import json
+import os
 import subprocess
 import sys
 from typing import Any
 
 import numpy as np
 import pytest
-from moocore import is_nondominated
-from pymoo.core.problem import Problem
-from pymoo.optimize import minimize
-from pymoo.problems import get_problem as pymoo_problem
+from pymoo.algorithms.moo.nsga2 import NSGA2
+from pymoo.core.population import Population
 
 import algorithms
+from algorithms.random_search import RandomSearch
+from algorithms.testing import (
+    check_algorithm,
+    check_entry,
+    check_reproducible_in_fresh_process,
+    run_digest,
+)
 
-NAMES = [n for n in algorithms.names() if n != "mopso-paper"]  # same code as mopso, 1000 particles
-BUDGET = 530  # not a multiple of the population: the last generation must be cut or skipped
-POP = 40
+#: every entry but those tagged paper-scale (same code as another entry, far larger)
+NAMES = [n for n in algorithms.names() if "paper-scale" not in algorithms.describe(n).tags]
+BUDGET, POP, SEED = 530, 40, 3
 
-
-class Recording(Problem):
-    """Delegates to ``inner`` and records every evaluated row (to check bounds and budget)."""
-
-    def __init__(self, inner: Problem) -> None:
-        super().__init__(
-            n_var=inner.n_var,
-            n_obj=inner.n_obj,
-            n_ieq_constr=inner.n_ieq_constr,
-            xl=inner.xl,
-            xu=inner.xu,
-        )
-        self.inner = inner
-        self.seen: list[np.ndarray] = []
-
-    def _evaluate(self, x: np.ndarray, out: dict[str, Any], *args: Any, **kwargs: Any) -> None:
-        self.seen.append(np.array(x, copy=True))
-        res = self.inner.evaluate(x, return_as_dictionary=True)
-        out["F"] = res["F"]
-        if self.n_ieq_constr:
-            out["G"] = res["G"]
-
-
-def run(name: str, problem: Problem, seed: int = 3) -> Any:
-    return minimize(problem, algorithms.create(name, pop_size=POP), ("n_eval", BUDGET), seed=seed)
-
-
-def digest(res: Any) -> str:
-    f = np.zeros((0, 0)) if res.F is None else np.ascontiguousarray(res.F)
-    x = np.zeros((0, 0)) if res.X is None else np.ascontiguousarray(res.X)
-    return hashlib.sha256(f.tobytes() + x.tobytes()).hexdigest()
+#: Entries whose fresh algorithm does not pickle today. Each must fail the kit on that check
+#: alone (it is the kit's last one, so every other check has passed); when one starts to
+#: pickle its test fails, and the entry is to be removed from here.
+KNOWN_UNPICKLABLE = {
+    "agemoea": "algorithms/_builtins.py defines its AGE-MOEA class inside the factory",
+    "mopso-cd": "pymoo 0.6.2 MOPSO_CD.__init__ stores default_random_state's decorator (a "
+    "local lambda) as random_state until setup",
+    "nsga3": "pymoo 0.6.2's @default_random_state turns the tournament comparison "
+    "function into a local 'wrapper' that pickle cannot find",
+    "smsemoa": "pymoo 0.6.2's @default_random_state turns the tournament comparison "
+    "function into a local 'wrapper' that pickle cannot find",
+}
 
 
 @pytest.mark.parametrize("name", NAMES)
-@pytest.mark.parametrize("problem_name", ["zdt1", "tnk", "dtlz2"])
-def test_bounds_budget_and_front(name: str, problem_name: str) -> None:
-    problem = Recording(pymoo_problem(problem_name))
-    res = run(name, problem)
-    seen = np.vstack(problem.seen)
-    assert len(seen) <= BUDGET, f"{name} evaluated {len(seen)} > budget {BUDGET}"
-    assert len(seen) >= BUDGET - POP  # and used (nearly) all of it
-    assert (seen >= problem.xl - 1e-12).all() and (seen <= problem.xu + 1e-12).all()
-    if res.F is None:  # nothing feasible found: nothing reported
-        assert problem.n_ieq_constr
+def test_entry_meets_the_contract(name: str) -> None:
+    known = KNOWN_UNPICKLABLE.get(name)
+    if known is None:
+        check_entry(name, budget=BUDGET, pop_size=POP, seed=SEED)
         return
-    f = np.atleast_2d(res.F)
-    assert is_nondominated(f).all(), "the reported front contains dominated points"
-    if problem.n_ieq_constr:
-        assert (np.atleast_2d(res.G) <= 0).all(), "an infeasible point was reported"
-    # the front is made of evaluated points
-    assert np.isin(np.atleast_2d(res.X)[:, 0], seen[:, 0]).all()
+    with pytest.raises(AssertionError, match=r"the fresh algorithm does not pickle"):
+        check_entry(name, budget=BUDGET, pop_size=POP, seed=SEED)
+    pytest.xfail(f"passes every check but pickling: {known}")
 
 
-def test_same_seed_same_output_in_a_fresh_process() -> None:
-    here = {name: digest(run(name, pymoo_problem("tnk"))) for name in NAMES}
+def registry_digests(names: list[str]) -> dict[str, str]:
+    """``run_digest`` of every named entry on tnk (called here and in the fresh process)."""
+    return {
+        name: run_digest(
+            functools.partial(algorithms.create, name),
+            problem="tnk",
+            budget=BUDGET,
+            pop_size=POP,
+            seed=SEED,
+        )
+        for name in names
+    }
+
+
+def test_same_seed_same_result_in_a_fresh_process_for_every_entry() -> None:
+    """One interpreter for all entries (the kit's per-factory check would start one each)."""
+    here = registry_digests(NAMES)
     code = (
-        "import json, sys; sys.path.insert(0, '.');"
-        "from tests.test_algorithm_contract import NAMES, run, digest;"
-        "from pymoo.problems import get_problem;"
-        "print(json.dumps({n: digest(run(n, get_problem('tnk'))) for n in NAMES}))"
+        "import json, sys; from tests.test_algorithm_contract import registry_digests; "
+        "print(json.dumps(registry_digests(json.loads(sys.argv[1]))))"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    there = json.loads(out.stdout.strip().splitlines()[-1])
-    assert there == here
-    other_seed = digest(run("mopso", pymoo_problem("tnk"), seed=4))
-    assert other_seed != here["mopso"]
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p or os.getcwd() for p in sys.path))
+    env.pop("PYTHONHASHSEED", None)  # the fresh process hashes strings differently
+    done = subprocess.run(
+        [sys.executable, "-c", code, json.dumps(NAMES)],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=600,
+    )
+    assert done.returncode == 0, done.stderr[-4000:]
+    there = json.loads(done.stdout.strip().splitlines()[-1])
+    differ = sorted(name for name in NAMES if there.get(name) != here[name])
+    assert not differ, f"same seed, different result in a fresh process: {', '.join(differ)}"
 
 
 def test_unknown_names_and_options_are_rejected_with_the_valid_ones() -> None:
-    with pytest.raises(ValueError, match=r"unknown algorithm 'nsga'.*Did you mean.*nsga2"):
+    # the closest names, best first (difflib breaks ties by name, descending), then all
+    unknown = r"unknown algorithm 'nsga'\. Did you mean [^?]*'nsga2'[^?]*\? Valid algorithms: "
+    with pytest.raises(ValueError, match=unknown + r".*\bnsga2\b"):
         algorithms.create("nsga")
+    with pytest.raises(ValueError, match=unknown):
+        check_entry("nsga")
     with pytest.raises(ValueError, match=r"no option\(s\) 'popsize'; valid options: pop_size"):
         algorithms.create("nsga2", popsize=10)
     with pytest.raises(ValueError, match=r"pop_size=0 is not allowed"):
@@ -101,13 +106,156 @@ def test_unknown_names_and_options_are_rejected_with_the_valid_ones() -> None:
 
 
 def test_every_entry_documents_constraints_and_options() -> None:
-    for name in algorithms.names():
+    for name in algorithms.names():  # paper-scale ones included: this builds nothing
         entry = algorithms.describe(name)
-        assert entry.description and entry.constraints
-        assert "pop_size" in entry.options
+        assert entry.description and entry.constraints, name
+        assert "pop_size" in entry.options, name
 
 
 def test_mopso_paper_preset() -> None:
     alg = algorithms.create("mopso-paper")
     assert (alg.config.pop_size, alg.config.archive_size) == (1000, 1500)
     assert alg.config.c1 == alg.config.c2 == 2.05
+
+
+# --------------------------------------------------------------------------------------------
+# the kit on factories given by import path, as a plug-in's tests would use it
+
+
+def random_factory(*, pop_size: int = 100) -> Any:
+    """A plug-in style factory: importable as ``tests.test_algorithm_contract:random_factory``."""
+    return algorithms.create("random", pop_size=pop_size)
+
+
+class HashSeeded(RandomSearch):
+    """Mixes ``hash()`` of a string into its seed: same result within a process, not across."""
+
+    def _setup(self, problem: Any, **kwargs: Any) -> None:
+        super()._setup(problem, **kwargs)
+        self.random_state = np.random.default_rng([self.seed, hash("trajbench") & 0xFFFF_FFFF])
+
+
+def test_fresh_process_check_passes_an_importable_factory() -> None:
+    check_reproducible_in_fresh_process("tests.test_algorithm_contract:random_factory", seed=SEED)
+
+
+def test_fresh_process_check_catches_state_outside_the_seed() -> None:
+    check_algorithm(HashSeeded, problems=["zdt1"])  # reproducible within one process
+    with pytest.raises(AssertionError, match=r"HashSeeded: seed 3 on tnk gives a different result"):
+        check_reproducible_in_fresh_process("tests.test_algorithm_contract:HashSeeded")
+    with pytest.raises(ValueError, match=r"'package.module:callable'"):
+        check_reproducible_in_fresh_process("tests.test_algorithm_contract.HashSeeded")
+
+
+# --------------------------------------------------------------------------------------------
+# broken optimisers the kit must catch (module level, so that the good ones pickle)
+
+
+class OutOfBounds(RandomSearch):
+    """Evaluates one point of every batch beyond the upper bounds."""
+
+    def _draw(self) -> Population:
+        x = super()._draw().get("X")
+        x[0] = self.problem.xu + 0.5
+        return Population.new(X=x)
+
+
+def over_budget(*, pop_size: int = 100) -> NSGA2:
+    """pymoo's own NSGA-II: its last generation runs past an ("n_eval", B) budget."""
+    return NSGA2(pop_size=pop_size)
+
+
+class Stingy(RandomSearch):
+    """Stops after half the budget."""
+
+    def has_next(self) -> bool:
+        return bool(self.evaluator.n_eval < self.termination.n_max_evals // 2)
+
+
+class DominatedFront(RandomSearch):
+    """Reports its last batch, dominated points included."""
+
+    def _set_optimum(self) -> None:
+        self.opt = self.pop
+
+
+class UnevaluatedFront(RandomSearch):
+    """Reports its front with X moved after evaluation."""
+
+    def _set_optimum(self) -> None:
+        self.opt = copy.deepcopy(self.front)
+        self.opt.set("X", self.opt.get("X") * 0.999)
+
+
+class InfeasibleFront(RandomSearch):
+    """Adds one infeasible evaluated point to its feasible front."""
+
+    stray: Population | None = None
+
+    def _advance(self, infills: Population | None = None, **kwargs: Any) -> None:
+        super()._advance(infills, **kwargs)
+        assert infills is not None
+        bad = np.flatnonzero(np.asarray(infills.get("CV")).ravel() > 0)
+        if len(bad) and self.stray is None:
+            self.stray = infills[bad[:1]]
+
+    def _set_optimum(self) -> None:
+        super()._set_optimum()
+        if self.stray is not None:
+            self.opt = Population.merge(self.opt, self.stray)
+
+
+class IgnoresSeed(RandomSearch):
+    def _setup(self, problem: Any, **kwargs: Any) -> None:
+        super()._setup(problem, **kwargs)
+        self.random_state = np.random.default_rng(0)
+
+
+class Unseeded(RandomSearch):
+    def _setup(self, problem: Any, **kwargs: Any) -> None:
+        super()._setup(problem, **kwargs)
+        self.random_state = np.random.default_rng()
+
+
+def unpicklable(*, pop_size: int = 100) -> RandomSearch:
+    alg = RandomSearch(pop_size=pop_size)
+    alg.on_generation = lambda: None
+    return alg
+
+
+def without_pop_size() -> RandomSearch:
+    return RandomSearch()
+
+
+def not_an_algorithm(*, pop_size: int = 100) -> str:
+    return "nsga2"
+
+
+@pytest.mark.parametrize(
+    ("factory", "problem", "message"),
+    [
+        (OutOfBounds, "zdt1", r"OutOfBounds: zdt1: evaluated x\[0\] = 1\.5 outside its bounds"),
+        (over_budget, "zdt1", r"over_budget: zdt1: evaluated 560 points, more than the budget"),
+        (Stingy, "zdt1", r"Stingy: zdt1: evaluated only 280 points of a budget of 530"),
+        (DominatedFront, "zdt1", r"DominatedFront: zdt1: the reported front .* dominated"),
+        (UnevaluatedFront, "zdt1", r"UnevaluatedFront: zdt1: reported point 0 .* never evaluated"),
+        (InfeasibleFront, "tnk", r"InfeasibleFront: tnk: reported 1 infeasible points"),
+        (IgnoresSeed, "zdt1", r"IgnoresSeed: zdt1: seeds 3 and 4 gave bit-identical results"),
+        (Unseeded, "zdt1", r"Unseeded: zdt1: two runs with seed 3 gave different results"),
+        (unpicklable, "zdt1", r"unpicklable: the fresh algorithm does not pickle"),
+        (without_pop_size, "zdt1", r"without_pop_size: factory\(pop_size=40\) raised TypeError"),
+        (not_an_algorithm, "zdt1", r"not_an_algorithm: .* returned str, not a pymoo Algorithm"),
+    ],
+    ids=lambda v: getattr(v, "__name__", None),
+)
+def test_the_kit_catches_a_broken_optimiser(factory: Any, problem: str, message: str) -> None:
+    with pytest.raises(AssertionError, match=message):
+        check_algorithm(factory, problems=[problem])
+
+
+def test_the_kit_passes_a_sound_optimiser_and_validates_its_own_arguments() -> None:
+    check_algorithm(RandomSearch, problems=["tnk"])
+    with pytest.raises(ValueError, match=r"budget=0 must be an integer >= 1"):
+        check_algorithm(RandomSearch, budget=0)
+    with pytest.raises(ValueError, match=r"neither a pymoo problem name nor a pymoo Problem"):
+        check_algorithm(RandomSearch, problems=[3])

@@ -188,7 +188,8 @@ def min_objectives_figure(frame: pd.DataFrame, labels: Sequence[str], title: str
         ax.set_xlabel("function evaluations")
         ax.set_ylabel(f"minimum {name}")
         ax.grid(alpha=0.3)
-    axes[-1].legend(fontsize=8)
+    if axes[-1].get_legend_handles_labels()[0]:
+        axes[-1].legend(fontsize=8)
     fig.suptitle(title or "minimum objective values in the archive (median over seeds)")
     return fig
 

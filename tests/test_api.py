@@ -1,0 +1,120 @@
+"""The Python API: validated like the CLI, the same numbers as `bench report`, data tables
+with predictable columns, figures returned (not shown or saved), the example script."""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from matplotlib.figure import Figure
+
+from benchmark import ConfigError, Experiment, open_results, run_experiment
+from benchmark.cli import main
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-untyped-def]
+    out = tmp_path_factory.mktemp("api")
+    exp = Experiment(
+        name="api",
+        out=out,
+        problems=["zdt1", ("dtlz2", {"n_obj": 3})],
+        algorithms=["nsga2", ("mopso", {"archive_size": 30})],
+        seeds=2,
+        budget=600,
+        pop=20,
+    )
+    return run_experiment(exp)
+
+
+def test_experiment_fields_are_the_toml_keys_and_resolve(tmp_path: Path) -> None:
+    exp = Experiment(out=tmp_path, problems="zdt1", algorithms=["nsga2"], seed_list=[3, 5])
+    assert exp.seeds == 2 and exp.seed_list == (3, 5) and exp.budget == 20_000
+    assert dataclasses.replace(exp, budget=500).budget == 500  # resolved values re-validate
+    paper = Experiment(out=tmp_path, problems="zdt1", algorithms="mopso", preset="paper", seeds=1)
+    assert (paper.pop, paper.budget) == (1000, 101_000)
+    assert paper.algorithm_components[0].options == {"archive_size": 1500}
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "argv"),
+    [
+        ({"seeds": 0}, ["--seeds", "0"]),
+        ({"budget": 0}, ["--budget", "0"]),
+        ({"algorithms": ["nsga"]}, ["--algo", "nsga"]),
+        ({"name": "a/b"}, ["--name", "a/b"]),
+        ({"preset": "huge"}, ["--preset", "huge"]),
+    ],
+)
+def test_invalid_values_raise_the_message_the_cli_prints(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], kwargs: dict, argv: list[str]
+) -> None:
+    with pytest.raises(ConfigError) as info:
+        Experiment(out=tmp_path, problems=["zdt1"], **kwargs)
+    assert main(["run", "--out", str(tmp_path), "--problem", "zdt1", *argv]) == 2
+    assert capsys.readouterr().err.strip() == f"bench: error: {info.value}"
+    assert isinstance(info.value, ValueError)
+
+
+def test_tables_equal_bench_report(results, capsys: pytest.CaptureFixture[str]) -> None:  # type: ignore[no-untyped-def]
+    out, name = results.directory.parent, results.directory.name
+    assert main(["report", "--out", str(out), "--name", name, "--format", "csv"]) == 0
+    cli = pd.read_csv(io.StringIO(capsys.readouterr().out))
+    api = results.tidy()
+    assert list(api.columns) == ["problem", "algorithm", "seed", "indicator", "value"]
+    pd.testing.assert_frame_equal(api.reset_index(drop=True), cli, check_dtype=False)
+    again = open_results(out, name).summary()
+    pd.testing.assert_frame_equal(results.summary(), again)
+    assert {"n_undefined", "median", "p_holm", "a12", "friedman_rank"} <= set(again.columns)
+
+
+def test_fronts_records_and_anytime_are_long_tables(results) -> None:  # type: ignore[no-untyped-def]
+    fronts = results.fronts()
+    assert list(fronts.columns[:4]) == ["problem", "algorithm", "seed", "key"]
+    assert {"f0", "f1", "x0"} <= set(fronts.columns)
+    sizes = fronts.groupby("key").size()
+    records = results.records().set_index("key")
+    assert (records.loc[sizes.index, "counts.front_size"] == sizes).all()
+    assert (records["counts.evaluations"] == 600).all() and len(records) == 8
+    assert "environment.packages.pymoo" in records.columns
+    anytime = results.anytime()
+    assert {"problem", "algorithm", "seed", "n_eval", "hv", "min_f0"} <= set(anytime.columns)
+    assert anytime.n_eval.max() == 600
+
+
+def test_figures_are_returned_and_bench_plot_saves_the_same_set(results) -> None:  # type: ignore[no-untyped-def]
+    import matplotlib.pyplot as plt
+
+    before = plt.get_fignums()
+    for fig in (
+        results.plot_fronts("zdt1"),
+        results.plot_anytime("zdt1"),
+        results.plot_min_objectives("zdt1"),
+        results.plot_boxes("zdt1"),
+    ):
+        assert isinstance(fig, Figure) and fig.axes
+    assert plt.get_fignums() == before  # pyplot's global state is untouched
+    with pytest.raises(ValueError, match="choose a problem: one of"):
+        results.plot_fronts()
+    paths = results.save_plots()
+    assert {p.name for p in paths} >= {"fronts_zdt1.png", "box_dtlz2.pdf"}
+
+
+def test_compare_example_writes_a_summary_and_a_figure(tmp_path: Path) -> None:
+    out = subprocess.run(
+        [sys.executable, str(ROOT / "examples" / "compare.py"), "--budget", "400", "--seeds", "2",
+         "--out", str(tmp_path)],
+        cwd=tmp_path, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    folder = tmp_path / "compare"
+    summary = pd.read_csv(folder / "summary.csv")
+    assert set(summary.algorithm) == {"nsga2", "mopso"}
+    assert (folder / "fronts.png").stat().st_size > 5000

@@ -1,0 +1,282 @@
+"""Plug-ins end to end: the example package installed by the test itself, entry points in
+`bench list`/`run`/`report` (local processes and Dask), broken plug-ins, `module:callable`
+paths with their provenance, and the registries' refusals."""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+import algorithms
+import problems
+from benchmark import indicators
+from benchmark.store import RunStore
+
+ROOT = Path(__file__).resolve().parent.parent
+EXAMPLE = ROOT / "examples" / "trajbench-example-plugin"
+
+
+def _env(*paths: Path) -> dict[str, str]:
+    extra = [str(p) for p in paths] + [str(ROOT)]
+    return dict(os.environ, PYTHONPATH=os.pathsep.join(extra))
+
+
+def _bench(args: list[str], cwd: Path, *paths: Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "benchmark.cli", *args],
+        cwd=cwd,
+        env=_env(*paths),
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+
+
+@pytest.fixture(scope="module")
+def installed(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The example plug-in installed into a temporary target, plus a broken distribution
+    (an entry point to a missing module, and one whose name clashes with a built-in)."""
+    target = tmp_path_factory.mktemp("site")
+    subprocess.run(
+        [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation",
+         "--no-index", "--target", str(target), str(EXAMPLE)],
+        check=True, capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    info = target / "broken_plugin-1.0.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: broken-plugin\nVersion: 1.0\n")
+    (info / "entry_points.txt").write_text(
+        "[trajbench.algorithms]\nbroken-algo = no_such_module_here:make\n"
+        "[trajbench.problems]\nzdt1 = trajbench_example:make_truss\n"
+    )
+    return target
+
+
+def test_bench_list_shows_plugins_their_origin_and_the_broken_ones(
+    installed: Path, tmp_path: Path
+) -> None:
+    out = _bench(["list"], tmp_path, installed)
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.splitlines()
+    origin = "[trajbench-example-plugin 0.1.0]"
+    for name in ("pareto-es", "truss", "eps_plus"):
+        assert any(line.split()[0] == name and origin in line for line in lines if line.strip())
+    assert any(
+        line.split()[0] == "nsga2" and "[built-in]" in line for line in lines if line.strip()
+    )
+    broken = [line for line in lines if line.startswith("broken plug-in:")]
+    assert len(broken) == 2
+    assert any(
+        "'broken-algo'" in b and "broken-plugin 1.0" in b and "failed to load" in b for b in broken
+    )
+    assert any("'zdt1'" in b and "clashes with the built-in" in b for b in broken)
+
+
+def test_asking_for_a_broken_plugin_exits_2_and_the_rest_works(
+    installed: Path, tmp_path: Path
+) -> None:
+    out = _bench(
+        ["run", "--algo", "broken-algo", "--problem", "zdt1", "--out", str(tmp_path)],
+        tmp_path,
+        installed,
+    )
+    assert out.returncode == 2
+    err = out.stderr.strip().splitlines()
+    assert len(err) == 1 and "broken-plugin 1.0" in err[0] and "no_such_module_here" in err[0]
+    assert not (tmp_path / "default").exists()
+
+
+def test_installed_plugins_run_next_to_builtins_with_jobs_2_and_are_reported(
+    installed: Path, tmp_path: Path
+) -> None:
+    args = ["run", "--algo", "pareto-es,nsga2", "--problem", "truss,zdt1", "--seeds", "2",
+            "--budget", "400", "--pop", "20", "--jobs", "2", "--out", str(tmp_path), "--name", "p"]  # fmt: skip
+    out = _bench(args, tmp_path, installed)
+    assert out.returncode == 0, out.stderr
+    assert "8 run(s) done (0 error(s))" in out.stdout
+    assert out.stderr.count("bench: warning:") == 2  # the broken distribution, one line each
+    rep = _bench(
+        ["report", "--out", str(tmp_path), "--name", "p", "--format", "csv"], tmp_path, installed
+    )
+    assert rep.returncode == 0, rep.stderr
+    table = pd.read_csv(io.StringIO(rep.stdout))
+    assert set(table.problem) == {"truss", "zdt1"} and set(table.algorithm) == {
+        "pareto-es",
+        "nsga2",
+    }
+    assert "eps_plus" in set(table.indicator)  # the plug-in indicator is computed too
+    store = RunStore(tmp_path / "p")
+    recs = [store.load(k).record for k in store.keys()]
+    mine = [r for r in recs if r["config"]["algorithm"]["name"] == "pareto-es"]
+    assert all(r["counts"]["evaluations"] == 400 for r in recs)
+    plugin = mine[0]["config"]["algorithm"]["plugin"]
+    assert plugin["distribution"] == "trajbench-example-plugin" and plugin["version"] == "0.1.0"
+    assert len(plugin["source_sha256"]) == 64
+    builtin = [r for r in recs if r["config"]["algorithm"]["name"] == "nsga2"]
+    assert "plugin" not in builtin[0]["config"]["algorithm"]
+
+
+def test_an_installed_plugin_runs_on_a_dask_local_cluster(installed: Path, tmp_path: Path) -> None:
+    pytest.importorskip("distributed")
+    script = textwrap.dedent(
+        f"""
+        import distributed
+        from benchmark import Experiment, run_experiment
+        exp = Experiment(name="d", out={str(tmp_path)!r}, problems=["truss"],
+                         algorithms=["pareto-es"], seeds=2, budget=300, pop=20)
+        if __name__ == "__main__":
+            with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                          dashboard_address=None) as cluster:
+                with distributed.Client(cluster) as client:
+                    res = run_experiment(exp, scheduler=client)
+            print("ran", res.campaign.ran, "errors", res.campaign.errors)
+        """
+    )
+    (tmp_path / "dask_run.py").write_text(script)
+    out = subprocess.run(
+        [sys.executable, "dask_run.py"], cwd=tmp_path, env=_env(installed),
+        capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert "ran 2 errors 0" in out.stdout
+
+
+def test_the_example_plugins_own_tests_pass_with_the_kits(installed: Path, tmp_path: Path) -> None:
+    out = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(EXAMPLE / "tests")],
+        cwd=tmp_path, env=_env(installed), capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stdout[-3000:]
+    assert " passed" in out.stdout
+
+
+MODULE = '''
+from pymoo.algorithms.moo.nsga2 import NSGA2
+
+
+def make(pop_size=20, eta=15):
+    """NSGA-II from a plain file{marker}"""
+    from pymoo.operators.crossover.sbx import SBX
+    return NSGA2(pop_size=pop_size, crossover=SBX(eta=eta))
+
+
+def not_an_algorithm(pop_size=20):
+    return 42
+
+
+def explodes(pop_size=20):
+    class Boom(NSGA2):
+        def _infill(self):
+            raise RuntimeError("plug-in exploded mid-run")
+    return Boom(pop_size=pop_size)
+'''
+
+
+def test_module_callable_paths_are_traced_to_their_code(tmp_path: Path) -> None:
+    (tmp_path / "my_algo.py").write_text(MODULE.format(marker=""))
+    args = ["run", "--algo", "my_algo:make", "--problem", "zdt1", "--seeds", "1", "--budget",
+            "200", "--out", str(tmp_path), "--quiet"]  # fmt: skip
+    first = _bench(args, tmp_path)
+    assert first.returncode == 0, first.stderr
+    store = RunStore(tmp_path / "default")
+    (key,) = store.keys()
+    plugin = store.load(key).record["config"]["algorithm"]["plugin"]
+    assert plugin["import_path"] == "my_algo:make" and plugin["distribution"] is None
+    assert plugin["file"] == str((tmp_path / "my_algo.py").resolve())
+    again = _bench(args, tmp_path)
+    assert "0 run(s) done" in again.stdout and "1 already stored" in again.stdout
+    (tmp_path / "my_algo.py").write_text(MODULE.format(marker=" (edited)"))
+    edited = _bench(args, tmp_path)
+    assert "1 run(s) done" in edited.stdout, edited.stderr  # new code, new key: not reused
+    assert len(store.keys()) == 2
+
+
+@pytest.mark.parametrize(
+    ("algo", "message"),
+    [
+        ("no_module_here:make", "cannot import module 'no_module_here'"),
+        ("my_algo:missing", "module 'my_algo' has no attribute 'missing'"),
+        ("my_algo:not_an_algorithm", "returned int, not a pymoo Algorithm"),
+    ],
+)
+def test_bad_import_paths_are_one_line_usage_errors(
+    tmp_path: Path, algo: str, message: str
+) -> None:
+    (tmp_path / "my_algo.py").write_text(MODULE.format(marker=""))
+    out = _bench(
+        ["run", "--algo", algo, "--problem", "zdt1", "--out", str(tmp_path / "o")], tmp_path
+    )
+    assert out.returncode == 2
+    err = out.stderr.strip().splitlines()
+    assert len(err) == 1 and message in err[0], out.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_plugin_that_raises_during_a_run_is_recorded_and_the_campaign_goes_on(
+    tmp_path: Path,
+) -> None:
+    (tmp_path / "my_algo.py").write_text(MODULE.format(marker=""))
+    args = ["run", "--algo", "my_algo:explodes,random", "--problem", "zdt1", "--seeds", "2",
+            "--budget", "200", "--pop", "20", "--out", str(tmp_path), "--quiet"]  # fmt: skip
+    out = _bench(args, tmp_path)
+    assert out.returncode == 1 and "4 run(s) done (2 error(s))" in out.stdout
+    errors = RunStore(tmp_path / "default").errors()
+    assert len(errors) == 2 and all("plug-in exploded mid-run" in e["error"] for e in errors)
+
+
+def test_registries_refuse_duplicates_and_malformed_factories() -> None:
+    with pytest.raises(
+        ValueError, match=r"'nsga2' is already registered \(built-in\).*replace=True"
+    ):
+        algorithms.register("nsga2", lambda pop_size=10: None)
+    with pytest.raises(TypeError, match="has no pop_size parameter"):
+        algorithms.register("t-no-pop", lambda size=10: None)
+    with pytest.raises(
+        TypeError, match="parameter 'eta' must be usable as a keyword and have a default"
+    ):
+        algorithms.register("t-required", lambda eta, pop_size=10: None)
+    with pytest.raises(TypeError, match=r"takes \*\*options; declare them"):
+        problems.register("t-kwargs", lambda **options: None)
+    with pytest.raises(
+        ValueError, match=r"unknown problem 'zdt7'. Did you mean 'zdt6'.*Valid problems: dtlz1"
+    ):
+        problems.describe("zdt7")
+    with pytest.raises(ValueError, match=r"'hv' is already registered"):
+        indicators.register("hv", lambda f, r: 0.0, higher_is_better=True, pareto_compliant=True)
+
+
+def test_a_plain_function_with_keyword_parameters_is_an_algorithm_entry() -> None:
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+
+    def make(pop_size=100, eta=20):
+        from pymoo.operators.mutation.pm import PM
+
+        return NSGA2(pop_size=pop_size, mutation=PM(eta=eta))
+
+    entry = algorithms.register("t-plain", make, description="test entry", replace=True)
+    assert dict(entry.options) == {"pop_size": 100, "eta": 20}
+    assert isinstance(algorithms.create("t-plain", pop_size=10, eta=5), NSGA2)
+    replaced = algorithms.register("t-plain", make, description="again", replace=True)
+    assert algorithms.describe("t-plain") is replaced
+
+
+def test_registering_first_does_not_hide_the_builtins() -> None:
+    code = (
+        "from algorithms import register\n"
+        "from pymoo.algorithms.moo.nsga2 import NSGA2\n"
+        "register('early', lambda pop_size=10: NSGA2(pop_size=pop_size))\n"
+        "import algorithms, json; print(json.dumps(algorithms.names()))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=_env(), capture_output=True, text=True, check=True
+    )
+    names = json.loads(out.stdout)
+    assert "early" in names and "mopso" in names and "nsga2" in names
