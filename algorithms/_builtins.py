@@ -112,13 +112,31 @@ def spea2(*, pop_size: int = 100) -> SPEA2:
     return _SPEA2(pop_size=_pop(pop_size))
 
 
+def _agemoea_class() -> type:
+    """AGE-MOEA with our mixins, built on first use: pymoo's AGE-MOEA needs numba, whose
+    import is slow, so it is not imported with the package."""
+    cls = globals().get("_AGEMOEA")
+    if cls is None:
+        from pymoo.algorithms.moo.age import AGEMOEA
+
+        cls = type(
+            "_AGEMOEA",
+            (FeasibleFront, BudgetedGA, AGEMOEA),
+            {"__module__": __name__, "__qualname__": "_AGEMOEA"},
+        )
+        globals()["_AGEMOEA"] = cls
+    return cls
+
+
+def __getattr__(name: str) -> Any:
+    # lets pickle find the lazily built class in a process that has not built it yet
+    if name == "_AGEMOEA":
+        return _agemoea_class()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 def agemoea(*, pop_size: int = 100) -> Any:
-    from pymoo.algorithms.moo.age import AGEMOEA  # needs numba: imported only when used
-
-    class _AGEMOEA(FeasibleFront, BudgetedGA, AGEMOEA):
-        pass
-
-    return _AGEMOEA(pop_size=_pop(pop_size))
+    return _agemoea_class()(pop_size=_pop(pop_size))
 
 
 class _MOPSOCD(FeasibleFront, WholeIterations, MOPSO_CD):

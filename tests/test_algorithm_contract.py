@@ -33,7 +33,6 @@ BUDGET, POP, SEED = 530, 40, 3
 #: alone (it is the kit's last one, so every other check has passed); when one starts to
 #: pickle its test fails, and the entry is to be removed from here.
 KNOWN_UNPICKLABLE = {
-    "agemoea": "algorithms/_builtins.py defines its AGE-MOEA class inside the factory",
     "mopso-cd": "pymoo 0.6.2 MOPSO_CD.__init__ stores default_random_state's decorator (a "
     "local lambda) as random_state until setup",
     "nsga3": "pymoo 0.6.2's @default_random_state turns the tournament comparison "

@@ -280,3 +280,75 @@ def test_registering_first_does_not_hide_the_builtins() -> None:
     )
     names = json.loads(out.stdout)
     assert "early" in names and "mopso" in names and "nsga2" in names
+
+
+def test_import_paths_in_toml_and_a_factory_that_raises_when_built(tmp_path: Path) -> None:
+    (tmp_path / "my_algo.py").write_text(
+        MODULE.format(marker="")
+        + "\n\ndef refuses(pop_size=20):\n    raise KeyError('no such thing')\n"
+    )
+    (tmp_path / "exp.toml").write_text(
+        'name = "t"\nbudget = 200\nseeds = 1\n[[problems]]\nname = "zdt1"\n'
+        '[[algorithms]]\nname = "my_algo:make"\noptions = { eta = 30 }\n'
+    )
+    ok = _bench(["run", "--config", "exp.toml", "--out", str(tmp_path), "--quiet"], tmp_path)
+    assert ok.returncode == 0, ok.stderr
+    (key,) = RunStore(tmp_path / "t").keys()
+    algo = RunStore(tmp_path / "t").load(key).record["config"]["algorithm"]
+    assert (
+        algo["label"] == "my_algo:make[eta=30]" and algo["plugin"]["import_path"] == "my_algo:make"
+    )
+    bad = _bench(
+        ["run", "--algo", "my_algo:refuses", "--problem", "zdt1", "--out", str(tmp_path / "o")],
+        tmp_path,
+    )
+    assert bad.returncode == 2 and not (tmp_path / "o").exists()
+    (line,) = bad.stderr.strip().splitlines()
+    assert "my_algo:refuses" in line and "the factory raised KeyError" in line
+
+
+DASK_SCRIPT = """
+import os, sys
+import distributed
+from benchmark import Experiment, PluginError, run_experiment
+
+if __name__ == "__main__":
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        os.chdir("mods")  # the workers started elsewhere: only an upload brings them my_algo
+        exp = Experiment(name="u", out="../out", problems=["zdt1"], algorithms=["my_algo:make"],
+                         seeds=1, budget=200)
+        res = run_experiment(exp, scheduler=client)
+        print("ran", res.campaign.ran, "errors", res.campaign.errors, res.errors())
+        packaged = Experiment(name="p", out="../out", problems=["zdt1"],
+                              algorithms=["pkg.algo:make"], seeds=1, budget=200)
+        try:
+            run_experiment(packaged, scheduler=client)
+        except PluginError as exc:
+            print("refused:", exc)
+        print("written:", os.path.exists("../out/p/experiment.json"))
+"""
+
+
+def test_dask_workers_receive_a_single_file_module_and_a_package_module_is_refused(
+    tmp_path: Path,
+) -> None:
+    pytest.importorskip("distributed")
+    mods = tmp_path / "mods"
+    (mods / "pkg").mkdir(parents=True)
+    (mods / "my_algo.py").write_text(MODULE.format(marker=""))
+    (mods / "pkg" / "__init__.py").write_text("")
+    (mods / "pkg" / "algo.py").write_text(MODULE.format(marker=""))
+    (tmp_path / "run.py").write_text(DASK_SCRIPT)
+    out = subprocess.run(
+        [sys.executable, "run.py"],
+        cwd=tmp_path,
+        env=_env(),
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert "ran 1 errors 0 []" in out.stdout, out.stdout
+    assert "refused: algorithm 'pkg.algo:make' is a module of a package folder" in out.stdout
+    assert "install it as a package" in out.stdout and "written: False" in out.stdout

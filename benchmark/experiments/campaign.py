@@ -14,11 +14,13 @@ import collections
 import concurrent.futures as cf
 import contextlib
 import dataclasses
+import functools
 import multiprocessing as mp
 import sys
 import time
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -199,46 +201,85 @@ def run_campaign(
     store = RunStore(exp.directory)
     store.ensure_writable()
     cells = plan(exp)
+    if scheduler:
+        files_to_ship(cells)  # refuse what cannot reach the workers before anything is written
     store.write_experiment(jsonable(dataclasses.asdict(exp)) | {"cells": [c.key for c in cells]})
-    pending = collections.deque(c for c in cells if not store.done(c.key))
+    pending = [c for c in cells if not store.done(c.key)]
     start = time.perf_counter()
     bar = Progress(len(pending), progress)
-    ran = errors = busy = 0
-    skipped = len(cells) - len(pending)
+    tally = collections.Counter(skipped=len(cells) - len(pending))
+
+    def claim(cell: Cell) -> Callable[[], None] | None:
+        if store.done(cell.key):  # finished by another process meanwhile
+            tally["skipped"] += 1
+            return None
+        lock = store.try_lock(cell.key)
+        if lock is None:
+            tally["busy"] += 1
+            return None
+        if store.done(cell.key):  # finished between the check and the lock
+            store.unlock(lock)
+            tally["skipped"] += 1
+            return None
+        return functools.partial(store.unlock, lock)
+
+    def done(cell: Cell, result: RunResult) -> None:
+        store.write(result)
+        tally["ran"] += 1
+        tally["errors"] += result.status != "ok"
+        bar.update(cell, result)
+        if on_result:
+            on_result(cell, result)
+
+    execute_cells(pending, jobs=jobs, scheduler=scheduler, claim=claim, on_result=done)
+    bar.close()
+    return CampaignSummary(
+        len(cells),
+        tally["skipped"],
+        tally["busy"],
+        tally["ran"],
+        tally["errors"],
+        time.perf_counter() - start,
+    )
+
+
+def execute_cells(
+    cells: Iterable[Cell],
+    *,
+    jobs: int = 1,
+    scheduler: Any = None,
+    claim: Callable[[Cell], Callable[[], None] | None] | None = None,
+    on_result: Callable[[Cell, RunResult], None],
+) -> None:
+    """Run ``cells`` in this process, in ``jobs`` local processes or on a Dask scheduler,
+    keeping as many in flight as the backend has workers (robot evaluations then use one
+    thread each). ``claim(cell)``, called just before a cell starts, returns a function that
+    releases it once its result is handled, or ``None`` to skip the cell; ``on_result``
+    receives every result as it arrives."""
+    pending = collections.deque(cells)
     threads = 1 if (jobs > 1 or scheduler) else None
     with _backend(jobs, scheduler) as backend:
         if isinstance(backend, _Dask):
-            backend.ship_plugins(cells)
-        inflight: dict[Any, tuple[Cell, Any]] = {}
+            backend.ship_plugins(list(pending))
+        inflight: dict[Any, tuple[Cell, Callable[[], None]]] = {}
         while pending or inflight:
             while pending and len(inflight) < backend.capacity:
                 cell = pending.popleft()
-                if store.done(cell.key):  # finished by another process meanwhile
-                    skipped += 1
-                    continue
-                lock = store.try_lock(cell.key)
-                if lock is None:
-                    busy += 1
-                    continue
-                if store.done(cell.key):  # finished between the check and the lock
-                    store.unlock(lock)
-                    skipped += 1
-                    continue
-                inflight[backend.submit(cell, threads)] = (cell, lock)
+                release = claim(cell) if claim else _nothing
+                if release is not None:
+                    inflight[backend.submit(cell, threads)] = (cell, release)
             if not inflight:
                 break
             for fut in backend.wait_any(list(inflight)):
-                cell, lock = inflight.pop(fut)
-                result = fut.result()
-                store.write(result)
-                store.unlock(lock)
-                ran += 1
-                errors += result.status != "ok"
-                bar.update(cell, result)
-                if on_result:
-                    on_result(cell, result)
-    bar.close()
-    return CampaignSummary(len(cells), skipped, busy, ran, errors, time.perf_counter() - start)
+                cell, release = inflight.pop(fut)
+                try:
+                    on_result(cell, fut.result())
+                finally:
+                    release()
+
+
+def _nothing() -> None:
+    return None
 
 
 class _Backend:
@@ -274,36 +315,40 @@ class _Dask(_Backend):
         return self.client.submit(execute, cell.key, cell.config, threads, pure=False)
 
     def ship_plugins(self, cells: list[Cell]) -> None:
-        """Upload the single-file ``module:callable`` plug-ins to the workers; refuse those a
-        file upload cannot carry (a module inside a package folder)."""
-        shipped: set[str] = set()
-        for cell in cells:
-            for kind, part in (
-                ("problems", cell.config.problem),
-                ("algorithms", cell.config.algorithm),
-            ):
-                if (
-                    part.plugin is None
-                    or part.plugin.get("distribution")
-                    or "entry_point" in part.plugin
-                ):
-                    continue
-                module = part.name.partition(":")[0]
-                path = plugins.module_file(kind, part.name)
-                if path is None or "." in module or path.name == "__init__.py":
-                    raise plugins.PluginError(
-                        f"{kind[:-1]} {part.name!r} is a module of a package folder, which cannot "
-                        "be sent to Dask workers; install it as a package (pip install -e DIR) on "
-                        "every worker, or run without --scheduler"
-                    )
-                if str(path) not in shipped:
-                    self.client.upload_file(str(path))
-                    shipped.add(str(path))
+        """Upload the single-file ``module:callable`` plug-ins to the workers."""
+        for path in files_to_ship(cells):
+            self.client.upload_file(str(path))
 
     def wait_any(self, futures: list[Any]) -> list[Any]:
         from distributed import wait
 
         return list(wait(futures, return_when="FIRST_COMPLETED").done)
+
+
+def files_to_ship(cells: list[Cell]) -> list[Path]:
+    """The source files of the ``module:callable`` plug-ins that belong to no distribution
+    (Dask workers must receive them); a module inside a package folder, which a file upload
+    cannot carry, raises :class:`~benchmark.plugins.PluginError`."""
+    files: list[Path] = []
+    for cell in cells:
+        for kind, part in (
+            ("problems", cell.config.problem),
+            ("algorithms", cell.config.algorithm),
+        ):
+            plugin = part.plugin
+            if plugin is None or plugin.get("distribution") or "entry_point" in plugin:
+                continue
+            module = part.name.partition(":")[0]
+            path = plugins.module_file(kind, part.name)
+            if path is None or "." in module or path.name == "__init__.py":
+                raise plugins.PluginError(
+                    f"{kind[:-1]} {part.name!r} is a module of a package folder, which cannot "
+                    "be sent to Dask workers; install it as a package (pip install -e DIR) on "
+                    "every worker, or run without --scheduler"
+                )
+            if path not in files:
+                files.append(path)
+    return files
 
 
 @contextlib.contextmanager

@@ -30,8 +30,9 @@ class ArchivingProblem(Problem):
     """Delegates to ``inner`` and keeps the feasible non-dominated archive of every evaluation.
 
     Attributes after a run: ``n_eval``, ``n_feasible``, ``eval_seconds``, the archive
-    ``X`` (k, n_var), ``F`` (k, n_obj), ``G`` (k, n_constr), and ``snapshots``: a list of
-    (n_eval, F copy) taken at the first batch that reaches each count of ``checkpoints``.
+    ``X`` (k, n_var), ``F`` (k, n_obj), ``G`` (k, n_constr), ``snapshots``: a list of
+    (n_eval, F copy) taken at the first batch that reaches each count of ``checkpoints``, and
+    ``batches``: (start, evaluation seconds, rows) of every ``evaluate`` call.
     """
 
     def __init__(self, inner: Problem, checkpoints: np.ndarray) -> None:
@@ -51,12 +52,15 @@ class ArchivingProblem(Problem):
         self.F = np.empty((0, inner.n_obj))
         self.G = np.empty((0, inner.n_ieq_constr))
         self.snapshots: list[tuple[int, np.ndarray]] = []
+        self.batches: list[tuple[float, float, int]] = []
         self._next = 0
 
     def _evaluate(self, x: np.ndarray, out: dict[str, Any], *args: Any, **kwargs: Any) -> None:
         start = time.perf_counter()
         res = self.inner.evaluate(x, return_as_dictionary=True)
-        self.eval_seconds += time.perf_counter() - start
+        seconds = time.perf_counter() - start
+        self.eval_seconds += seconds
+        self.batches.append((start, seconds, len(x)))
         f = np.asarray(res["F"], dtype=float)
         out["F"] = f
         g = np.asarray(res["G"], dtype=float) if self.n_ieq_constr else np.zeros((len(x), 0))
@@ -86,10 +90,13 @@ def checkpoint_schedule(pop: int, budget: int, count: int) -> np.ndarray:
     return pts
 
 
-def execute(key: str, config: RunConfig, threads: int | None = None) -> RunResult:
+def execute(
+    key: str, config: RunConfig, threads: int | None = None, *, keep_algorithm: bool = False
+) -> RunResult:
     """Run the cell described by ``config`` (see :func:`~benchmark.experiments.campaign.resolve_cell`).
 
-    Plug-ins are loaded first (this may run in a fresh worker process). Exceptions are caught
+    Plug-ins are loaded first (this may run in a fresh worker process). ``keep_algorithm``
+    returns the finished algorithm too (in-process use only). Exceptions are caught
     and returned as an ``"error"`` result with the traceback, so one failing run never stops
     a campaign.
     """
@@ -143,6 +150,9 @@ def execute(key: str, config: RunConfig, threads: int | None = None) -> RunResul
             },
             started=started,
             finished=time.time(),
+            reported_f=None if res.F is None else np.atleast_2d(np.asarray(res.F, dtype=float)),
+            batches=wrapped.batches,
+            algorithm=res.algorithm if keep_algorithm else None,
         )
     except Exception:
         return RunResult(

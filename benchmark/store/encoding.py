@@ -171,7 +171,13 @@ class RunConfig:
 
 @dataclass
 class RunResult:
-    """Everything one run produced, ready to be stored."""
+    """Everything one run produced, ready to be stored.
+
+    Not stored (for in-process studies): ``reported_f``, the feasible front the algorithm
+    itself reports (F of pymoo's ``res.opt``, (k, n_obj)); ``batches``, one (start time in
+    ``time.perf_counter`` seconds, evaluation seconds, rows) per ``evaluate`` call; and
+    ``algorithm``, the finished pymoo algorithm when asked for.
+    """
 
     key: str
     config: RunConfig
@@ -186,3 +192,6 @@ class RunResult:
     details: dict[str, Any] = field(default_factory=dict)
     started: float = 0.0
     finished: float = 0.0
+    reported_f: np.ndarray | None = None
+    batches: list[tuple[float, float, int]] = field(default_factory=list)
+    algorithm: Any = None

@@ -12,16 +12,17 @@ Two measurements, same process:
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 
 import numpy as np
-from pymoo.core.callback import Callback
-from pymoo.optimize import minimize
 
-import algorithms
-import problems
 from algorithms.mopso import Repository
+
+from ..experiments.campaign import plan
+from ..experiments.config import Experiment
+from ..experiments.runner import execute
 
 
 @dataclass(frozen=True)
@@ -51,35 +52,27 @@ class OverheadReport:
         ]
 
 
-class _Timer(Callback):
-    def __init__(self) -> None:
-        super().__init__()
-        self.stamps: list[float] = []
-
-    def notify(self, algorithm: object) -> None:
-        self.stamps.append(time.perf_counter())
-
-
 def measure(problem_name: str = "paper", iterations: int = 20, seed: int = 0) -> OverheadReport:
-    problem = problems.get_problem(problem_name)
-    problem.evaluate(
-        np.random.default_rng(seed).uniform(problem.xl, problem.xu, (10, problem.n_var))
+    """Both measurements; the run goes through the experiments' per-run executor (pymoo gets
+    ``seed`` itself), whose problem wrapper times every ``evaluate`` call."""
+    exp = Experiment(
+        name="overhead",
+        problems=[problem_name],
+        algorithms=["mopso-paper"],
+        seed_list=[seed],
+        budget=1000 * (iterations + 1),
+        checkpoints=1,
     )
-    eval_times: list[float] = []
-    inner = problem._evaluate
-
-    def timed(x, out, *args, **kwargs):
-        start = time.perf_counter()
-        inner(x, out, *args, **kwargs)
-        eval_times.append(time.perf_counter() - start)
-
-    problem._evaluate = timed
-    timer = _Timer()
-    alg = algorithms.create("mopso-paper")
-    res = minimize(problem, alg, ("n_eval", 1000 * (iterations + 1)), seed=seed, callback=timer)
-    walls = np.diff(timer.stamps)
-    evals = np.array(eval_times[1 : len(walls) + 1])
-    over = walls - evals
+    cell = plan(exp)[0]
+    result = execute(cell.key, dataclasses.replace(cell.config, run_seed=seed), keep_algorithm=True)
+    if result.status != "ok":
+        raise RuntimeError(f"the mopso-paper run failed:\n{result.error}")
+    starts = np.array([b[0] for b in result.batches])
+    evals = np.array([b[1] for b in result.batches])
+    # one iteration = evaluate a swarm, then the algorithm's own work up to the next evaluate
+    walls = np.diff(starts)
+    over = walls - evals[:-1]
+    alg = result.algorithm
 
     rng = np.random.default_rng(seed)
     pts = np.abs(rng.normal(size=(2500, 3)))
@@ -101,11 +94,11 @@ def measure(problem_name: str = "paper", iterations: int = 20, seed: int = 0) ->
     return OverheadReport(
         problem=problem_name,
         iterations=len(walls),
-        eval_ms=float(np.median(evals) * 1e3),
+        eval_ms=float(np.median(evals[1:]) * 1e3),  # the first also loads the compiled rollout
         overhead_ms_median=float(np.median(over) * 1e3),
         overhead_ms_max=float(np.max(over) * 1e3),
-        mopso_ms=res.algorithm.overhead_seconds / (len(walls) + 1) * 1e3,
-        repository_size=len(res.algorithm.repository),
+        mopso_ms=alg.overhead_seconds / len(result.batches) * 1e3,
+        repository_size=len(alg.repository),
         worst_update_ms=worst_update * 1e3,
         worst_leaders_ms=worst_leaders * 1e3,
     )

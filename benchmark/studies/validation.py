@@ -1,25 +1,25 @@
 """``bench validate``: every registered optimiser on test problems with known fronts.
 
-Protocol (that of ``shared/reference/algorithms.md``): ``budget`` evaluations, ``pop_size``
-individuals (and archive), seeds 1..``seeds``, hypervolume (moocore, exact) of the reported
-front in the objectives' own scale against the reference point (1.1, …, 1.1), points that do
-not dominate it counted as nothing. Reported per algorithm and problem: median and IQR.
+The runs go through the experiments' machinery (cells, the per-run executor, local worker
+processes) under the named :data:`REFERENCE_PROTOCOL` (that of
+``shared/reference/algorithms.md``): ``budget`` evaluations, ``pop_size`` individuals (and
+archive), pymoo seeds 1..``seeds``, hypervolume (moocore, exact) of the reported front in the
+objectives' own scale against the reference point (1.1, …, 1.1), points that do not dominate
+it counted as nothing. Reported per algorithm and problem: median and IQR. Nothing is stored.
 """
 
 from __future__ import annotations
 
-import multiprocessing as mp
-import time
+import dataclasses
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from pymoo.optimize import minimize
-
-import algorithms
-import problems
 
 from ..analysis.indicators import hypervolume
+from ..experiments.campaign import Cell, execute_cells, plan
+from ..experiments.config import Experiment
+from ..store import RunResult
 
 DEFAULT_PROBLEMS = ("zdt1", "zdt2", "zdt4", "zdt6", "dtlz1", "dtlz2", "dtlz3", "dtlz4")
 #: entries with this tag are too large for the protocol's 25,000 evaluations
@@ -41,33 +41,38 @@ def front_hypervolume(f: np.ndarray | None, n_obj: int, ref: float = 1.1) -> flo
 
 
 @dataclass(frozen=True)
-class Cell:
-    algorithm: str
-    problem: str
-    seed: int
-    budget: int
-    pop_size: int
+class Protocol:
+    """The reference protocol of ``shared/reference/algorithms.md``: ``budget`` evaluations,
+    ``pop_size`` individuals (and archive), pymoo seeds 1..``seeds`` (the raw integers, not
+    the experiments' seed sequence, so that figures compare with the published ones), the
+    hypervolume of the front the algorithm *reports* (not the run's archive) in the
+    objectives' own scale at (``ref``, …, ``ref``)."""
+
+    budget: int = 25_000
+    pop_size: int = 100
+    seeds: int = 10
+    ref: float = 1.1
 
 
-def run_cell(cell: Cell) -> tuple[Cell, float, float]:
-    """(cell, hypervolume, seconds); a run that raises gets NaN (and a message on stderr)."""
-    import sys
-    import traceback
+REFERENCE_PROTOCOL = Protocol()
 
-    from .. import plugins
 
-    start = time.perf_counter()
-    try:
-        plugins.resolve("problems", cell.problem)  # a plug-in must be loaded in the worker too
-        plugins.resolve("algorithms", cell.algorithm)
-        problem = problems.get_problem(cell.problem)
-        algorithm = algorithms.create(cell.algorithm, pop_size=cell.pop_size)
-        res = minimize(problem, algorithm, ("n_eval", cell.budget), seed=cell.seed)
-        hv = front_hypervolume(res.F, problem.n_obj)
-    except Exception:
-        print(f"{cell}: failed\n{traceback.format_exc()}", file=sys.stderr)
-        hv = float("nan")
-    return cell, hv, time.perf_counter() - start
+def protocol_cells(
+    algorithm_names: Sequence[str], problem_names: Sequence[str], protocol: Protocol
+) -> list[Cell]:
+    """The runs of the protocol as runner cells: the experiments' machinery, except that
+    pymoo gets seed i itself for seed index i."""
+    exp = Experiment(
+        name="validate",
+        problems=list(problem_names),
+        algorithms=list(algorithm_names),
+        seed_list=list(range(1, protocol.seeds + 1)),
+        budget=protocol.budget,
+        pop=protocol.pop_size,
+        checkpoints=1,
+    )
+    cells = plan(exp)
+    return [Cell(c.key, dataclasses.replace(c.config, run_seed=c.config.seed_index)) for c in cells]
 
 
 def validate(
@@ -79,35 +84,34 @@ def validate(
     jobs: int = 1,
     progress: Callable[[str], None] | None = None,
 ) -> dict[tuple[str, str], list[float]]:
-    """Hypervolumes per (algorithm, problem), one per seed (1..seeds), in seed order."""
-    cells = [
-        Cell(a, p, s, budget, pop_size)
-        for a in algorithm_names
-        for p in problem_names
-        for s in range(1, seeds + 1)
-    ]
+    """Hypervolumes per (algorithm, problem), one per seed (1..seeds), in seed order; a run
+    that raises gets NaN (its traceback goes to ``progress``)."""
+    protocol = Protocol(budget=budget, pop_size=pop_size, seeds=seeds)
+    cells = protocol_cells(algorithm_names, problem_names, protocol)
     results: dict[tuple[str, str], dict[int, float]] = {}
-    done = 0
-    with mp.get_context("spawn").Pool(jobs) if jobs > 1 else _Serial() as pool:
-        for cell, hv, secs in pool.imap_unordered(run_cell, cells):
-            results.setdefault((cell.algorithm, cell.problem), {})[cell.seed] = hv
-            done += 1
-            if progress:
-                progress(
-                    f"[{done}/{len(cells)}] {cell.algorithm} {cell.problem} seed {cell.seed}: HV {hv:.6f} ({secs:.1f} s)"
-                )
+    count = iter(range(1, len(cells) + 1))
+
+    def collect(cell: Cell, result: RunResult) -> None:
+        cfg = cell.config
+        front = result.reported_f
+        if result.status != "ok":
+            hv = float("nan")
+        elif front is None or len(front) == 0:
+            hv = 0.0
+        else:
+            hv = front_hypervolume(front, front.shape[1], protocol.ref)
+        results.setdefault((cfg.algorithm.name, cfg.problem.name), {})[cfg.seed_index] = hv
+        if progress:
+            secs = result.timings.get("wall_seconds", 0.0)
+            progress(
+                f"[{next(count)}/{len(cells)}] {cfg.algorithm.name} {cfg.problem.name} seed "
+                f"{cfg.seed_index}: HV {hv:.6f} ({secs:.1f} s)"
+            )
+            if result.error:
+                progress(result.error)
+
+    execute_cells(cells, jobs=jobs, on_result=collect)
     return {k: [v[s] for s in sorted(v)] for k, v in results.items()}
-
-
-class _Serial:
-    def __enter__(self) -> _Serial:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        return None
-
-    def imap_unordered(self, fn, items):
-        return map(fn, items)
 
 
 def markdown_table(

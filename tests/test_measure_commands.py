@@ -1,0 +1,65 @@
+"""`bench validate` and `bench overhead` on the experiments' machinery: their protocols hold."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from pymoo.optimize import minimize
+
+import algorithms
+import problems
+from benchmark.cli import main
+from benchmark.studies.validation import REFERENCE_PROTOCOL, default_algorithms, validate
+
+
+def test_validate_is_the_reference_protocol_computed_independently() -> None:
+    """Raw pymoo seeds 1..N and the hypervolume of the reported front, recomputed here with
+    pymoo alone, in one process and with two worker processes."""
+    got = validate(["nsga2", "mopso"], ["zdt1"], seeds=2, budget=600, pop_size=20)
+    parallel = validate(["nsga2", "mopso"], ["zdt1"], seeds=2, budget=600, pop_size=20, jobs=2)
+    assert parallel == got
+    from moocore import hypervolume
+
+    for name in ("nsga2", "mopso"):
+        expected = []
+        for seed in (1, 2):
+            res = minimize(
+                problems.get_problem("zdt1"),
+                algorithms.create(name, pop_size=20),
+                ("n_eval", 600),
+                seed=seed,
+            )
+            f = np.atleast_2d(res.F)
+            f = f[(f < 1.1).all(axis=1)]
+            expected.append(float(hypervolume(f, ref=[1.1, 1.1])) if len(f) else 0.0)
+        assert got[(name, "zdt1")] == pytest.approx(expected, abs=1e-12)
+
+
+def test_validate_command_and_its_defaults(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert "mopso-paper" not in default_algorithms() and "mopso" in default_algorithms()
+    assert (REFERENCE_PROTOCOL.budget, REFERENCE_PROTOCOL.seeds) == (25_000, 10)
+    table = tmp_path / "v.md"
+    argv = ["validate", "--algo", "random", "--problem", "dtlz2", "--seeds", "2", "--budget",
+            "200", "--pop", "20", "--markdown", str(table), "--quiet"]  # fmt: skip
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert out.strip() == table.read_text().strip()
+    assert re.search(r"\| random \| \d\.\d{4} \(", out)
+    assert main(["validate", "--algo", "nope", "--quiet"]) == 2
+    assert "unknown algorithm 'nope'" in capsys.readouterr().err
+    assert main(["validate", "--markdown", str(tmp_path), "--quiet"]) == 2
+
+
+def test_overhead_splits_iterations_into_evaluation_and_own_work(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    assert main(["overhead", "--iterations", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "on paper, 2 iterations" in out
+    ms = [float(v) for v in re.findall(r"([\d.]+) ms", out)]
+    assert len(ms) >= 6 and all(v > 0 for v in ms[:3])
