@@ -4,6 +4,7 @@ paths with their provenance, and the registries' refusals."""
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import json
 import os
@@ -17,7 +18,8 @@ import pytest
 
 import algorithms
 import problems
-from benchmark import indicators
+from benchmark import Experiment, PluginError, indicators
+from benchmark.experiments.campaign import Cell, check_worker_versions, installed_version, plan
 from benchmark.store import RunStore
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -352,3 +354,27 @@ def test_dask_workers_receive_a_single_file_module_and_a_package_module_is_refus
     assert "ran 1 errors 0 []" in out.stdout, out.stdout
     assert "refused: algorithm 'pkg.algo:make' is a module of a package folder" in out.stdout
     assert "install it as a package" in out.stdout and "written: False" in out.stdout
+
+
+def test_a_dask_campaign_is_refused_when_a_worker_lacks_the_planned_plugin_version(
+    tmp_path: Path,
+) -> None:
+    exp = Experiment(out=tmp_path, problems=["zdt1"], algorithms=["random"], seeds=1, budget=100)
+    (cell,) = plan(exp)
+    plugin = {"distribution": "trajbench", "version": installed_version("trajbench")}
+    algorithm = dataclasses.replace(cell.config.algorithm, plugin=plugin)
+    planned = Cell(cell.key, dataclasses.replace(cell.config, algorithm=algorithm))
+
+    class Workers:  # stands in for a distributed.Client: what client.run returns per worker
+        def __init__(self, versions: dict[str, str | None]) -> None:
+            self.versions = versions
+
+        def run(self, probe, dist):  # type: ignore[no-untyped-def]
+            assert probe(dist) == plugin["version"]  # the probe reads the environment it runs in
+            return self.versions
+
+    check_worker_versions(Workers({"w1": plugin["version"], "w2": plugin["version"]}), [planned])
+    with pytest.raises(PluginError, match=r"w2: not installed.*install that version"):
+        check_worker_versions(Workers({"w1": plugin["version"], "w2": None}), [planned])
+    with pytest.raises(PluginError, match=r"w1: 9\.9"):
+        check_worker_versions(Workers({"w1": "9.9"}), [planned])

@@ -260,7 +260,7 @@ def execute_cells(
     threads = 1 if (jobs > 1 or scheduler) else None
     with _backend(jobs, scheduler) as backend:
         if isinstance(backend, _Dask):
-            backend.ship_plugins(list(pending))
+            backend.prepare(list(pending))
         inflight: dict[Any, tuple[Cell, Callable[[], None]]] = {}
         while pending or inflight:
             while pending and len(inflight) < backend.capacity:
@@ -314,8 +314,10 @@ class _Dask(_Backend):
     def submit(self, cell: Cell, threads: int | None) -> Any:
         return self.client.submit(execute, cell.key, cell.config, threads, pure=False)
 
-    def ship_plugins(self, cells: list[Cell]) -> None:
-        """Upload the single-file ``module:callable`` plug-ins to the workers."""
+    def prepare(self, cells: list[Cell]) -> None:
+        """Before the first run: every worker must have the planned version of each plug-in
+        distribution, and receives the single-file ``module:callable`` plug-ins."""
+        check_worker_versions(self.client, cells)
         for path in files_to_ship(cells):
             self.client.upload_file(str(path))
 
@@ -323,6 +325,38 @@ class _Dask(_Backend):
         from distributed import wait
 
         return list(wait(futures, return_when="FIRST_COMPLETED").done)
+
+
+def check_worker_versions(client: Any, cells: list[Cell]) -> None:
+    """Refuse a campaign whose plug-in distributions are missing, or at another version, on
+    some Dask worker (its runs would fail or, worse, run other code than was planned)."""
+    wanted = sorted(
+        {
+            (str(plugin["distribution"]), plugin.get("version"))
+            for cell in cells
+            for plugin in (cell.config.problem.plugin, cell.config.algorithm.plugin)
+            if plugin and plugin.get("distribution")
+        }
+    )
+    for dist, version in wanted:
+        found = client.run(installed_version, dist)
+        wrong = {w: v for w, v in found.items() if v != version}
+        if wrong:
+            seen = ", ".join(f"{w}: {v or 'not installed'}" for w, v in sorted(wrong.items()))
+            raise plugins.PluginError(
+                f"plug-in distribution {dist} {version} is not what every Dask worker has ({seen}); "
+                "install that version on the workers or run without --scheduler"
+            )
+
+
+def installed_version(distribution: str) -> str | None:
+    """The version of ``distribution`` installed in this process's environment, or None."""
+    from importlib import metadata
+
+    try:
+        return metadata.version(distribution)
+    except metadata.PackageNotFoundError:
+        return None
 
 
 def files_to_ship(cells: list[Cell]) -> list[Path]:
