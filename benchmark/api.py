@@ -36,4 +36,5 @@ def open_results(out: Path | str | None = None, name: str = "default") -> Result
     """The results stored under ``out/name`` (``out`` defaults to the project's
     ``results/`` or ``$TRAJBENCH_RESULTS``): the runs of the experiment's last configuration.
     Raises ``ValueError`` when nothing is stored there."""
-    return Results((Path(out) if out is not None else default_results_dir()) / name)
+    folder = (Path(out) if out is not None else default_results_dir()) / name
+    return Results(folder).require_runs()

@@ -37,7 +37,8 @@ PICKS = ("knee", "min-f1", "min-f2", "min-f3")
 class Results:
     """The runs of the experiment folder ``directory`` (``out/name``).
 
-    By default the runs of the experiment's last configuration (the cells recorded in
+    Tables and figures raise ``ValueError`` when no run finished. By default the runs of the
+    experiment's last configuration (the cells recorded in
     ``experiment.json`` by the last run); ``keys`` selects others, ``keys=()`` with
     ``all_runs=True`` every stored run. ``campaign`` is the summary of the campaign that
     produced them when they come from :func:`benchmark.run_experiment`.
@@ -61,11 +62,16 @@ class Results:
         self.keys: list[str] = (
             sorted(stored) if wanted is None else [k for k in wanted if k in stored]
         )
+
+    def require_runs(self) -> Results:
+        """``self``, or ``ValueError`` if no run finished (e.g. every run of a campaign
+        raised: see :meth:`errors`)."""
         if not self.keys:
             raise ValueError(
                 f"no finished runs under {str(self.directory)!r}; run `bench run` first (or "
                 "check --out/--name)"
             )
+        return self
 
     def __repr__(self) -> str:
         return f"Results({str(self.directory)!r}, {len(self.keys)} runs)"
@@ -73,8 +79,8 @@ class Results:
     # --- data ----------------------------------------------------------------------------------
     @functools.cached_property
     def runs(self) -> list[StoredRun]:
-        """The stored runs, in key order."""
-        return [self._store.load(k) for k in self.keys]
+        """The stored runs, in key order (``ValueError`` if there are none)."""
+        return [self._store.load(k) for k in self.require_runs().keys]
 
     @functools.cached_property
     def _tables(self) -> tuple[pd.DataFrame, dict[str, ReferenceSet]]:

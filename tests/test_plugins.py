@@ -378,3 +378,14 @@ def test_a_dask_campaign_is_refused_when_a_worker_lacks_the_planned_plugin_versi
         check_worker_versions(Workers({"w1": plugin["version"], "w2": None}), [planned])
     with pytest.raises(PluginError, match=r"w1: 9\.9"):
         check_worker_versions(Workers({"w1": "9.9"}), [planned])
+
+
+def test_a_campaign_whose_every_run_raises_reports_errors_not_a_crash(tmp_path: Path) -> None:
+    (tmp_path / "my_algo.py").write_text(MODULE.format(marker=""))
+    args = ["run", "--algo", "my_algo:explodes", "--problem", "zdt1", "--seeds", "2",
+            "--budget", "200", "--pop", "20", "--out", str(tmp_path), "--quiet"]  # fmt: skip
+    out = _bench(args, tmp_path)
+    assert out.returncode == 1, out.stderr
+    assert "2 run(s) done (2 error(s))" in out.stdout and "Traceback" not in out.stderr
+    report = _bench(["report", "--out", str(tmp_path)], tmp_path)
+    assert report.returncode == 2 and "no finished runs" in report.stderr
