@@ -29,7 +29,7 @@ from .analysis.report import (
 )
 from .experiments.campaign import CampaignSummary
 from .figures import plots
-from .store import RunStore, StoredRun
+from .store import RunConfig, RunStore, StoredRun
 
 PICKS = ("knee", "min-f1", "min-f2", "min-f3")
 
@@ -62,6 +62,17 @@ class Results:
         self.keys: list[str] = (
             sorted(stored) if wanted is None else [k for k in wanted if k in stored]
         )
+        # runs that raised: no front, but they count (as the worst value) in every statistic
+        missing = (
+            [e["key"] for e in self._store.errors()]
+            if wanted is None
+            else [k for k in wanted if k not in stored]
+        )
+        self.failed: list[RunConfig] = []
+        for key in missing:
+            record = self._store.error(key)
+            if record is not None and key not in stored:
+                self.failed.append(RunConfig.from_json(record["config"]))
 
     def require_runs(self) -> Results:
         """``self``, or ``ValueError`` if no run finished (e.g. every run of a campaign
@@ -84,17 +95,19 @@ class Results:
 
     @functools.cached_property
     def _tables(self) -> tuple[pd.DataFrame, dict[str, ReferenceSet]]:
-        return tidy_table(self.runs)
+        return tidy_table(self.runs, self.failed)
 
     def tidy(self) -> pd.DataFrame:
         """One row per (problem, algorithm, seed, indicator): columns problem, algorithm,
-        seed, indicator, value — the table ``bench report --format csv`` prints."""
+        seed, indicator, value — the table ``bench report --format csv`` prints (a run that
+        raised has NaN values)."""
         return self._tables[0].copy()
 
     def summary(self) -> pd.DataFrame:
-        """Per problem, indicator and algorithm: n, n_undefined, median, iqr, mean, std,
-        best, p_holm, a12, friedman_rank — the table ``bench report`` prints."""
-        return summarise(self._tables[0])
+        """Per problem, indicator and algorithm: n, n_undefined, n_failed, median, iqr, mean,
+        std, best, p_holm, a12, friedman_rank — the table ``bench report`` prints. Runs that
+        raised are in ``n`` and count as the worst value (``n_failed`` of them)."""
+        return summarise(self._tables[0], self.failed)
 
     def reference_sets(self) -> dict[str, ReferenceSet]:
         """Per problem label: the reference set (analytic front or union of the runs)."""

@@ -389,3 +389,35 @@ def test_a_campaign_whose_every_run_raises_reports_errors_not_a_crash(tmp_path: 
     assert "2 run(s) done (2 error(s))" in out.stdout and "Traceback" not in out.stderr
     report = _bench(["report", "--out", str(tmp_path)], tmp_path)
     assert report.returncode == 2 and "no finished runs" in report.stderr
+
+
+FLAKY = """
+from pymoo.algorithms.moo.nsga2 import NSGA2
+
+
+def make(pop_size=20):
+    class Flaky(NSGA2):
+        def _setup(self, problem, **kwargs):
+            if self.seed % 3 != 1:  # most seeds raise (4 of the first 6 of master seed 0)
+                raise RuntimeError("flaky plug-in")
+            super()._setup(problem, **kwargs)
+    return Flaky(pop_size=pop_size)
+"""
+
+
+def test_runs_that_raise_count_as_the_worst_value_in_the_summary(tmp_path: Path) -> None:
+    (tmp_path / "flaky.py").write_text(FLAKY)
+    args = ["run", "--algo", "flaky:make,random", "--problem", "zdt1", "--seeds", "6",
+            "--budget", "200", "--pop", "20", "--out", str(tmp_path), "--quiet"]  # fmt: skip
+    _bench(args, tmp_path)
+    store = RunStore(tmp_path / "default")
+    n_failed = len(store.errors())
+    assert 1 <= n_failed < 6  # some seeds raised, some ran
+    rep = _bench(["report", "--out", str(tmp_path)], tmp_path)
+    assert rep.returncode == 0 and f"note: {n_failed} run(s) raised" in rep.stderr
+    summary = pd.read_csv(tmp_path / "default" / "report" / "summary.csv")
+    hv = summary[summary.indicator == "hv"].set_index("algorithm")
+    assert hv.loc["flaky:make", "n_failed"] == n_failed and hv.loc["random", "n_failed"] == 0
+    assert hv.loc["flaky:make", "n"] == 6  # failed runs are counted, not dropped
+    if n_failed >= 3:  # the flaky one mostly fails: it must not come out best
+        assert hv.loc["random", "best"] == "random"

@@ -13,9 +13,12 @@ Per problem configuration of an experiment:
 
 from __future__ import annotations
 
+import collections
 import json
+import math
 import os
 import tempfile
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -27,7 +30,7 @@ from moocore import is_nondominated
 import problems
 
 from .. import indicators, plugins
-from ..store import StoredRun, as_tuples
+from ..store import RunConfig, StoredRun, as_tuples
 from .statistics import COLUMNS, summary_table
 
 REF_POINT = indicators.REF_POINT
@@ -82,8 +85,13 @@ def run_indicators(f: np.ndarray, ref: ReferenceSet) -> dict[str, float]:
     return {name: indicators.describe(name).compute(fn, rn) for name in indicators.names()}
 
 
-def tidy_table(runs: list[StoredRun]) -> tuple[pd.DataFrame, dict[str, ReferenceSet]]:
-    """Columns problem, algorithm, seed, indicator, value (one row per run and indicator)."""
+def tidy_table(
+    runs: list[StoredRun], failed: Sequence[RunConfig] = ()
+) -> tuple[pd.DataFrame, dict[str, ReferenceSet]]:
+    """Columns problem, algorithm, seed, indicator, value (one row per run and indicator).
+
+    A run that raised (``failed``) has no front: its values are NaN, which every statistic
+    counts as the worst value."""
     groups: dict[str, list[StoredRun]] = {}
     for run in runs:
         groups.setdefault(problem_label(run), []).append(run)
@@ -97,6 +105,9 @@ def tidy_table(runs: list[StoredRun]) -> tuple[pd.DataFrame, dict[str, Reference
             alg = algorithm_label(run)
             seed = run.config.seed_index
             rows += [(label, alg, seed, name, value) for name, value in values.items()]
+    for cfg in failed:
+        label, alg, seed = cfg.problem.label, cfg.algorithm.label, cfg.seed_index
+        rows += [(label, alg, seed, name, math.nan) for name in indicators.names()]
     table = pd.DataFrame(rows, columns=["problem", "algorithm", "seed", "indicator", "value"])
     table = table.sort_values(
         ["problem", "algorithm", "seed", "indicator"], kind="stable"
@@ -104,10 +115,24 @@ def tidy_table(runs: list[StoredRun]) -> tuple[pd.DataFrame, dict[str, Reference
     return table, refs
 
 
-def summarise(tidy: pd.DataFrame) -> pd.DataFrame:
-    """The summary of a tidy table with the registered indicators' directions."""
+#: the summary's columns: the statistics' plus the number of runs that raised
+SUMMARY_COLUMNS = [
+    *COLUMNS[: COLUMNS.index("n_undefined") + 1],
+    "n_failed",
+    *COLUMNS[COLUMNS.index("n_undefined") + 1 :],
+]
+
+
+def summarise(tidy: pd.DataFrame, failed: Sequence[RunConfig] = ()) -> pd.DataFrame:
+    """The summary of a tidy table with the registered indicators' directions; ``n_failed``
+    counts the runs that raised (they are also among ``n_undefined``)."""
     direction = {n: indicators.describe(n).higher_is_better for n in indicators.names()}
-    return summary_table(tidy, direction)
+    summary = summary_table(tidy, direction)
+    counts = collections.Counter((c.problem.label, c.algorithm.label) for c in failed)
+    summary["n_failed"] = [
+        counts.get(k, 0) for k in zip(summary.problem, summary.algorithm, strict=True)
+    ]
+    return summary[SUMMARY_COLUMNS]
 
 
 def current_keys(root: Path) -> list[str] | None:
@@ -164,7 +189,7 @@ def _atomic_text(path: Path, text: str) -> None:
 def render(summary: pd.DataFrame, fmt: str) -> str:
     """The summary in ``table`` (plain text), ``markdown`` or ``latex`` form."""
     view = summary.copy()
-    view = view[[c for c in COLUMNS if c != "best"]]
+    view = view[[c for c in SUMMARY_COLUMNS if c != "best"]]
     if fmt == "markdown":
         return (
             view.to_markdown(index=False, floatfmt=".4g")

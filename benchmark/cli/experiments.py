@@ -139,7 +139,7 @@ def _report(args: argparse.Namespace) -> int:
 
     with usage_errors():
         results = open_results(args.out, args.name)
-        summary = results.summary()
+    summary = results.summary()
     try:
         where = results.write_report()
     except OSError as exc:
@@ -156,6 +156,14 @@ def _report(args: argparse.Namespace) -> int:
     loose = [n for n in indicators.names() if not indicators.describe(n).pareto_compliant]
     if loose:
         print(f"note: {', '.join(loose)} not Pareto compliant", file=sys.stderr)
+    failed = len(results.failed)
+    if failed:
+        print(
+            f"note: {failed} run(s) raised; they count as the worst value in every statistic "
+            f"(n_failed) and are retried by the next `bench run` (tracebacks in "
+            f"{results.directory / 'runs'}/*.error.json)",
+            file=sys.stderr,
+        )
     undefined = summary[summary.n_undefined > 0]
     if len(undefined):
         print(
@@ -187,7 +195,7 @@ def _plot(args: argparse.Namespace) -> int:
 
     with usage_errors():
         results = open_results(args.out, args.name)
-        paths = results.save_plots(args.runs, tuple(args.pick or ("knee", "min-f2", "min-f3")))
+    paths = results.save_plots(args.runs, tuple(args.pick or ("knee", "min-f2", "min-f3")))
     for path in paths:
         if path.suffix == ".png":
             print(path)

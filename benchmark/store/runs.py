@@ -155,6 +155,11 @@ class RunStore:
             return []
         return [json.loads(p.read_text()) for p in sorted(self.runs.glob("*.error.json"))]
 
+    def error(self, key: str) -> dict[str, Any] | None:
+        """The record of the last failed attempt at ``key`` (with its traceback), if any."""
+        path = self.runs / f"{key}.error.json"
+        return json.loads(path.read_text()) if path.is_file() else None
+
     def load(self, key: str) -> StoredRun:
         folder = self.runs / key
         record = json.loads((folder / "record.json").read_text())
