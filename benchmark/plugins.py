@@ -172,10 +172,31 @@ def resolve(kind: str, name: str) -> Any:
         raise PluginError(_broken[(kind, name)])
     if is_import_path(name) and name not in spec.names():
         _import_path(kind, name)
+    elif (kind, name) in _provenance:
+        _refresh(kind, name)
     return spec.describe(name)
 
 
-def _import_path(kind: str, name: str) -> None:
+def _refresh(kind: str, name: str) -> None:
+    """A plug-in whose source file changed since it was imported in this process (edited in
+    a notebook session): a ``module:callable`` is re-imported so that the new code runs under
+    its new key; an installed one cannot be, and is refused."""
+    prov = _provenance[(kind, name)]
+    source = prov.get("file") or _source_file(_KINDS[kind].describe(name).factory)
+    if source is None or _file_hash(source) == prov.get("source_sha256"):
+        return
+    if "entry_point" in prov or not is_import_path(name):
+        raise PluginError(
+            f"plug-in {_SINGULAR[kind]} {name!r}: its source {source} changed since it was "
+            "loaded in this process; restart Python so that runs and keys follow the new code"
+        )
+    module = importlib.import_module(name.partition(":")[0])
+    importlib.reload(module)
+    del _provenance[(kind, name)]
+    _import_path(kind, name, replace=True)
+
+
+def _import_path(kind: str, name: str, *, replace: bool = False) -> None:
     module_name, _, attr = name.partition(":")
     cwd = os.getcwd()
     if cwd not in sys.path:
@@ -197,7 +218,9 @@ def _import_path(kind: str, name: str) -> None:
     source = _source_file(obj)
     dist, version = _distribution_of(module_name)
     try:
-        _KINDS[kind].register(name, obj, origin=f"module {source or module_name}", **info)
+        _KINDS[kind].register(
+            name, obj, origin=f"module {source or module_name}", replace=replace, **info
+        )
     except (TypeError, ValueError) as exc:
         raise PluginError(f"{what}: {exc}") from None
     _provenance[(kind, name)] = {
@@ -234,8 +257,10 @@ def _source_file(obj: Any) -> str | None:
 
 def _source_hash(obj: Any) -> str | None:
     path = _source_file(obj)
-    if path is None:
-        return None
+    return None if path is None else _file_hash(path)
+
+
+def _file_hash(path: str) -> str | None:
     try:
         return hashlib.sha256(Path(path).read_bytes()).hexdigest()
     except OSError:

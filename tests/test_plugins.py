@@ -18,7 +18,7 @@ import pytest
 
 import algorithms
 import problems
-from benchmark import Experiment, PluginError, indicators
+from benchmark import Experiment, PluginError, indicators, run_experiment
 from benchmark.experiments.campaign import Cell, check_worker_versions, installed_version, plan
 from benchmark.store import RunStore
 
@@ -421,3 +421,84 @@ def test_runs_that_raise_count_as_the_worst_value_in_the_summary(tmp_path: Path)
     assert hv.loc["flaky:make", "n"] == 6  # failed runs are counted, not dropped
     if n_failed >= 3:  # the flaky one mostly fails: it must not come out best
         assert hv.loc["random", "best"] == "random"
+
+
+def test_a_module_edited_during_a_session_runs_its_new_code_under_a_new_key(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """As in a notebook: run, edit the plug-in's file, run again in the same process."""
+    import hashlib
+
+    monkeypatch.chdir(tmp_path)
+    path = tmp_path / "session_algo_7.py"
+    path.write_text(MODULE.format(marker=""))
+    exp = Experiment(
+        out=tmp_path, problems=["zdt1"], algorithms=["session_algo_7:make"], seeds=1, budget=200
+    )
+    first = run_experiment(exp)
+    path.write_text(MODULE.format(marker=" (edited)"))
+    second = run_experiment(exp, jobs=2)
+    assert (first.campaign.ran, second.campaign.ran, second.campaign.errors) == (1, 1, 0)
+    hashes = {
+        r.record["config"]["algorithm"]["plugin"]["source_sha256"]
+        for r in RunStore(tmp_path / "default").load_all()
+    }
+    assert hashlib.sha256(path.read_bytes()).hexdigest() in hashes and len(hashes) == 2
+
+
+def test_reports_do_not_need_the_plugin_code_of_a_problem_without_analytic_front(
+    tmp_path: Path,
+) -> None:
+    code = tmp_path / "code"
+    code.mkdir()
+    (code / "bars.py").write_text(
+        f"import sys\nsys.path.insert(0, {str(EXAMPLE)!r})\nfrom trajbench_example import Truss\n\n\n"
+        "def make(max_stress=1e5):\n    return Truss(max_stress)\n\n\n"
+        "make.trajbench_info = {'objectives': ('volume (m³)', 'stress (kPa)')}\n"
+    )
+    args = ["run", "--algo", "random", "--problem", "bars:make", "--seeds", "2", "--budget", "200",
+            "--pop", "20", "--out", str(tmp_path / "out"), "--quiet"]  # fmt: skip
+    assert _bench(args, code).returncode == 0
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    rep = _bench(["report", "--out", str(tmp_path / "out"), "--format", "csv"], elsewhere)
+    assert rep.returncode == 0, rep.stderr
+    assert set(pd.read_csv(io.StringIO(rep.stdout)).problem) == {"bars:make"}
+    assert _bench(["plot", "--out", str(tmp_path / "out")], elsewhere).returncode == 0
+
+
+def test_a_plugin_indicator_that_raises_is_nan_with_one_warning(tmp_path: Path) -> None:
+    script = textwrap.dedent(
+        f"""
+        from benchmark import Experiment, indicators, run_experiment
+        from benchmark.cli import main
+
+        def broken(front, reference):
+            raise ZeroDivisionError("bad indicator")
+
+        indicators.register("broken", broken, higher_is_better=True, pareto_compliant=False,
+                            origin="test plug-in")
+        if __name__ == "__main__":
+            run_experiment(Experiment(out={str(tmp_path)!r}, problems=["zdt1"],
+                                      algorithms=["random"], seeds=2, budget=100))
+            raise SystemExit(main(["report", "--out", {str(tmp_path)!r}, "--format", "csv"]))
+        """
+    )
+    (tmp_path / "ind.py").write_text(script)
+    out = subprocess.run(
+        [sys.executable, "ind.py"],
+        cwd=tmp_path,
+        env=_env(),
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert out.returncode == 0, out.stderr
+    warnings = [line for line in out.stderr.splitlines() if line.startswith("bench: warning:")]
+    assert (
+        len(warnings) == 1
+        and "indicator 'broken' (test plug-in) raised ZeroDivisionError" in warnings[0]
+    )
+    table = pd.read_csv(io.StringIO(out.stdout))
+    assert table[table.indicator == "broken"].value.isna().all()
+    assert table[table.indicator == "hv"].value.notna().all()

@@ -18,6 +18,7 @@ import json
 import math
 import os
 import tempfile
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -57,8 +58,13 @@ def algorithm_label(run: StoredRun) -> str:
 
 def _analytic_front(run: StoredRun) -> np.ndarray | None:
     cfg = run.config.problem
-    if not plugins.resolve("problems", cfg.name).analytic_front:
+    facts = cfg.facts or {}  # records before facts were stored: ask the registry
+    analytic = facts.get("analytic_front")
+    if analytic is None:
+        analytic = plugins.resolve("problems", cfg.name).analytic_front
+    if not analytic:
         return None
+    plugins.resolve("problems", cfg.name)  # computing the front needs the problem's code
     problem = problems.get_problem(cfg.name, **as_tuples(dict(cfg.options)))
     front = problem.pareto_front()
     return None if front is None else np.atleast_2d(np.asarray(front, dtype=float))
@@ -82,7 +88,28 @@ def run_indicators(f: np.ndarray, ref: ReferenceSet) -> dict[str, float]:
     """Every registered indicator of the front ``f`` (n, m) against ``ref``."""
     fn = indicators.normalize(f, ref.ideal, ref.nadir) if len(f) else f
     rn = indicators.normalize(ref.points, ref.ideal, ref.nadir)
-    return {name: indicators.describe(name).compute(fn, rn) for name in indicators.names()}
+    values = {}
+    for name in indicators.names():
+        entry = indicators.describe(name)
+        try:
+            values[name] = entry.compute(fn, rn)
+        except Exception as exc:  # a plug-in indicator must not take the report down
+            values[name] = math.nan
+            _warn_once(
+                name,
+                f"indicator {name!r} ({entry.origin}) raised {type(exc).__name__}: {exc}; its "
+                "values are NaN, the worst value in every statistic",
+            )
+    return values
+
+
+_warned: set[str] = set()
+
+
+def _warn_once(key: str, message: str) -> None:
+    if key not in _warned:
+        _warned.add(key)
+        warnings.warn(message, RuntimeWarning, stacklevel=3)
 
 
 def tidy_table(

@@ -62,12 +62,16 @@ def _component_config(
 ) -> ComponentConfig:
     defaults = {k: v for k, v in entry.options.items() if k not in entry.execution_options}
     skip = ("pop_size",) if kind == "algorithms" else ()
+    facts = None
+    if kind == "problems":
+        facts = {"analytic_front": entry.analytic_front, "objectives": list(entry.objectives)}
     return ComponentConfig(
         name=comp.name,
         label=_label(comp.name, resolved, defaults, skip=skip),
         options=jsonable(user),
         resolved=resolved,
         plugin=plugins.provenance(kind, comp.name),
+        facts=facts,
     )
 
 

@@ -41,6 +41,9 @@ from ..store import StoredRun, as_tuples
 
 def objective_labels(run: StoredRun, m: int) -> list[str]:
     """Axis labels of the run's problem (its registry entry's objectives, else f1..fm)."""
+    stored = (run.config.problem.facts or {}).get("objectives")
+    if stored is not None:
+        return list(stored[:m]) if len(stored) >= m else [f"f{i + 1}" for i in range(m)]
     try:
         entry = plugins.resolve("problems", run.config.problem.name)
     except ValueError:  # a plug-in that is not installed here: plain labels

@@ -66,7 +66,9 @@ class ComponentConfig:
     in force (hashed into the key, so spelling out a default is the same run), ``label`` the
     name plus the resolved values that differ from the defaults, ``plugin`` where a plug-in's
     code came from (import path, distribution, version, SHA-256 of its source file; ``None``
-    for built-ins).
+    for built-ins), ``facts`` the registry entry's facts the analysis needs (for problems:
+    ``analytic_front``, ``objectives``), so that a report never needs the plug-in's code
+    unless it must compute an analytic front. Neither ``label`` nor ``facts`` is hashed.
     """
 
     name: str
@@ -74,6 +76,7 @@ class ComponentConfig:
     options: Mapping[str, Any]
     resolved: Mapping[str, Any]
     plugin: Mapping[str, Any] | None = None
+    facts: Mapping[str, Any] | None = None
 
     def identity(self) -> dict[str, Any]:
         """What the run key hashes: name and resolved values, plus the plug-in's version and
@@ -92,6 +95,8 @@ class ComponentConfig:
         }
         if self.plugin is not None:
             out["plugin"] = dict(self.plugin)
+        if self.facts is not None:
+            out["facts"] = dict(self.facts)
         return out
 
     @classmethod
@@ -108,6 +113,7 @@ class ComponentConfig:
             options=options,
             resolved=dict(data.get("resolved", {})),
             plugin=data.get("plugin"),
+            facts=data.get("facts"),
         )
 
 
