@@ -106,6 +106,12 @@ def register(
             f"algorithm {name!r}: factory {_qualname(factory)} has no pop_size parameter; "
             "trajbench sets the population through it"
         )
+    default_pop = options["pop_size"]
+    if isinstance(default_pop, bool) or not isinstance(default_pop, int) or default_pop < 2:
+        raise TypeError(
+            f"algorithm {name!r}: factory {_qualname(factory)} has pop_size={default_pop!r} as "
+            "its default; it must be an integer >= 2 (the population when none is given)"
+        )
     execution = frozenset(execution_options)
     if not execution <= set(options):
         raise ValueError(

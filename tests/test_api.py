@@ -36,8 +36,16 @@ def results(tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-untype
 
 def test_experiment_fields_are_the_toml_keys_and_resolve(tmp_path: Path) -> None:
     exp = Experiment(out=tmp_path, problems="zdt1", algorithms=["nsga2"], seed_list=[3, 5])
-    assert exp.seeds == 2 and exp.seed_list == (3, 5) and exp.budget == 20_000
+    assert exp.seed_indices == (3, 5) and exp.seeds is None and exp.budget == 20_000
     assert dataclasses.replace(exp, budget=500).budget == 500  # resolved values re-validate
+    counted = dataclasses.replace(exp, seeds=4, seed_list=None)
+    assert counted.seed_indices == (0, 1, 2, 3) and counted.seed_list is None
+    with pytest.raises(ConfigError, match="set the other one to None"):
+        dataclasses.replace(counted, seed_list=[1])
+    with pytest.raises(
+        ConfigError, match=r"option tag=<object object at .*> is not a TOML/JSON value"
+    ):
+        Experiment(out=tmp_path, problems="zdt1", algorithms=[("nsga2", {"tag": object()})])
     paper = Experiment(out=tmp_path, problems="zdt1", algorithms="mopso", preset="paper", seeds=1)
     assert (paper.pop, paper.budget) == (1000, 101_000)
     assert paper.algorithm_components[0].options == {"archive_size": 1500}
@@ -72,6 +80,8 @@ def test_tables_equal_bench_report(results, capsys: pytest.CaptureFixture[str]) 
     pd.testing.assert_frame_equal(api.reset_index(drop=True), cli, check_dtype=False)
     again = open_results(out, name).summary()
     pd.testing.assert_frame_equal(results.summary(), again)
+    written = pd.read_csv(results.directory / "report" / "summary.csv")  # by bench report
+    pd.testing.assert_frame_equal(again.reset_index(drop=True), written, check_dtype=False)
     assert {"n_undefined", "median", "p_holm", "a12", "friedman_rank"} <= set(again.columns)
 
 

@@ -8,6 +8,7 @@ import dataclasses
 import io
 import json
 import os
+import shutil
 import subprocess
 import sys
 import textwrap
@@ -20,7 +21,7 @@ import algorithms
 import problems
 from benchmark import Experiment, PluginError, indicators, run_experiment
 from benchmark.experiments.campaign import Cell, check_worker_versions, installed_version, plan
-from benchmark.store import RunStore
+from benchmark.store import RunConfig, RunStore
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "trajbench-example-plugin"
@@ -47,9 +48,15 @@ def installed(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The example plug-in installed into a temporary target, plus a broken distribution
     (an entry point to a missing module, and one whose name clashes with a built-in)."""
     target = tmp_path_factory.mktemp("site")
+    source = (
+        tmp_path_factory.mktemp("src") / EXAMPLE.name
+    )  # the build never writes into the checkout
+    shutil.copytree(
+        EXAMPLE, source, ignore=shutil.ignore_patterns("build", "*.egg-info", "__pycache__")
+    )
     subprocess.run(
         [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation",
-         "--no-index", "--target", str(target), str(EXAMPLE)],
+         "--no-index", "--target", str(target), str(source)],
         check=True, capture_output=True, text=True, timeout=600,
     )  # fmt: skip
     info = target / "broken_plugin-1.0.dist-info"
@@ -328,7 +335,7 @@ if __name__ == "__main__":
             run_experiment(packaged, scheduler=client)
         except PluginError as exc:
             print("refused:", exc)
-        print("written:", os.path.exists("../out/p/experiment.json"))
+        print("written:", os.path.exists("../out/p"))
 """
 
 
@@ -502,3 +509,58 @@ def test_a_plugin_indicator_that_raises_is_nan_with_one_warning(tmp_path: Path) 
     table = pd.read_csv(io.StringIO(out.stdout))
     assert table[table.indicator == "broken"].value.isna().all()
     assert table[table.indicator == "hv"].value.notna().all()
+
+
+def test_plugin_version_and_source_hash_are_in_the_key_labels_and_facts_are_not(
+    tmp_path: Path,
+) -> None:
+    (cell,) = plan(
+        Experiment(out=tmp_path, problems=["zdt1"], algorithms=["random"], seeds=1, budget=100)
+    )
+    base = cell.config
+
+    def with_plugin(**plugin: str) -> RunConfig:
+        return dataclasses.replace(
+            base, algorithm=dataclasses.replace(base.algorithm, plugin=plugin)
+        )
+
+    v1 = with_plugin(distribution="x", version="1.0", source_sha256="a" * 64)
+    keys = {
+        base.key(),
+        v1.key(),
+        with_plugin(distribution="x", version="1.1", source_sha256="a" * 64).key(),
+        with_plugin(distribution="x", version="1.0", source_sha256="b" * 64).key(),
+    }
+    assert len(keys) == 4
+    renamed = dataclasses.replace(v1, algorithm=dataclasses.replace(v1.algorithm, label="other"))
+    assert renamed.key() == v1.key()
+    assert base.key() == cell.key and RunConfig.from_json(base.to_json()) == base
+
+
+def test_a_worker_refuses_to_run_other_code_than_was_planned(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from benchmark.experiments.runner import execute
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "planned_algo_7.py").write_text(MODULE.format(marker=""))
+    exp = Experiment(
+        out=tmp_path, problems=["zdt1"], algorithms=["planned_algo_7:make"], seeds=1, budget=100
+    )
+    (cell,) = plan(exp)
+    plugin = dict(cell.config.algorithm.plugin or {}) | {"source_sha256": "0" * 64}
+    other = dataclasses.replace(
+        cell.config, algorithm=dataclasses.replace(cell.config.algorithm, plugin=plugin)
+    )
+    result = execute(cell.key, other)
+    assert result.status == "error" and "differs from the code this run was planned with" in (
+        result.error or ""
+    )
+    assert execute(cell.key, cell.config).status == "ok"
+
+
+def test_a_pop_size_default_that_is_not_an_integer_is_refused() -> None:
+    with pytest.raises(
+        TypeError, match=r"pop_size=None as its default; it must be an integer >= 2"
+    ):
+        algorithms.register("t-none-pop", lambda pop_size=None: None)

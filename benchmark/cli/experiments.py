@@ -64,7 +64,6 @@ def _configure_run(p: argparse.ArgumentParser) -> None:
 def _run(args: argparse.Namespace) -> int:
     from ..api import run_experiment
     from ..experiments.config import build_experiment, load_toml
-    from ..store import RunStore
 
     data = load_toml(Path(args.config)) if args.config else None
     exp = build_experiment(
@@ -94,11 +93,10 @@ def _run(args: argparse.Namespace) -> int:
                 f"cannot reach the Dask scheduler {args.scheduler!r} ({exc}); check --scheduler"
             ) from None
     try:
-        RunStore(exp.directory).ensure_writable()
         if not args.quiet:
             print(
                 f"experiment {exp.name!r}: {len(exp.problems)} problem(s) x {len(exp.algorithms)} "
-                f"algorithm(s) x {exp.seeds} seed(s) = {len(exp.cells())} runs, budget {exp.budget}, "
+                f"algorithm(s) x {len(exp.seed_indices)} seed(s) = {len(exp.cells())} runs, budget {exp.budget}, "
                 f"pop {exp.pop if exp.pop is not None else 'per algorithm'} -> {exp.directory}",
                 file=sys.stderr,
             )

@@ -15,6 +15,7 @@ import concurrent.futures as cf
 import contextlib
 import dataclasses
 import functools
+import json
 import multiprocessing as mp
 import sys
 import time
@@ -114,15 +115,38 @@ class Cell:
     @property
     def label(self) -> str:
         c = self.config
-        return f"{c.problem.name}/{c.algorithm.name}/seed {c.seed_index}"
+        return f"{c.problem.label}/{c.algorithm.label}/seed {c.seed_index}"
 
 
 def plan(exp: Experiment) -> list[Cell]:
     """Every (problem, algorithm, seed) cell of the experiment with its key."""
+    configs = _distinct_labels([resolve_cell(exp, p, a, s) for p, a, s in exp.cells()])
+    return [Cell(cfg.key(), cfg) for cfg in configs]
+
+
+def _distinct_labels(configs: list[RunConfig]) -> list[RunConfig]:
+    """Algorithm labels leave out ``pop_size`` (usually one for the whole experiment); two
+    configurations that differ only there get it in their labels, so that tables and
+    statistics never merge them."""
+    seen: dict[tuple[str, str], set[str]] = collections.defaultdict(set)
+    for cfg in configs:
+        seen[(cfg.problem.label, cfg.algorithm.label)].add(
+            json.dumps(cfg.algorithm.identity(), sort_keys=True)
+        )
     out = []
-    for p, a, s in exp.cells():
-        cfg = resolve_cell(exp, p, a, s)
-        out.append(Cell(cfg.key(), cfg))
+    for cfg in configs:
+        if len(seen[(cfg.problem.label, cfg.algorithm.label)]) > 1:
+            entry = plugins.resolve("algorithms", cfg.algorithm.name)
+            defaults = {k: v for k, v in entry.options.items() if k not in entry.execution_options}
+            label = _label(cfg.algorithm.name, dict(cfg.algorithm.resolved), defaults)
+            if label == cfg.algorithm.label:  # pop_size is the default: say so
+                label = format_label(
+                    cfg.algorithm.name, {"pop_size": cfg.algorithm.resolved["pop_size"]}
+                )
+            cfg = dataclasses.replace(
+                cfg, algorithm=dataclasses.replace(cfg.algorithm, label=label)
+            )
+        out.append(cfg)
     return out
 
 
@@ -203,12 +227,16 @@ def run_campaign(
     ``scheduler`` is a Dask scheduler address or a ``distributed.Client``.
     """
     store = RunStore(exp.directory)
-    store.ensure_writable()
     cells = plan(exp)
     if scheduler:
         files_to_ship(cells)  # refuse what cannot reach the workers before anything is written
-    store.write_experiment(jsonable(dataclasses.asdict(exp)) | {"cells": [c.key for c in cells]})
     pending = [c for c in cells if not store.done(c.key)]
+
+    def open_store() -> None:  # once the workers are known to be able to run the cells
+        store.ensure_writable()
+        record = jsonable(dataclasses.asdict(exp)) | {"cells": [c.key for c in cells]}
+        store.write_experiment(record)
+
     start = time.perf_counter()
     bar = Progress(len(pending), progress)
     tally = collections.Counter(skipped=len(cells) - len(pending))
@@ -235,7 +263,9 @@ def run_campaign(
         if on_result:
             on_result(cell, result)
 
-    execute_cells(pending, jobs=jobs, scheduler=scheduler, claim=claim, on_result=done)
+    execute_cells(
+        pending, jobs=jobs, scheduler=scheduler, before=open_store, claim=claim, on_result=done
+    )
     bar.close()
     return CampaignSummary(
         len(cells),
@@ -252,12 +282,14 @@ def execute_cells(
     *,
     jobs: int = 1,
     scheduler: Any = None,
+    before: Callable[[], None] | None = None,
     claim: Callable[[Cell], Callable[[], None] | None] | None = None,
     on_result: Callable[[Cell, RunResult], None],
 ) -> None:
     """Run ``cells`` in this process, in ``jobs`` local processes or on a Dask scheduler,
     keeping as many in flight as the backend has workers (robot evaluations then use one
-    thread each). ``claim(cell)``, called just before a cell starts, returns a function that
+    thread each). ``before()`` runs once the backend is up and (on Dask) the workers are
+    checked, before the first cell. ``claim(cell)``, called just before a cell starts, returns a function that
     releases it once its result is handled, or ``None`` to skip the cell; ``on_result``
     receives every result as it arrives."""
     pending = collections.deque(cells)
@@ -265,6 +297,8 @@ def execute_cells(
     with _backend(jobs, scheduler) as backend:
         if isinstance(backend, _Dask):
             backend.prepare(list(pending))
+        if before is not None:
+            before()
         inflight: dict[Any, tuple[Cell, Callable[[], None]]] = {}
         while pending or inflight:
             while pending and len(inflight) < backend.capacity:

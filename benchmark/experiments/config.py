@@ -125,8 +125,9 @@ class Experiment:
     0..seeds−1 of the master seed sequence) or ``seed_list`` gives the indices; ``budget``
     and ``pop`` default to the preset's (else 20,000 and each algorithm's own). After
     construction every field holds its resolved value (``problems``/``algorithms`` as
-    :class:`Component`, ``out`` as a ``Path``, both ``seeds`` and ``seed_list``), so
-    ``dataclasses.replace`` works. Invalid values raise :class:`ConfigError` (a
+    :class:`Component`, ``out`` as a ``Path``; of ``seeds`` and ``seed_list`` the one in use,
+    the other ``None``), so ``dataclasses.replace`` works (to switch between a count and a
+    list, set the other one to ``None``). Invalid values raise :class:`ConfigError` (a
     ``ValueError``) with the message the command line prints.
     """
 
@@ -178,8 +179,10 @@ class Experiment:
                 "the same problem or algorithm (with the same options) is listed twice"
             )
         indices = _seed_indices(self.seeds, self.seed_list)
-        put("seed_list", indices)
-        put("seeds", len(indices))
+        if self.seed_list is not None:
+            put("seed_list", indices)
+        else:
+            put("seeds", len(indices))
         put("master_seed", _int(self.master_seed, "master_seed", 0, 2**63 - 1))
         budget = self.budget if self.budget is not None else pre.get("budget", 20_000)
         put("budget", _int(budget, "budget", 1, 10**12))
@@ -194,7 +197,10 @@ class Experiment:
 
     @property
     def seed_indices(self) -> tuple[int, ...]:
-        return tuple(int(i) for i in (self.seed_list or ()))
+        """The seed indices of the campaign: ``seed_list``, else 0..seeds−1."""
+        if self.seed_list is not None:
+            return tuple(int(i) for i in self.seed_list)
+        return tuple(range(int(self.seeds or 0)))
 
     @property
     def problem_components(self) -> tuple[Component, ...]:
@@ -231,8 +237,11 @@ def _seed_indices(seeds: Any, seed_list: Any) -> tuple[int, ...]:
             ) from None
         if not idx or min(idx) < 0 or len(set(idx)) != len(idx):
             raise ConfigError(f"seed list {seed_list!r} must hold distinct integers >= 0")
-        if seeds is not None and seeds != len(idx):
-            raise ConfigError("give either seeds (a count) or seed_list, not both")
+        if seeds is not None:
+            raise ConfigError(
+                "give either seeds (a count) or seed_list, not both (with dataclasses.replace, "
+                "set the other one to None)"
+            )
         return idx
     return tuple(range(_int(10 if seeds is None else seeds, "seeds", 1, 100_000)))
 
@@ -289,6 +298,12 @@ def _component(kind: str, raw: Any) -> Component:
         )
     if not isinstance(name, str):
         raise ConfigError(f"a {kind} name must be a string; got {name!r}")
+    for key, value in options.items():
+        if not _is_data(value):
+            raise ConfigError(
+                f"{kind} {name!r}: option {key}={value!r} is not a TOML/JSON value (a number, "
+                "string, boolean, list or table); options are stored and hashed as data"
+            )
     try:
         entry = plugins.resolve(f"{kind}s", name)
     except ValueError as exc:
@@ -299,6 +314,17 @@ def _component(kind: str, raw: Any) -> Component:
             f"{kind} {name!r} has no option(s) {', '.join(map(repr, bad))}; valid options: {', '.join(entry.options) or '(none)'}"
         )
     return Component.of(name, options)
+
+
+def _is_data(value: Any) -> bool:
+    """Whether ``value`` is plain data that survives a round trip through JSON."""
+    if value is None or isinstance(value, str | int | float | bool | np.generic):
+        return True
+    if isinstance(value, list | tuple):
+        return all(_is_data(v) for v in value)
+    if isinstance(value, Mapping):
+        return all(isinstance(k, str) and _is_data(v) for k, v in value.items())
+    return False
 
 
 def _split_names(values: Sequence[str] | None) -> list[str]:
@@ -373,7 +399,9 @@ def _try_build(kind: str, comp: Component, build: Callable[[], object]) -> None:
     try:
         build()
     except (ValueError, TypeError) as exc:
-        raise ConfigError(f"{kind} {comp.label()}: {exc}") from None
+        text = str(exc)  # the registries' messages already name the entry
+        named = text.startswith(f"{kind} {comp.name!r}")
+        raise ConfigError(text if named else f"{kind} {comp.label()}: {text}") from None
     except Exception as exc:  # a plug-in's factory may raise anything: name it, don't crash
         raise ConfigError(
             f"{kind} {comp.label()}: the factory raised {type(exc).__name__}: {exc}"
