@@ -139,8 +139,32 @@ def agemoea(*, pop_size: int = 100) -> Any:
     return _agemoea_class()(pop_size=_pop(pop_size))
 
 
+class _SeededTruncation:
+    """Random archive truncation drawn from the run's own generator."""
+
+    def __init__(self, algorithm: Any) -> None:
+        self.algorithm = algorithm
+
+    def __call__(self, sols: Any, k: int) -> Any:
+        return self.algorithm.random_state.choice(sols, size=k, replace=False)
+
+
 class _MOPSOCD(FeasibleFront, WholeIterations, MOPSO_CD):
-    pass
+    """pymoo 0.6.2's MOPSO_CD keeps its crowding archive in ``self.archive``, which pymoo's
+    ``Algorithm.advance`` also feeds (``Archive.add``) and, once it overflows, truncates with
+    an unseeded generator: the same seed gave different runs. The truncation here draws from
+    the run's ``random_state`` instead."""
+
+    def _setup(self, problem: Any, **kwargs: Any) -> None:
+        super()._setup(problem, **kwargs)
+        self.archive: Any = self._seeded(self.archive)
+
+    def _update_archive(self, pop: Any) -> Any:
+        return self._seeded(super()._update_archive(pop))
+
+    def _seeded(self, archive: Any) -> Any:
+        archive.truncation = _SeededTruncation(self)
+        return archive
 
 
 def mopso_cd(*, pop_size: int = 100, archive_size: int | None = None) -> MOPSO_CD:
@@ -150,8 +174,26 @@ def mopso_cd(*, pop_size: int = 100, archive_size: int | None = None) -> MOPSO_C
     )
 
 
+class _SeededSurvivalTruncation:
+    """Archive truncation by a survival operator that draws from the run's own generator."""
+
+    def __init__(self, algorithm: Any, survival: Any) -> None:
+        self.algorithm = algorithm
+        self.survival = survival
+
+    def __call__(self, sols: Any, k: int) -> Any:
+        alg = self.algorithm
+        return self.survival.do(alg.problem, sols, n_survive=k, random_state=alg.random_state)
+
+
 class _CMOPSO(FeasibleFront, WholeIterations, CMOPSO):
-    pass
+    """pymoo 0.6.2's CMOPSO truncates its elite archive with a tournament survival that gets
+    no random state, so it draws from an unseeded generator: the same seed gave different
+    runs. The truncation here draws from the run's ``random_state``."""
+
+    def _setup(self, problem: Any, **kwargs: Any) -> None:
+        super()._setup(problem, **kwargs)
+        self.elites.truncation = _SeededSurvivalTruncation(self, self.elites.truncation.survival)
 
 
 def cmopso(*, pop_size: int = 100) -> CMOPSO:

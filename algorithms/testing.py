@@ -25,8 +25,8 @@ under ``pymoo.optimize.minimize(problem, algorithm, ("n_eval", budget), seed=see
   either), feasible (``G <= 0``) on constrained problems, and made of evaluated points with
   the objective values they were evaluated to (an empty front is accepted on constrained
   problems only);
-* the same seed gives a bit-identical result (front and last population), another seed a
-  different one;
+* the same seed gives a bit-identical result (front and last population) on every problem,
+  another seed a different one;
 * the fresh algorithm pickles, and the unpickled copy gives the same result.
 """
 
@@ -225,18 +225,22 @@ def _check_algorithm(
     if not chosen:
         raise ValueError("problems must name at least one problem")
 
+    digests = {}
     for problem, name in chosen:
         _check_run(factory, label, problem, name, budget, pop_size, seed)
+        # on every problem: hidden randomness often shows only once an archive overflows
+        digests[name] = _digest(_run(factory, label, problem, name, budget, pop_size, seed))
+        again = _digest(_run(factory, label, problem, name, budget, pop_size, seed))
+        if again != digests[name]:
+            raise AssertionError(
+                f"{label}: {name}: two runs with seed {seed} gave different results in one "
+                "process: the algorithm uses randomness outside algorithm.random_state (or "
+                "other hidden state)"
+            )
 
     problem, name = next(((p, n) for p, n in chosen if p.n_ieq_constr), chosen[0])
     where = f"{label}: {name}"
-    first = _digest(_run(factory, label, problem, name, budget, pop_size, seed))
-    again = _digest(_run(factory, label, problem, name, budget, pop_size, seed))
-    if again != first:
-        raise AssertionError(
-            f"{where}: two runs with seed {seed} gave different results in one process: the "
-            "algorithm uses randomness outside algorithm.random_state (or other hidden state)"
-        )
+    first = digests[name]
     other = _digest(_run(factory, label, problem, name, budget, pop_size, seed + 1))
     if other == first:
         raise AssertionError(
