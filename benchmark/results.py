@@ -269,9 +269,7 @@ class Results:
     ) -> Figure:
         """Joint angles, rates, jerks, end-effector pose and clearances over time of a chosen
         solution (trajectory problems only), see :meth:`solution`."""
-        run, x = self.solution(problem, algorithm, seed=seed, pick=pick)
-        title = f"{problem_label(run)} {algorithm_label(run)} seed {run.config.seed_index} {pick}"
-        return plots.trajectory_figure(plots.problem_of(run), x, title)
+        return self._solution_figure(plots.trajectory_figure, problem, algorithm, seed, pick)
 
     def plot_arm(
         self,
@@ -282,9 +280,20 @@ class Results:
         pick: str = "knee",
     ) -> Figure:
         """Snapshots of the arm along a chosen solution's motion, with the obstacles."""
+        return self._solution_figure(plots.arm_figure, problem, algorithm, seed, pick)
+
+    def _solution_figure(
+        self,
+        draw: Any,
+        problem: str | None,
+        algorithm: str | None,
+        seed: int | None,
+        pick: str,
+    ) -> Figure:
         run, x = self.solution(problem, algorithm, seed=seed, pick=pick)
         title = f"{problem_label(run)} {algorithm_label(run)} seed {run.config.seed_index} {pick}"
-        return plots.arm_figure(plots.problem_of(run), x, title)
+        figure: Figure = draw(plots.problem_of(run), x, title)
+        return figure
 
     # --- files ---------------------------------------------------------------------------------
     def write_report(self) -> Path:
