@@ -430,3 +430,22 @@ def test_report_uses_the_last_configuration_of_the_experiment(tmp_path: Path, ca
     table = pd.read_csv(io.StringIO(capsys.readouterr().out))
     assert len(table) == 2 * 2 * 4  # only the 600-evaluation runs
     assert main(["plot", "--out", str(tmp_path), "--name", "t"]) == 0
+
+
+def test_runs_evaluate_with_blas_single_threaded(tmp_path: Path, monkeypatch) -> None:
+    """OpenBLAS threads spin after each call and would take the evaluator's cores."""
+    from threadpoolctl import threadpool_info
+
+    seen: list[int] = []
+    original = runner.ArchivingProblem._evaluate
+
+    def spy(self, x, out, *a, **k):
+        seen.extend(i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas")
+        return original(self, x, out, *a, **k)
+
+    monkeypatch.setattr(runner.ArchivingProblem, "_evaluate", spy)
+    run_campaign(small(tmp_path, algorithm_names=["nsga2"], seeds=1, budget=100))
+    assert seen and set(seen) == {1}
+    assert any(i["num_threads"] > 1 for i in threadpool_info() if i["user_api"] == "blas") or (
+        os.cpu_count() == 1
+    )  # and the limit is lifted after the run

@@ -18,6 +18,7 @@ import numpy as np
 from moocore import is_nondominated
 from pymoo.core.problem import Problem
 from pymoo.optimize import minimize
+from threadpoolctl import threadpool_limits
 
 import algorithms
 import problems
@@ -117,7 +118,12 @@ def execute(
         inner = problems.get_problem(config.problem.name, **as_tuples(p_opts))
         alg = algorithms.create(config.algorithm.name, **as_tuples(dict(config.algorithm.options)))
         wrapped = ArchivingProblem(inner, np.asarray(config.checkpoints, dtype=np.int64))
-        res = minimize(wrapped, alg, ("n_eval", config.budget), seed=config.run_seed)
+        # BLAS single-threaded for the whole run: OpenBLAS's idle threads spin after every
+        # call and take the cores from the threaded evaluator (measured: 11,200 -> 7,200
+        # rollouts/s right after one matrix product); limiting only during an evaluation is
+        # too late. It also keeps the run independent of the machine's core count.
+        with threadpool_limits(limits=1, user_api="blas"):
+            res = minimize(wrapped, alg, ("n_eval", config.budget), seed=config.run_seed)
         elapsed = time.perf_counter() - wall
         counts = {
             "evaluations": wrapped.n_eval,
