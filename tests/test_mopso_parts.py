@@ -204,3 +204,43 @@ def test_leaders_by_contribution_follow_the_contributions() -> None:
     p = p / p.sum()
     counts = np.bincount(repo.select_leaders_by_contribution(30_000, rng), minlength=4)
     assert stats.chisquare(counts, 30_000 * p).pvalue > 1e-4
+
+
+def test_array_evaluator_path_gives_the_same_runs_as_reading_individuals() -> None:
+    """The swarm reads F, G and CV from the evaluator's arrays; pymoo's own Evaluator (which
+    forces the read from the Individual objects) must give bit-identical runs."""
+    import hashlib
+
+    from pymoo.core.evaluator import Evaluator
+    from pymoo.optimize import minimize
+    from pymoo.problems import get_problem
+
+    import algorithms
+
+    def digest(alg) -> str:  # type: ignore[no-untyped-def]
+        res = minimize(get_problem(name), alg, ("n_eval", 1500), seed=9)
+        return hashlib.sha256(res.F.tobytes() + res.X.tobytes()).hexdigest()
+
+    for name in ("tnk", "dtlz2", "zdt1"):
+        fast = algorithms.create("mopso", pop_size=30)
+        slow = algorithms.create("mopso", pop_size=30)
+        slow.evaluator = Evaluator()
+        assert digest(fast) == digest(slow), name
+
+
+def test_vectorised_constraint_violation_equals_pymoos() -> None:
+    from pymoo.core.individual import calc_cv
+
+    from algorithms.mopso.algorithm import _cv_of
+
+    rng = np.random.default_rng(1)
+    g = rng.normal(size=(200, 3))
+    g[0] = [np.inf, -1.0, 0.0]
+    g[1] = [-0.0, -0.0, -1e-300]
+    g[2] = [np.nan, 1.0, -1.0]
+    g[3] = [1e308, 1e308, -np.inf]
+    with np.errstate(over="ignore"):  # 1e308 + 1e308 overflows to inf in both
+        ours = _cv_of(g)
+        theirs = np.array([calc_cv(G=row) for row in g], dtype=float).reshape(-1)
+    np.testing.assert_array_equal(ours, theirs)
+    assert np.signbit(ours).sum() == np.signbit(theirs).sum() == 0

@@ -16,6 +16,8 @@ from typing import Any
 
 import numpy as np
 from pymoo.core.algorithm import Algorithm
+from pymoo.core.evaluator import Evaluator
+from pymoo.core.individual import Individual
 from pymoo.core.population import Population
 from pymoo.core.problem import Problem
 from pymoo.core.sampling import Sampling
@@ -37,6 +39,52 @@ def constrained_dominates(
     feas_a, feas_b = cv_a <= 0, cv_b <= 0
     pareto = np.all(f_a <= f_b, axis=1) & np.any(f_a < f_b, axis=1)
     return (feas_a & ~feas_b) | (~feas_a & ~feas_b & (cv_a < cv_b)) | (feas_a & feas_b & pareto)
+
+
+class ArrayEvaluator(Evaluator):
+    """pymoo's ``Evaluator`` that also keeps the arrays of the batch it evaluated last.
+
+    The swarm lives in arrays; reading F, G and CV back from 1000 ``Individual`` objects cost
+    7.8 ms per iteration at n_P = 1000 (``Population.get`` and the per-individual CV), more
+    than the MOPSO's own arithmetic. ``batch`` is (the evaluated Individuals, X, F, G).
+    """
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.batch: tuple[Population, np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    def _eval(
+        self, problem: Problem, pop: Population, evaluate_values_of: Any, **kwargs: Any
+    ) -> None:
+        x = pop.get("X")
+        out = problem.evaluate(
+            x, return_values_of=evaluate_values_of, return_as_dictionary=True, **kwargs
+        )
+        for key, value in out.items():
+            if value is not None:
+                pop.set(key, value)
+        pop.apply(lambda ind: ind.evaluated.update(out.keys()))
+        h = out.get("H")
+        if h is not None and np.size(h):  # equality constraints: leave CV to pymoo
+            self.batch = None
+            return
+        g = out.get("G")
+        f = np.asarray(out["F"], dtype=float)
+        g = np.zeros((len(x), 0)) if g is None else np.asarray(g, dtype=float).reshape(len(x), -1)
+        self.batch = (pop, np.asarray(x, dtype=float), f, g)
+
+
+def _cv_of(g: np.ndarray) -> np.ndarray | None:
+    """pymoo's constraint violation of each row of G (n, k), vectorised, or None when pymoo's
+    configuration is not its default (then the Individuals compute it)."""
+    config = Individual.default_config()
+    ieq = config["cv_ieq"]
+    if ieq != {"scale": None, "eps": 0.0, "pow": None, "func": np.sum}:
+        return None
+    if g.shape[1] == 0:
+        return np.zeros(len(g))
+    # as pymoo: sum of max(0, g_j) per row, plus the (empty) equality part 0.0
+    return np.sum(np.maximum(0.0, g), axis=1) + 0.0
 
 
 class MOPSO(Algorithm):
@@ -74,6 +122,7 @@ class MOPSO(Algorithm):
             save_history=save_history,
             output=output,
             display=display,
+            evaluator=ArrayEvaluator(),
         )
         self.config = config if config is not None else MOPSOConfig()
         if not isinstance(self.config, MOPSOConfig):
@@ -138,8 +187,20 @@ class MOPSO(Algorithm):
         self.pbest_x, self.pbest_f, self.pbest_cv = x.copy(), f.copy(), cv.copy()
         self.repository.update(x, f, g, cv, self.random_state, payload=_objects(infills))
 
+    def _values(self, pop: Population) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(X, F, G, CV) of an evaluated batch: from the evaluator's arrays when it evaluated
+        exactly these Individuals, else read from them."""
+        batch = getattr(self.evaluator, "batch", None)
+        if batch is not None and len(batch[0]) == len(pop):
+            evaluated, x, f, g = batch
+            if all(a is b for a, b in zip(evaluated, pop, strict=True)):
+                cv = _cv_of(g)
+                if cv is not None:
+                    return x, f, g, cv
+        return self._read_values(pop)
+
     @staticmethod
-    def _values(pop: Population) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def _read_values(pop: Population) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         x, f, cv = pop.get("X", "F", "CV")
         g = pop.get("G")
         if g is None or (isinstance(g, np.ndarray) and g.size == 0):
