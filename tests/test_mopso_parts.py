@@ -207,8 +207,8 @@ def test_leaders_by_contribution_follow_the_contributions() -> None:
 
 
 def test_array_evaluator_path_gives_the_same_runs_as_reading_individuals() -> None:
-    """The swarm reads F, G and CV from the evaluator's arrays; pymoo's own Evaluator (which
-    forces the read from the Individual objects) must give bit-identical runs."""
+    """The swarm iterates on arrays; with pymoo's own Evaluator it runs pymoo's flow through
+    Population objects, which must give bit-identical fronts and last populations."""
     import hashlib
 
     from pymoo.core.evaluator import Evaluator
@@ -219,7 +219,10 @@ def test_array_evaluator_path_gives_the_same_runs_as_reading_individuals() -> No
 
     def digest(alg) -> str:  # type: ignore[no-untyped-def]
         res = minimize(get_problem(name), alg, ("n_eval", 1500), seed=9)
-        return hashlib.sha256(res.F.tobytes() + res.X.tobytes()).hexdigest()
+        parts = [res.F, res.X, res.pop.get("X"), res.pop.get("F"), res.pop.get("CV")]
+        return hashlib.sha256(
+            b"".join(np.ascontiguousarray(p).tobytes() for p in parts)
+        ).hexdigest()
 
     for name in ("tnk", "dtlz2", "zdt1"):
         fast = algorithms.create("mopso", pop_size=30)
@@ -231,7 +234,7 @@ def test_array_evaluator_path_gives_the_same_runs_as_reading_individuals() -> No
 def test_vectorised_constraint_violation_equals_pymoos() -> None:
     from pymoo.core.individual import calc_cv
 
-    from algorithms.mopso.algorithm import _cv_of
+    from algorithms.mopso.algorithm import constraint_violation
 
     rng = np.random.default_rng(1)
     g = rng.normal(size=(200, 3))
@@ -240,7 +243,7 @@ def test_vectorised_constraint_violation_equals_pymoos() -> None:
     g[2] = [np.nan, 1.0, -1.0]
     g[3] = [1e308, 1e308, -np.inf]
     with np.errstate(over="ignore"):  # 1e308 + 1e308 overflows to inf in both
-        ours = _cv_of(g)
+        ours = constraint_violation(g)
         theirs = np.array([calc_cv(G=row) for row in g], dtype=float).reshape(-1)
     np.testing.assert_array_equal(ours, theirs)
     assert np.signbit(ours).sum() == np.signbit(theirs).sum() == 0
