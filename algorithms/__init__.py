@@ -4,14 +4,17 @@
 ones and ``describe(name)`` gives an entry's facts (description, constraint handling,
 options, tags, origin). ``register(name, factory, ...)`` adds your own:
 
->>> import algorithms
->>> from pymoo.algorithms.moo.nsga2 import NSGA2
->>> def make(pop_size=100, eta=20):
-...     from pymoo.operators.crossover.sbx import SBX
-...     return NSGA2(pop_size=pop_size, crossover=SBX(eta=eta))
->>> algorithms.register("my-nsga2", make, description="NSGA-II with SBX eta as an option")
-... # doctest: +ELLIPSIS
-AlgorithmEntry(name='my-nsga2', ...)
+.. code-block:: python
+
+    import algorithms
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+    from pymoo.operators.crossover.sbx import SBX
+
+    def make(pop_size=100, eta=20):
+        return NSGA2(pop_size=pop_size, crossover=SBX(eta=eta))
+
+    algorithms.register("my-nsga2", make, description="NSGA-II with SBX eta as an option")
+    algorithms.create("my-nsga2", pop_size=50, eta=10)
 
 ``algorithms.testing`` holds the contract checks a plug-in's own tests can call.
 """
