@@ -45,6 +45,7 @@ __all__ = [
     "hypervolume",
     "igd_plus",
     "names",
+    "normalised_hypervolume",
     "normalize",
     "register",
     "spacing",
@@ -136,13 +137,19 @@ def describe(name: str) -> IndicatorEntry:
     return entry
 
 
+def normalised_hypervolume(front: np.ndarray) -> float:
+    """Hypervolume of a normalised front (n, m) at (REF_POINT, …); 0 for an empty one."""
+    front = np.asarray(front, dtype=float)
+    return hypervolume(front, np.full(front.shape[1], REF_POINT)) if len(front) else 0.0
+
+
 def _hv(front: np.ndarray, reference: np.ndarray) -> float:
-    return hypervolume(front, np.full(front.shape[1], REF_POINT))
+    return normalised_hypervolume(front)
 
 
 def _rel_hv(front: np.ndarray, reference: np.ndarray) -> float:
-    full = hypervolume(reference, np.full(reference.shape[1], REF_POINT))
-    return _hv(front, reference) / full if full > 0 else math.nan
+    full = normalised_hypervolume(reference)
+    return normalised_hypervolume(front) / full if full > 0 else math.nan
 
 
 def _gspread(front: np.ndarray, reference: np.ndarray) -> float:

@@ -154,14 +154,18 @@ class Results:
             )
         return pd.json_normalize(rows, max_level=3)
 
-    def anytime(self) -> pd.DataFrame:
-        """The checkpoint curves: problem, algorithm, seed, n_eval, hv (normalised as in the
-        report) and the minimum of each objective in the archive (``min_f0..``)."""
+    @functools.cached_property
+    def _anytime(self) -> pd.DataFrame:
         parts = []
         for label, ref in sorted(self.reference_sets().items()):
             members = [r for r in self.runs if problem_label(r) == label]
             parts.append(plots.anytime_frames(members, ref.ideal, ref.nadir))
         return pd.concat(parts, ignore_index=True)
+
+    def anytime(self) -> pd.DataFrame:
+        """The checkpoint curves: problem, algorithm, seed, n_eval, hv (normalised as in the
+        report) and the minimum of each objective in the archive (``min_f0..``)."""
+        return self._anytime.copy()
 
     def errors(self) -> list[dict[str, Any]]:
         """Records of runs that raised (with their tracebacks); the next run retries them."""
@@ -208,7 +212,7 @@ class Results:
     def plot_anytime(self, problem: str | None = None) -> Figure:
         """Normalised hypervolume against evaluations, median and IQR over seeds."""
         label = self._problem(problem)
-        frame = self.anytime()
+        frame = self._anytime
         return plots.anytime_figure(
             frame[frame.problem == label], f"{label}: median and IQR over seeds"
         )
@@ -216,7 +220,7 @@ class Results:
     def plot_min_objectives(self, problem: str | None = None) -> Figure:
         """The minimum of each objective in the archive against evaluations (Fig. 6)."""
         label = self._problem(problem)
-        frame = self.anytime()
+        frame = self._anytime
         return plots.min_objectives_figure(
             frame[frame.problem == label],
             self._labels(label),

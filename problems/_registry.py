@@ -52,14 +52,6 @@ class ProblemEntry:
     tags: frozenset[str] = frozenset()
     origin: str = BUILTIN
 
-    def objective_labels(self, n_obj: int) -> list[str]:
-        """``n_obj`` axis labels: the declared ones, else ``f1 .. fm``."""
-        return (
-            list(self.objectives[:n_obj])
-            if len(self.objectives) >= n_obj
-            else [f"f{i + 1}" for i in range(n_obj)]
-        )
-
 
 def _qualname(obj: Any) -> str:
     return f"{getattr(obj, '__module__', '?')}.{getattr(obj, '__qualname__', repr(obj))}"

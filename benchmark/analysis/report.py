@@ -34,8 +34,6 @@ from .. import indicators, plugins
 from ..store import RunConfig, StoredRun, as_tuples
 from .statistics import COLUMNS, summary_table
 
-REF_POINT = indicators.REF_POINT
-
 
 @dataclass(frozen=True)
 class ReferenceSet:
@@ -194,7 +192,7 @@ def write_report(
             "file": name,
             "ideal": ref.ideal.tolist(),
             "nadir": ref.nadir.tolist(),
-            "hv_reference_point": REF_POINT,
+            "hv_reference_point": indicators.REF_POINT,
         }
     _atomic_text(out / "reference.json", json.dumps(meta, indent=2))
     return out

@@ -48,7 +48,6 @@ class ArchivingProblem(Problem):
         self.checkpoints = np.asarray(checkpoints, dtype=np.int64)
         self.n_eval = 0
         self.n_feasible = 0
-        self.eval_seconds = 0.0
         self.X = np.empty((0, inner.n_var))
         self.F = np.empty((0, inner.n_obj))
         self.G = np.empty((0, inner.n_ieq_constr))
@@ -56,12 +55,14 @@ class ArchivingProblem(Problem):
         self.batches: list[tuple[float, float, int]] = []
         self._next = 0
 
+    @property
+    def eval_seconds(self) -> float:
+        return float(sum(b[1] for b in self.batches))
+
     def _evaluate(self, x: np.ndarray, out: dict[str, Any], *args: Any, **kwargs: Any) -> None:
         start = time.perf_counter()
         res = self.inner.evaluate(x, return_as_dictionary=True)
-        seconds = time.perf_counter() - start
-        self.eval_seconds += seconds
-        self.batches.append((start, seconds, len(x)))
+        self.batches.append((start, time.perf_counter() - start, len(x)))
         f = np.asarray(res["F"], dtype=float)
         out["F"] = f
         g = np.asarray(res["G"], dtype=float) if self.n_ieq_constr else np.zeros((len(x), 0))

@@ -35,20 +35,20 @@ from problems.planning.problem import TrajectoryProblem
 
 from .. import indicators, plugins
 from ..analysis.report import algorithm_label, problem_label
-from ..indicators import REF_POINT, hypervolume, normalize
+from ..indicators import REF_POINT, normalised_hypervolume, normalize
 from ..store import StoredRun, as_tuples
 
 
 def objective_labels(run: StoredRun, m: int) -> list[str]:
-    """Axis labels of the run's problem (its registry entry's objectives, else f1..fm)."""
-    stored = (run.config.problem.facts or {}).get("objectives")
-    if stored is not None:
-        return list(stored[:m]) if len(stored) >= m else [f"f{i + 1}" for i in range(m)]
-    try:
-        entry = plugins.resolve("problems", run.config.problem.name)
-    except ValueError:  # a plug-in that is not installed here: plain labels
-        return [f"f{i + 1}" for i in range(m)]
-    return entry.objective_labels(m)
+    """``m`` axis labels of the run's problem: its objectives as recorded with the run (or,
+    for older records, as registered), else ``f1 .. fm``."""
+    declared = (run.config.problem.facts or {}).get("objectives")
+    if declared is None:
+        try:
+            declared = plugins.resolve("problems", run.config.problem.name).objectives
+        except ValueError:  # a plug-in that is not installed here: plain labels
+            declared = ()
+    return list(declared[:m]) if len(declared) >= m else [f"f{i + 1}" for i in range(m)]
 
 
 def save_figure(fig: Figure, folder: Path, stem: str) -> list[Path]:
@@ -140,11 +140,7 @@ def anytime_frames(runs: list[StoredRun], ideal: np.ndarray, nadir: np.ndarray) 
         for (_, n_eval), block in ck.groupby(["checkpoint", "n_eval"], sort=True):
             f = block[fcols].to_numpy(dtype=float)
             f = f[~np.isnan(f).any(axis=1)]
-            hv = (
-                hypervolume(normalize(f, ideal, nadir), np.full(len(fcols), REF_POINT))
-                if len(f)
-                else 0.0
-            )
+            hv = normalised_hypervolume(normalize(f, ideal, nadir))
             mins = f.min(axis=0) if len(f) else np.full(len(fcols), np.nan)
             rows.append(
                 {

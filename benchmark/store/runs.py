@@ -17,6 +17,7 @@ per-key ``fcntl`` lock keeps two ``bench run`` processes from running the same c
 from __future__ import annotations
 
 import fcntl
+import functools
 import json
 import os
 import platform
@@ -94,9 +95,9 @@ class StoredRun:
     front: pd.DataFrame
     checkpoints: pd.DataFrame
 
-    @property
+    @functools.cached_property
     def config(self) -> RunConfig:
-        """The run's typed configuration."""
+        """The run's typed configuration (parsed once; reports ask for it per row)."""
         return RunConfig.from_json(self.record["config"])
 
     def objectives(self) -> np.ndarray:

@@ -33,11 +33,13 @@ def default_algorithms() -> list[str]:
     return [n for n, e in plugins.entries("algorithms").items() if SKIP_TAG not in e.tags]
 
 
-def front_hypervolume(f: np.ndarray | None, n_obj: int, ref: float = 1.1) -> float:
-    """HV of ``f`` (n, m) against (ref, …, ref); points not dominating it are ignored."""
+def front_hypervolume(f: np.ndarray | None, ref: float = 1.1) -> float:
+    """HV of ``f`` (n, m) against (ref, …, ref); points not dominating it are ignored; 0
+    for no front."""
     if f is None or len(f) == 0:
         return 0.0
-    return hypervolume(np.atleast_2d(f), np.full(n_obj, ref))
+    f = np.atleast_2d(f)
+    return hypervolume(f, np.full(f.shape[1], ref))
 
 
 @dataclass(frozen=True)
@@ -93,13 +95,8 @@ def validate(
 
     def collect(cell: Cell, result: RunResult) -> None:
         cfg = cell.config
-        front = result.reported_f
-        if result.status != "ok":
-            hv = float("nan")
-        elif front is None or len(front) == 0:
-            hv = 0.0
-        else:
-            hv = front_hypervolume(front, front.shape[1], protocol.ref)
+        ok = result.status == "ok"
+        hv = front_hypervolume(result.reported_f, protocol.ref) if ok else float("nan")
         results.setdefault((cfg.algorithm.name, cfg.problem.name), {})[cfg.seed_index] = hv
         if progress:
             secs = result.timings.get("wall_seconds", 0.0)
