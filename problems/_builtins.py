@@ -11,7 +11,7 @@ from .robot.arms import paper_arm
 from .suites import suite_entries
 
 #: options of the compiled evaluator: they change how, never what, is computed
-EVALUATOR_OPTIONS = ("backend", "threads", "cache_dir")
+EVALUATOR_OPTIONS = ("backend", "threads", "cache_dir", "lanes")
 
 #: the paper's objectives (spec §5), minimised
 ROBOT_OBJECTIVES = (

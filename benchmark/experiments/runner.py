@@ -144,6 +144,7 @@ def execute(
             counts=counts,
             details={
                 "evaluator_backend": _backend_of(inner),
+                "evaluator_path": getattr(getattr(inner, "_evaluator", None), "path", None),
                 # what the algorithm actually used (MOEA/D and NSGA-III derive it from weights)
                 "effective_pop_size": getattr(res.algorithm, "pop_size", None),
                 "effective_archive_size": getattr(

@@ -113,35 +113,54 @@ def compile_function(
     Raises :class:`CompilerUnavailable` if there is no compiler and ``RuntimeError`` (with the
     compiler's message) if compilation fails.
     """
-    start = time.perf_counter()
     compiler = compiler or find_compiler()
     if compiler is None:
         raise CompilerUnavailable("no C compiler found (set $CC or install gcc)")
-    cache = Path(cache_dir) if cache_dir is not None else default_cache_dir()
-    cache.mkdir(parents=True, exist_ok=True)
     name = function.name()
-    with tempfile.TemporaryDirectory(dir=cache, prefix=".gen-") as tmp:
+    with tempfile.TemporaryDirectory(prefix="trajbench-gen-") as tmp:
         generator = ca.CodeGenerator(f"{name}.c", {"with_header": False})
         generator.add(function)
         generator.generate(tmp + os.sep)
-        source_path = Path(tmp) / f"{name}.c"
-        source = source_path.read_bytes()
-        identity = {
-            "compiler": _compiler_identity(compiler),
-            "flags": list(CFLAGS),
-            "casadi": ca.__version__,  # type: ignore[attr-defined]
-            "machine": platform.machine(),
-            "platform": sys.platform,
-        }
-        key = hashlib.sha256(source + json.dumps(identity, sort_keys=True).encode()).hexdigest()
-        target = cache / f"{name}-{key[:24]}.so"
-        if target.exists():
+        source = (Path(tmp) / f"{name}.c").read_bytes()
+    return compile_source(name, source, compiler, CFLAGS, cache_dir, suffix=".c")
+
+
+def compile_source(
+    name: str,
+    source: bytes,
+    compiler: str,
+    flags: tuple[str, ...],
+    cache_dir: Path | None = None,
+    suffix: str = ".c",
+) -> CompiledLibrary:
+    """Compile ``source`` into ``<cache>/<name>-<key>.so`` unless that library exists.
+
+    The key hashes the source, the compiler's ``--version`` line, the flags, CasADi's version
+    and the machine type; the library is built in a temporary folder and renamed into place
+    under a lock, so concurrent processes compile it once and never load a partial file.
+    """
+    start = time.perf_counter()
+    cache = Path(cache_dir) if cache_dir is not None else default_cache_dir()
+    cache.mkdir(parents=True, exist_ok=True)
+    identity = {
+        "compiler": _compiler_identity(compiler),
+        "flags": list(flags),
+        "casadi": ca.__version__,  # type: ignore[attr-defined]
+        "machine": platform.machine(),
+        "platform": sys.platform,
+    }
+    key = hashlib.sha256(source + json.dumps(identity, sort_keys=True).encode()).hexdigest()
+    target = cache / f"{name}-{key[:24]}.so"
+    if target.exists():
+        return CompiledLibrary(target, key, time.perf_counter() - start, False)
+    with _locked(cache / f"{name}-{key[:24]}.lock"):
+        if target.exists():  # another process compiled it while we waited
             return CompiledLibrary(target, key, time.perf_counter() - start, False)
-        with _locked(cache / f"{name}-{key[:24]}.lock"):
-            if target.exists():  # another process compiled it while we waited
-                return CompiledLibrary(target, key, time.perf_counter() - start, False)
+        with tempfile.TemporaryDirectory(dir=cache, prefix=".build-") as tmp:
+            source_path = Path(tmp) / f"{name}{suffix}"
+            source_path.write_bytes(source)
             partial = Path(tmp) / f"{name}.so"
-            cmd = [compiler, *CFLAGS, str(source_path), "-o", str(partial), "-lm"]
+            cmd = [compiler, *flags, str(source_path), "-o", str(partial), "-lm"]
             result = subprocess.run(cmd, capture_output=True, text=True)
             if result.returncode != 0:
                 raise RuntimeError(
@@ -150,8 +169,8 @@ def compile_function(
             staged = cache / f".{target.name}.{os.getpid()}.tmp"
             shutil.copyfile(partial, staged)
             os.replace(staged, target)
-            meta = dict(identity, key=key, source_bytes=len(source))
-            (cache / f"{target.stem}.json").write_text(json.dumps(meta, indent=2))
+        meta = dict(identity, key=key, source_bytes=len(source))
+        (cache / f"{target.stem}.json").write_text(json.dumps(meta, indent=2))
     return CompiledLibrary(target, key, time.perf_counter() - start, True)
 
 
@@ -174,8 +193,14 @@ class BatchEvaluator:
     """Evaluates a single-column CasADi function over a population in one call.
 
     ``function`` maps a column ``x (n_in×1)`` to outputs ``y_k (m_k×1)``; ``evaluate(X)`` with
-    ``X (P, n_in)`` returns a list of arrays ``(P, m_k)``. The population is mapped inside
-    CasADi (``Function.map`` with ``threads`` worker threads), so one generation is one call.
+    ``X (P, n_in)`` returns a list of arrays ``(P, m_k)``.
+
+    Paths, all giving bit-identical numbers (tested): the SIMD library
+    (:mod:`~problems.planning.simd`, ``lanes`` = 8 with AVX-512, 4 with AVX2: one rollout per
+    vector lane), the scalar C library (``lanes`` = 1: the population mapped inside CasADi with
+    ``threads`` worker threads) and CasADi's virtual machine (``backend="vm"``, or ``"auto"``
+    without a C compiler). ``lanes=None`` takes the widest width this CPU runs, falling back to
+    scalar C with one warning when there is no C++ compiler. ``path`` names the one in use.
     """
 
     def __init__(
@@ -184,12 +209,20 @@ class BatchEvaluator:
         backend: Backend = "auto",
         threads: int | None = None,
         cache_dir: Path | None = None,
+        lanes: int | None = None,
     ) -> None:
+        from . import simd  # the vector path builds on this module's compiler and cache
+
         if backend not in BACKENDS:
             raise ValueError(f"backend={backend!r} is not one of {', '.join(BACKENDS)}")
         self.threads = check_threads(threads)
+        lanes = simd.check_lanes(lanes)
+        if backend == "vm" and lanes not in (None, 1):
+            raise ValueError(f"lanes={lanes} needs the compiled backend; backend='vm' has no lanes")
         self.library: CompiledLibrary | None = None
         self.backend: str
+        self.lanes = 1
+        self._simd: simd.SimdEvaluator | None = None
         base = function
         if backend in ("auto", "compiled"):
             try:
@@ -197,14 +230,37 @@ class BatchEvaluator:
                 base = ca.external(function.name(), str(self.library.path))
                 self.backend = "compiled"
             except CompilerUnavailable as exc:
-                if backend == "compiled":
+                if backend == "compiled" or lanes not in (None, 1):
                     raise
                 _warn_fallback(str(exc))
                 self.backend = "vm"
         else:
             self.backend = "vm"
+        if self.backend == "compiled" and lanes != 1:
+            widths = simd.cpu_lane_widths()
+            if lanes is not None and lanes not in widths:
+                raise ValueError(
+                    f"lanes={lanes} is not available on this CPU (it runs "
+                    f"{', '.join(map(str, widths)) or 'no SIMD width'}); use lanes=1 for scalar C"
+                )
+            chosen = lanes if lanes is not None else (widths[0] if widths else 1)
+            if chosen != 1:
+                try:
+                    self._simd = simd.SimdEvaluator(function, chosen, self.threads, cache_dir)
+                    self.lanes = chosen
+                except CompilerUnavailable as exc:
+                    if lanes is not None:
+                        raise
+                    simd.warn_no_cxx(str(exc))
         self._base = base
         self._maps: dict[int, ca.Function] = {}
+
+    @property
+    def path(self) -> str:
+        """The evaluation path in use: ``"vm"``, ``"scalar"``, ``"avx2x4"`` or ``"avx512x8"``."""
+        if self.backend == "vm":
+            return "vm"
+        return {1: "scalar", 4: "avx2x4", 8: "avx512x8"}[self.lanes]
 
     def _mapped(self, n: int) -> ca.Function:
         mapped = self._maps.get(n)
@@ -219,6 +275,8 @@ class BatchEvaluator:
     def evaluate(self, x: np.ndarray) -> list[np.ndarray]:
         """Outputs for every row of ``x`` (P, n_in); each output (P, m_k)."""
         x = np.ascontiguousarray(x, dtype=float)
+        if self._simd is not None:
+            return self._simd.evaluate(x)
         out = self._mapped(x.shape[0]).call([ca.DM(x.T)])
         return [np.array(o, dtype=float).T for o in out]
 

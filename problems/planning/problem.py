@@ -21,6 +21,7 @@ from ..robot.model import RobotModel
 from .compiled import BACKENDS, Backend, BatchEvaluator, check_threads
 from .rollout import N_CONSTR, N_OBJ, N_VAR, TRACE_OUTPUTS, build_rollout
 from .settings import PlanningSettings
+from .simd import check_lanes
 
 #: Value given to every objective and constraint of a rollout that produced a non-finite
 #: number (singular Jacobian, blown-up cosine denominator): finite, worse than any real value.
@@ -77,6 +78,11 @@ class TrajectoryProblem(Problem):
         ``"compiled"`` (fail without a compiler) or ``"vm"``.
     threads:
         Worker threads for mapping the rollout over a population (default: all usable cores).
+    lanes:
+        SIMD width of the compiled evaluator: ``None`` (default) the widest this CPU runs (8 with
+        AVX-512, 4 with AVX2), 1 the scalar C path, or 4/8 forced (an error if the CPU lacks
+        them). Every path gives bit-identical F and G, so, like ``threads``, this changes how,
+        never what, is computed.
     cache_dir:
         Where compiled libraries are cached (default :func:`~problems.planning.compiled.default_cache_dir`).
 
@@ -91,6 +97,7 @@ class TrajectoryProblem(Problem):
         threads: int | None = None,
         cache_dir: str | Path | None = None,
         name: str = "paper",
+        lanes: int | None = None,
     ) -> None:
         if settings.joint_limits_deg is not None:
             lo, hi = np.deg2rad(settings.joint_limits_deg)
@@ -103,6 +110,7 @@ class TrajectoryProblem(Problem):
         if backend not in BACKENDS:
             raise ValueError(f"backend={backend!r} is not one of {', '.join(BACKENDS)}")
         check_threads(threads)
+        check_lanes(lanes)
         _check_start_pose(robot, settings)
         (t_lo, t_hi), (p_lo, p_hi) = settings.period_bounds, settings.phase_bounds
         super().__init__(
@@ -118,6 +126,7 @@ class TrajectoryProblem(Problem):
         self.settings = settings
         self.backend_requested: Backend = backend
         self.threads = threads
+        self.lanes = lanes
         self.cache_dir = Path(cache_dir) if cache_dir is not None else None
         self.n_evaluated = 0
         self.n_nonfinite = 0
@@ -136,7 +145,7 @@ class TrajectoryProblem(Problem):
         if self._evaluator is None:
             fast = build_rollout(self.robot, self.settings).function
             self._evaluator = BatchEvaluator(
-                fast, self.backend_requested, self.threads, self.cache_dir
+                fast, self.backend_requested, self.threads, self.cache_dir, self.lanes
             )
         return self._evaluator
 
@@ -265,7 +274,7 @@ def settings_from_options(options: dict[str, Any]) -> PlanningSettings:
     ):
         if name in opts and opts[name] is not None:
             opts[name] = tuple(float(v) for v in opts[name])
-    for name in ("n_steps",):
+    for name in ("n_steps", "numerics"):
         if name in opts and isinstance(opts[name], float) and opts[name].is_integer():
             opts[name] = int(opts[name])
     try:
@@ -297,5 +306,5 @@ def default_options() -> dict[str, Any]:
     """Problem options with their defaults (settings fields plus evaluator options)."""
     defaults = PlanningSettings()
     opts: dict[str, Any] = {f.name: getattr(defaults, f.name) for f in fields(PlanningSettings)}
-    opts.update(backend="auto", threads=None, cache_dir=None)
+    opts.update(backend="auto", threads=None, cache_dir=None, lanes=None)
     return opts
