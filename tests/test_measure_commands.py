@@ -63,3 +63,22 @@ def test_overhead_splits_iterations_into_evaluation_and_own_work(
     assert "on paper, 2 iterations" in out
     ms = [float(v) for v in re.findall(r"([\d.]+) ms", out)]
     assert len(ms) >= 6 and all(v > 0 for v in ms[:3])
+
+
+def test_perf_reports_every_path_and_their_bitwise_agreement(tmp_path: Path, capsys) -> None:
+    import json
+
+    from problems.planning import simd
+
+    out = tmp_path / "perf.json"
+    args = ["perf", "--steps", "24", "--pop", "37", "--repeats", "1", "--numpy-pop", "10"]
+    assert main([*args, "--json", str(out)]) == 0
+    report = json.loads(out.read_text())
+    names = {4: "avx2x4", 8: "avx512x8"}
+    expected = ["scalar", *(names[w] for w in simd.cpu_lane_widths()), "vm"]
+    assert [p["path"] for p in report["paths"]] == expected
+    assert report["default_path"] == expected[1 if len(expected) > 2 else 0]
+    assert all(p["identical_rows"] == 37 and p["per_s"] > 0 for p in report["paths"])
+    printed = capsys.readouterr().out
+    assert printed.count("bit-identical") == len(expected)
+    assert re.search(r"default path: \w+", printed)

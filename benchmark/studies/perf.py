@@ -1,21 +1,25 @@
-"""``bench perf``: throughput of the rollout evaluators, measured in one process.
+"""``bench perf``: throughput of every rollout evaluator on this CPU, measured in one process.
 
 For one population of random decision vectors (uniform in the bounds, fixed seed) on a
-trajectory problem it measures, in this order so that NumPy's BLAS threads cannot steal the
-cores from the compiled run:
+trajectory problem it measures:
 
-1. the one-time cost of getting the compiled library into an empty cache (graph building,
-   C generation and compilation) and the evaluator load time from a warm cache;
-2. rollouts per second of the compiled path (all cores, then one thread), best of ``repeats``;
-3. rollouts per second of CasADi's virtual machine on the same function (all cores);
+1. the one-time cost of getting each compiled library (scalar C and every SIMD width this CPU
+   runs) into an empty cache (C/C++ generation and compilation), and the load time of the
+   default path from a warm cache;
+2. rollouts per second of every compiled path at ``threads`` threads and at one thread, the
+   repeats interleaved across paths (so drift of the machine's speed hits all alike), best kept,
+   with NumPy's BLAS limited to one thread so its idle threads cannot steal the cores;
+3. rollouts per second of CasADi's virtual machine on the same function;
 4. rollouts per second of the plain NumPy implementation vectorised over the population
-   (:mod:`benchmark.numpy_rollout`), on a subset if ``numpy_pop`` is smaller;
-5. the agreement of the three on the rows they share, and the peak resident memory.
+   (:mod:`benchmark.studies.numpy_rollout`), on a subset if ``numpy_pop`` is smaller;
+5. whether each path's F and G are bit-identical to the scalar C path's (rows compared; NaN
+   equals NaN), the NumPy implementation's agreement, the default path and peak memory.
 """
 
 from __future__ import annotations
 
 import json
+import platform
 import resource
 import sys
 import tempfile
@@ -25,8 +29,10 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 import problems
+from problems.planning import simd
 from problems.planning.compiled import BatchEvaluator
 from problems.planning.problem import TrajectoryProblem
 from problems.planning.rollout import build_rollout
@@ -35,40 +41,65 @@ from .numpy_rollout import numpy_rollout
 
 
 @dataclass(frozen=True)
+class PathFigures:
+    """One evaluation path: rollouts/s at all threads and at one, compile time into an empty
+    cache (s; 0 for the VM), and how many of the rows gave bit-identical F and G to scalar C."""
+
+    path: str
+    per_s: float
+    per_s_1thread: float
+    compile_seconds: float
+    identical_rows: int
+
+
+@dataclass(frozen=True)
 class PerfReport:
     problem: str
     n_steps: int
     population: int
     threads: int
-    compile_seconds: float
+    cpu: str
+    default_path: str
     load_seconds: float
-    compiled_per_s: float
-    compiled_1thread_per_s: float
-    vm_per_s: float
+    paths: tuple[PathFigures, ...]
     numpy_per_s: float
     numpy_population: int
-    max_rel_diff_vm: float
     max_rel_diff_numpy: float
     rows_left_out_numpy: int
     peak_rss_mb: float
 
+    def figures(self, path: str) -> PathFigures:
+        return next(p for p in self.paths if p.path == path)
+
     def lines(self) -> list[str]:
         r = self
-        return [
+        scalar = r.figures("scalar")
+        out = [
             f"problem {r.problem}, N = {r.n_steps} steps, population {r.population}, "
-            f"{r.threads} thread(s)",
-            f"  compile (empty cache)     {r.compile_seconds:8.2f} s   (warm-cache load "
-            f"{r.load_seconds:.3f} s)",
-            f"  compiled C, {r.threads} threads    {r.compiled_per_s:10,.0f} rollouts/s",
-            f"  compiled C, 1 thread      {r.compiled_1thread_per_s:10,.0f} rollouts/s",
-            f"  CasADi VM, {r.threads} threads     {r.vm_per_s:10,.0f} rollouts/s   "
-            f"(compiled/VM = {r.compiled_per_s / r.vm_per_s:.1f}x)",
-            f"  NumPy batch (P={r.numpy_population})    {r.numpy_per_s:10,.0f} rollouts/s   "
-            f"(compiled/NumPy = {r.compiled_per_s / r.numpy_per_s:.1f}x)",
-            f"  max relative difference of F vs compiled: VM {r.max_rel_diff_vm:.1e}, NumPy "
-            f"{r.max_rel_diff_numpy:.1e} ({r.rows_left_out_numpy} diverged/chaotic rows left out)",
-            f"  peak resident memory      {r.peak_rss_mb:8.0f} MB",
+            f"{r.threads} thread(s); CPU: {r.cpu}",
+            f"  default path: {r.default_path} (warm-cache load {r.load_seconds:.3f} s)",
+            f"  {'path':10s} {'compile':>8s} {f'{r.threads} thr/s':>11s} {'1 thr/s':>9s} "
+            f"{'vs scalar':>9s} {'vs NumPy':>9s}  F, G vs scalar C",
         ]
+        for p in r.paths:
+            compile_s = f"{p.compile_seconds:7.2f}s" if p.path != "vm" else "      –"
+            same = (
+                "bit-identical"
+                if p.identical_rows == r.population
+                else f"{r.population - p.identical_rows} of {r.population} rows differ"
+            )
+            out.append(
+                f"  {p.path:10s} {compile_s:>8s} {p.per_s:11,.0f} {p.per_s_1thread:9,.0f} "
+                f"{p.per_s / scalar.per_s:8.2f}x {p.per_s / r.numpy_per_s:8.1f}x  {same}"
+            )
+        out += [
+            f"  {'NumPy':10s} {'':>8s} {r.numpy_per_s:11,.0f} {'':>9s} "
+            f"{r.numpy_per_s / scalar.per_s:8.3f}x {1:8.1f}x  (P = {r.numpy_population})",
+            f"  NumPy vs scalar C: max relative difference of F {r.max_rel_diff_numpy:.1e} "
+            f"({r.rows_left_out_numpy} diverged/chaotic rows left out)",
+            f"  peak resident memory {r.peak_rss_mb:.0f} MB",
+        ]
+        return out
 
 
 def _best_rate(fn: Callable[[], object], n: int, repeats: int) -> float:
@@ -93,6 +124,23 @@ def _rel_diff(a: np.ndarray, b: np.ndarray) -> tuple[float, int]:
     return (float(worst[agree].max()) if agree.any() else float("nan")), int((~agree).sum())
 
 
+def _cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def _identical_rows(a: list[np.ndarray], b: list[np.ndarray]) -> int:
+    same = np.ones(len(a[0]), dtype=bool)
+    for u, v in zip(a, b, strict=True):
+        same &= ((u.view(np.int64) == v.view(np.int64)) | (np.isnan(u) & np.isnan(v))).all(axis=1)
+    return int(same.sum())
+
+
 def measure(
     problem_name: str = "paper",
     population: int = 1000,
@@ -111,29 +159,44 @@ def measure(
     rng = np.random.default_rng(seed)
     x = rng.uniform(problem.xl, problem.xu, (population, problem.n_var))
     robot, settings = problem.robot, problem.settings
+    fast = build_rollout(robot, settings).function
+    lanes = [1, *simd.cpu_lane_widths()]
 
-    say("compiling into an empty cache ...")
-    with tempfile.TemporaryDirectory(prefix="trajbench-perf-") as cache:
+    with tempfile.TemporaryDirectory(prefix="trajbench-perf-") as tmp, threadpool_limits(1):
+        cache = Path(tmp)
+        evaluators: dict[str, tuple[BatchEvaluator, BatchEvaluator]] = {}
+        compile_s: dict[str, float] = {}
+        for width in lanes:
+            say(f"compiling the {'scalar' if width == 1 else f'{width}-lane'} path ...")
+            start = time.perf_counter()
+            full = BatchEvaluator(fast, "compiled", threads, cache, lanes=width)
+            compile_s[full.path] = time.perf_counter() - start
+            evaluators[full.path] = (full, BatchEvaluator(fast, "compiled", 1, cache, lanes=width))
         start = time.perf_counter()
-        fast = build_rollout(robot, settings).function
-        compiled = BatchEvaluator(fast, "compiled", threads, Path(cache))
-        compile_seconds = time.perf_counter() - start
-        start = time.perf_counter()
-        compiled = BatchEvaluator(
-            build_rollout(robot, settings).function, "compiled", threads, Path(cache)
+        default = BatchEvaluator(
+            build_rollout(robot, settings).function, "compiled", threads, cache
         )
         load_seconds = time.perf_counter() - start
-        single = BatchEvaluator(fast, "compiled", 1, Path(cache))
-        say("timing the compiled path ...")
-        f_c = compiled.evaluate(x)[0]
-        rate_c = _best_rate(lambda: compiled.evaluate(x), population, repeats)
-        single.evaluate(x[:50])
-        rate_1 = _best_rate(lambda: single.evaluate(x), population, max(1, repeats // 2))
+        outputs = {name: ev.evaluate(x) for name, (ev, _) in evaluators.items()}
+        say(f"timing {', '.join(evaluators)} ({repeats} interleaved repeats) ...")
+        best = {(name, k): np.inf for name in evaluators for k in (0, 1)}
+        for rep in range(repeats):
+            for name, pair in evaluators.items():
+                for k, ev in enumerate(pair):
+                    if k == 1 and rep >= max(1, repeats // 2):
+                        continue  # one thread is slow and steadier: fewer repeats
+                    t0 = time.perf_counter()
+                    ev.evaluate(x)
+                    best[(name, k)] = min(best[(name, k)], time.perf_counter() - t0)
 
-    say("timing the CasADi virtual machine ...")
-    vm = BatchEvaluator(fast, "vm", threads)
-    f_v = vm.evaluate(x)[0]
-    rate_vm = _best_rate(lambda: vm.evaluate(x), population, 1)
+        say("timing the CasADi virtual machine ...")
+        vm = BatchEvaluator(fast, "vm", threads)
+        outputs["vm"] = vm.evaluate(x)
+        vm_rate = _best_rate(lambda: vm.evaluate(x), population, 1)
+        vm_1 = BatchEvaluator(fast, "vm", 1)
+        vm_rate_1 = _best_rate(
+            lambda: vm_1.evaluate(x[: max(1, population // 4)]), max(1, population // 4), 1
+        )
 
     m = population if numpy_pop is None else min(numpy_pop, population)
     say(f"timing the NumPy implementation on {m} rollouts ...")
@@ -142,22 +205,34 @@ def measure(
     f_n, _ = numpy_rollout(robot, settings, x[:m])
     rate_np = m / (time.perf_counter() - start)
 
-    diff_np, left_out = _rel_diff(f_c[:m], f_n)
+    scalar = outputs["scalar"]
+    figures = [
+        PathFigures(
+            name,
+            population / best[(name, 0)],
+            population / best[(name, 1)],
+            compile_s[name],
+            _identical_rows(outputs[name], scalar),
+        )
+        for name in evaluators
+    ]
+    figures.append(
+        PathFigures("vm", vm_rate, vm_rate_1, 0.0, _identical_rows(outputs["vm"], scalar))
+    )
+    diff_np, left_out = _rel_diff(scalar[0][:m], f_n)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     peak_mb = peak / (1024 * 1024) if sys.platform == "darwin" else peak / 1024
     return PerfReport(
         problem=problem_name,
         n_steps=n_steps,
         population=population,
-        threads=compiled.threads,
-        compile_seconds=compile_seconds,
+        threads=default.threads,
+        cpu=_cpu_model(),
+        default_path=default.path,
         load_seconds=load_seconds,
-        compiled_per_s=rate_c,
-        compiled_1thread_per_s=rate_1,
-        vm_per_s=rate_vm,
+        paths=tuple(figures),
         numpy_per_s=rate_np,
         numpy_population=m,
-        max_rel_diff_vm=_rel_diff(f_c, f_v)[0],
         max_rel_diff_numpy=diff_np,
         rows_left_out_numpy=left_out,
         peak_rss_mb=peak_mb,
