@@ -51,19 +51,33 @@ def test_keys_follow_the_resolved_configuration(tmp_path: Path) -> None:
     assert a[0].config.run_seed == run_seed(0, 0)
 
 
-def test_keys_are_those_of_stores_written_before_the_typed_configuration(tmp_path: Path) -> None:
-    """Keys computed by the code before plug-ins and typed configurations existed (commit
-    c23df87): existing stores must stay valid."""
-    exp = build_experiment(
-        {"problems": [{"name": "paper", "options": {"n_steps": 40}}, "zdt1"],
-         "algorithms": ["nsga2", {"name": "mopso", "options": {"archive_size": 30}}]},
-        name="k", out=str(tmp_path), seeds=2, budget=600, pop=20,
-    )  # fmt: skip
+def test_keys_are_pinned_zdt1_since_the_typed_configuration_robot_since_numerics_2(
+    tmp_path: Path,
+) -> None:
+    """Run keys must not change by accident, or existing stores stop matching their campaigns.
+
+    The zdt1 keys are those computed before plug-ins and typed configurations existed (commit
+    c23df87). The paper keys changed deliberately with numerics version 2 (issue 8): the robot
+    problems' resolved configuration gained the ``numerics`` field, so runs of the old (libm
+    sin/cos) evaluator are never mixed with new ones, and ``numerics=1`` gives a third set."""
+    experiment = {
+        "problems": [{"name": "paper", "options": {"n_steps": 40}}, "zdt1"],
+        "algorithms": ["nsga2", {"name": "mopso", "options": {"archive_size": 30}}],
+    }
+    exp = build_experiment(experiment, name="k", out=str(tmp_path), seeds=2, budget=600, pop=20)
     keys = [c.key for c in plan(exp)]
     assert keys == [
-        "ef8d4a16fcae9747", "4ac1062a0d4d5f22", "764d3e1c24be03d7", "9da0eb85843dc706",
-        "3c0cd8cb95f31a58", "ed5df9f1e99754d7", "fc282622133eecf0", "157cfd4c26b25112",
+        "ea54e58002f7963e", "06a20014920efa24", "8f95daa9ab69c7ca", "f00fe25a25775f1d",  # paper
+        "3c0cd8cb95f31a58", "ed5df9f1e99754d7", "fc282622133eecf0", "157cfd4c26b25112",  # zdt1
     ]  # fmt: skip
+    # the paper keys before numerics version 2
+    before = {"ef8d4a16fcae9747", "4ac1062a0d4d5f22", "764d3e1c24be03d7", "9da0eb85843dc706"}
+    assert not before & set(keys)
+    experiment["problems"][0]["options"]["numerics"] = 1
+    v1 = build_experiment(experiment, name="k", out=str(tmp_path), seeds=2, budget=600, pop=20)
+    v1_keys = [c.key for c in plan(v1)]
+    assert v1_keys[4:] == keys[4:]
+    assert not set(v1_keys[:4]) & (set(keys) | before)
 
 
 def test_run_then_skip_and_records_are_complete(tmp_path: Path) -> None:

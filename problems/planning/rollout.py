@@ -18,6 +18,13 @@ Layout of the computation (spec §3–§6), with N = ``settings.n_steps`` and gr
    q⃛ = (2q̇_0 − 5q̇_1 + 4q̇_2 − q̇_3)/dt² (indices counted inward) in a short prologue and
    epilogue; the spec's calibration used central differences inside and did not state its ends.
 
+Every cosine and sine in the graph (joint angles, commanded roll-pitch-yaw, the phase
+constants, the final pose) comes from ``sincos_for(settings.numerics)``: libm's for version 1,
+the in-graph polynomial of :mod:`problems.robot.trig` for version 2, so that every evaluation
+path computes the same IEEE operations. The one remaining libm call of the fast rollout is the
+``atan2`` of the final orientation error (and, with ``orientation_error="rotvec"``, one per IK
+step); the trace outputs' roll-pitch-yaw use ``atan2`` as well.
+
 Objectives (minimised) and constraints (G ≤ 0 feasible), spec §6:
 
 * f1 = mean_n Σ_i |q̇_i| + obt, obt = −λ1·d_min if d_min > 0 else λ2 (rad/s)
@@ -50,6 +57,7 @@ from ..robot.kinematics import (
     rpy_to_matrix,
 )
 from ..robot.model import RobotModel
+from ..robot.trig import sincos_for
 from .settings import PlanningSettings
 
 N_VAR = 12
@@ -101,14 +109,16 @@ def _trajectory_constants(settings: PlanningSettings, xi: ca.SX) -> tuple[ca.SX,
     (12×1: cos θ_j(0), sin θ_j(0)), with ω_j = 2π/T_j and den = cos(ω t_f + φ) − cos φ
     guarded by ±ε.
     """
+    sincos = sincos_for(settings.numerics)
     period, phase = xi[0:6], xi[6:12]
     omega = 2 * np.pi / period
-    cos_phase, sin_phase = ca.cos(phase), ca.sin(phase)
-    den = ca.cos(omega * settings.t_final + phase) - cos_phase
+    cos_phase, sin_phase = sincos(phase)
+    cos_final, _ = sincos(omega * settings.t_final + phase)
+    den = cos_final - cos_phase
     eps = settings.denominator_eps
     guarded = ca.if_else(ca.fabs(den) < eps, ca.if_else(den >= 0, eps, -eps), den)
-    step = omega * settings.dt
-    consts = ca.horzcat(ca.cos(step), ca.sin(step), omega, cos_phase, 1 / guarded).T
+    cos_step, sin_step = sincos(omega * settings.dt)
+    consts = ca.horzcat(cos_step, sin_step, omega, cos_phase, 1 / guarded).T
     return consts, ca.vertcat(cos_phase, sin_phase)
 
 
@@ -208,11 +218,12 @@ def _ik_point(model: RobotModel, settings: PlanningSettings, trace: bool) -> ca.
     q = ca.SX.sym("q", n)
     cos_theta, sin_theta = ca.SX.sym("cos_theta", 6), ca.SX.sym("sin_theta", 6)
     consts = ca.SX.sym("c", 5, 6)
-    cos_q, sin_q = ca.cos(q), ca.sin(q)
+    sincos = sincos_for(settings.numerics)
+    cos_q, sin_q = sincos(q)
     frames = chain_frames(model, local_rotations(model, cos_q, sin_q))
     jac = geometric_jacobian(model, frames)
     pose, rate = _target(settings, consts, cos_theta, sin_theta)
-    cos_rpy, sin_rpy = ca.cos(pose[3:]), ca.sin(pose[3:])
+    cos_rpy, sin_rpy = sincos(pose[3:])
     rot_des = rpy_to_matrix(pose[3:], cos_rpy, sin_rpy)
     omega_des = rpy_rate_matrix(cos_rpy, sin_rpy) @ rate[3:]
     rot_err = _ORIENTATION_ERRORS[settings.orientation_error](rot_des, frames.tool_rotation)
@@ -261,11 +272,14 @@ def _sample_costs(model: RobotModel, trace: bool) -> ca.Function:
 
 
 def _final_pose_error(model: RobotModel, settings: PlanningSettings) -> ca.Function:
+    sincos = sincos_for(settings.numerics)
     q = ca.SX.sym("q", model.n_joints)
-    frames = forward_kinematics(model, q)
+    frames = forward_kinematics(model, q, sincos)
     goal = settings.goal_pose
     pos_err = ca.norm_2(frames.tool_position - goal[:3])
-    ang_err = rotation_angle(rpy_to_matrix(ca.SX(goal[3:])), frames.tool_rotation)
+    goal_rpy = ca.SX(goal[3:])  # constants: SX folds their cos/sin when the graph is built
+    rot_goal = rpy_to_matrix(goal_rpy, *sincos(goal_rpy))
+    ang_err = rotation_angle(rot_goal, frames.tool_rotation)
     return ca.Function("final_pose_error", [q], [pos_err, ang_err], ["q"], ["pos_err", "ang_err"])
 
 

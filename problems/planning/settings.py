@@ -24,6 +24,12 @@ class Sphere:
     radius: float
 
 
+#: The numerics versions of the rollout (``PlanningSettings.numerics``) and what they compute.
+NUMERICS_VERSIONS: dict[int, str] = {
+    1: "libm sin/cos, as evaluated before December 2026",
+    2: "in-graph polynomial sin/cos, machine-independent",
+}
+
 #: The paper's obstacle (Sect. 6).
 PAPER_OBSTACLE = Sphere((-0.5, 0.3, 1.25), 0.2)
 
@@ -73,6 +79,18 @@ class PlanningSettings:
     limit_margin:
         Fraction of each joint's range kept away from the limits when ∇H is evaluated: q is
         clipped to [q_min + m·range, q_max − m·range] so the gradient keeps its sign outside.
+    period_bounds, phase_bounds:
+        Bounds of the periods T_j (s) and phases φ_j (rad) of the decision vector.
+    numerics:
+        Version of the floating-point recipe of the rollout (:data:`NUMERICS_VERSIONS`).
+        1 = the C library's sin/cos, as the rollouts were evaluated before December 2026: the
+        last bits depend on the machine's libm and on the evaluation path. 2 (default) = sin/cos
+        as an in-graph polynomial of basic IEEE operations (:mod:`problems.robot.trig`), so the
+        CasADi VM, the compiled C code and SIMD code give the same bits on every machine. The two
+        versions agree to about 1e-12 relative on a typical rollout (more where the IK is
+        ill-conditioned; one whose joint angles blow up can end anywhere), never bit for bit: keep
+        1 to reproduce old stored runs. Being a settings field, it is part of a robot problem's
+        configuration and so of its run keys.
     """
 
     n_steps: int = 400
@@ -96,9 +114,20 @@ class PlanningSettings:
     orientation_error: str = "vee"
     period_bounds: tuple[float, float] = (1e3, 1e4)
     phase_bounds: tuple[float, float] = (-math.pi, math.pi)
+    numerics: int = 2
 
     def __post_init__(self) -> None:
         _check_int(self, "n_steps", 4, 1_000_000)
+        if (
+            isinstance(self.numerics, bool)
+            or not isinstance(self.numerics, int | np.integer)
+            or self.numerics not in NUMERICS_VERSIONS
+        ):
+            versions = "; ".join(f"{k} = {v}" for k, v in NUMERICS_VERSIONS.items())
+            raise ValueError(
+                f"numerics={self.numerics!r} is not allowed; use one of "
+                f"{{{', '.join(map(str, NUMERICS_VERSIONS))}}} ({versions})"
+            )
         for name, lo in (("t_final", 0.0), ("kp", -1e-300), ("damping", 0.0)):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > lo):

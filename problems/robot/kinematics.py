@@ -13,6 +13,7 @@ import casadi as ca
 import numpy as np
 
 from .model import RobotModel
+from .trig import SinCos
 
 #: Symbolic (SX) in the graphs, numeric (DM) for checks outside them: same code for both.
 CasadiMatrix = TypeVar("CasadiMatrix", ca.SX, ca.DM)
@@ -72,9 +73,12 @@ def chain_frames(model: RobotModel, rotations: list[ca.SX]) -> Frames:
     return Frames(tuple(rots), tuple(positions))
 
 
-def forward_kinematics(model: RobotModel, q: ca.SX) -> Frames:
-    """Poses of all frames for joint angles ``q`` (n×1 SX, rad)."""
-    return chain_frames(model, local_rotations(model, ca.cos(q), ca.sin(q)))
+def forward_kinematics(model: RobotModel, q: ca.SX, sincos: SinCos | None = None) -> Frames:
+    """Poses of all frames for joint angles ``q`` (n×1 SX, rad). ``sincos`` maps q to
+    ``(cos q, sin q)``, e.g. ``problems.robot.trig.sincos_for(settings.numerics)``; default
+    ``ca.cos``/``ca.sin``."""
+    cos_q, sin_q = (ca.cos(q), ca.sin(q)) if sincos is None else sincos(q)
+    return chain_frames(model, local_rotations(model, cos_q, sin_q))
 
 
 def node_positions(model: RobotModel, frames: Frames) -> dict[str, ca.SX]:
