@@ -169,3 +169,63 @@ def test_version_2_rollouts_are_bit_identical_in_c_and_the_virtual_machine() -> 
     x = np.random.default_rng(14).uniform(fast.xl, fast.xu, (50, 12))
     for a, b in zip(fast.evaluator.evaluate(x), vm.evaluator.evaluate(x), strict=True):
         assert np.array_equal(a.view(np.int64), b.view(np.int64))
+
+
+def vm_atan2() -> ca.Function:
+    y, x = ca.SX.sym("y"), ca.SX.sym("x")
+    return ca.Function("trig_atan2", [y, x], [trig.atan2(y, x)])
+
+
+def atan2_of(y: np.ndarray, x: np.ndarray) -> np.ndarray:
+    fn = vm_atan2()
+    return np.array(fn.map(y.size)(ca.DM(y.reshape(1, -1)), ca.DM(x.reshape(1, -1)))).ravel()
+
+
+def test_atan2_constants_are_exact_arctangents_of_the_stored_points() -> None:
+    pi = exact_pi()
+    assert trig.PI_HI + trig.PI_LO == pytest.approx(math.pi, abs=0)
+    assert abs(Fraction(trig.PI_HI) + Fraction(trig.PI_LO) - pi) < Fraction(1, 2**106)
+    for c, hi, lo in zip(trig.ATAN_POINTS, trig.ATAN_HI, trig.ATAN_LO, strict=True):
+        assert abs(lo) <= math.ulp(hi) / 2 if hi else lo == 0.0
+        # tan(hi + lo) = c to far below an ulp: tan by the exact series of sin/cos in rationals
+        a = Fraction(hi) + Fraction(lo)
+        sin_a = sum((Fraction((-1) ** k) * a ** (2 * k + 1) / math.factorial(2 * k + 1) for k in range(40)), Fraction(0))  # fmt: skip
+        cos_a = sum((Fraction((-1) ** k) * a ** (2 * k) / math.factorial(2 * k) for k in range(40)), Fraction(0))  # fmt: skip
+        assert abs(sin_a / cos_a - Fraction(c)) < Fraction(1, 2**100)
+    for k, switch in enumerate(trig.ATAN_SWITCH, start=1):  # between neighbouring points
+        assert trig.ATAN_POINTS[k - 1] < switch < trig.ATAN_POINTS[k]
+
+
+def test_atan2_is_within_two_ulps_of_libm_and_exact_at_special_points() -> None:
+    rng = np.random.default_rng(13)
+    n = 60_000
+    cases = {
+        "unit square": (rng.uniform(-1, 1, n), rng.uniform(-1, 1, n)),
+        # what the rollouts compute: the angle of a near-identity rotation, y = sin ≥ 0
+        "small angles": (rng.uniform(0, 1e-2, n), 1 - rng.uniform(0, 1e-4, n)),
+        "wide range": (10 ** rng.uniform(-8, 8, n) * rng.choice([-1, 1], n),
+                       10 ** rng.uniform(-8, 8, n) * rng.choice([-1, 1], n)),
+    }  # fmt: skip
+    for name, (y, x) in cases.items():
+        mine, ref = atan2_of(y, x), np.arctan2(y, x)
+        ulps = np.abs(mine - ref) / np.spacing(np.abs(ref))
+        # measured: max 2 ulp (1 for small angles), 75–84 % identical to glibc
+        assert ulps.max() <= (1.0 if name == "small angles" else 2.0), name
+        assert np.mean(mine == ref) > 0.7, name
+    y = np.array([0.0, 0.0, 1.0, 1.0, -1.0, 1.0, 0.0, 1e-300, np.nan, 1.0])
+    x = np.array([1.0, -1.0, 0.0, 1.0, -1.0, -1.0, 0.0, 1.0, 1.0, np.nan])
+    got = atan2_of(y, x)
+    assert got[:8].tolist() == [0.0, math.pi, math.pi / 2, math.pi / 4, -3 * math.pi / 4,
+                                3 * math.pi / 4, 0.0, 1e-300]  # fmt: skip
+    assert np.isnan(got[8:]).all()
+
+
+@needs_compiler
+def test_atan2_compiled_gives_the_same_bits_as_the_virtual_machine(tmp_path: Path) -> None:
+    fn = vm_atan2()
+    compiled = ca.external(fn.name(), str(compile_function(fn, tmp_path).path))
+    rng = np.random.default_rng(14)
+    y, x = rng.normal(size=20_000) * 10 ** rng.uniform(-5, 5, 20_000), rng.normal(size=20_000)
+    a = np.array(fn.map(y.size)(y.reshape(1, -1), x.reshape(1, -1))).ravel()
+    b = np.array(compiled.map(y.size)(y.reshape(1, -1), x.reshape(1, -1))).ravel()
+    assert np.array_equal(a.view(np.int64), b.view(np.int64))

@@ -19,11 +19,12 @@ Layout of the computation (spec §3–§6), with N = ``settings.n_steps`` and gr
    epilogue; the spec's calibration used central differences inside and did not state its ends.
 
 Every cosine and sine in the graph (joint angles, commanded roll-pitch-yaw, the phase
-constants, the final pose) comes from ``sincos_for(settings.numerics)``: libm's for version 1,
-the in-graph polynomial of :mod:`problems.robot.trig` for version 2, so that every evaluation
-path computes the same IEEE operations. The one remaining libm call of the fast rollout is the
-``atan2`` of the final orientation error (and, with ``orientation_error="rotvec"``, one per IK
-step); the trace outputs' roll-pitch-yaw use ``atan2`` as well.
+constants, the final pose) comes from ``sincos_for(settings.numerics)`` and every atan2 (the
+final orientation error; with ``orientation_error="rotvec"`` one per IK step) from
+``ATAN2_BY_NUMERICS``: libm's for version 1, the in-graph polynomials of
+:mod:`problems.robot.trig` for version 2, so that with version 2 the F and G of every
+evaluation path (VM, scalar C, SIMD) consist of IEEE basic operations only and are the same
+bits on every machine. Only the trace outputs' roll-pitch-yaw (plots) still call libm's atan2.
 
 Objectives (minimised) and constraints (G ≤ 0 feasible), spec §6:
 
@@ -57,7 +58,7 @@ from ..robot.kinematics import (
     rpy_to_matrix,
 )
 from ..robot.model import RobotModel
-from ..robot.trig import sincos_for
+from ..robot.trig import ATAN2_BY_NUMERICS, Atan2, sincos_for
 from .settings import PlanningSettings
 
 N_VAR = 12
@@ -180,26 +181,27 @@ def _clearances(model: RobotModel, settings: PlanningSettings, nodes: dict[str, 
     return ca.vertcat(*out)
 
 
-def orientation_error_vee(rot_des: ca.SX, rot: ca.SX) -> ca.SX:
-    """½·vee(R_d Rᵀ − R R_dᵀ): the small-angle rotation error (3×1, rad), spec §4."""
+def orientation_error_vee(rot_des: ca.SX, rot: ca.SX, atan2: Atan2 | None = None) -> ca.SX:
+    """½·vee(R_d Rᵀ − R R_dᵀ): the small-angle rotation error (3×1, rad), spec §4 (``atan2``
+    is accepted for the common signature and unused)."""
     m = rot_des @ rot.T
     return 0.5 * ca.vertcat(m[2, 1] - m[1, 2], m[0, 2] - m[2, 0], m[1, 0] - m[0, 1])
 
 
-def rotation_angle(rot_des: ca.SX, rot: ca.SX) -> ca.SX:
-    """Angle (rad) of R_d Rᵀ, computed with atan2 so it is accurate near 0."""
+def rotation_angle(rot_des: ca.SX, rot: ca.SX, atan2: Atan2 = ca.atan2) -> ca.SX:
+    """Angle (rad) of R_d Rᵀ, computed with ``atan2`` so it is accurate near 0."""
     m = rot_des @ rot.T
     sin_part = ca.norm_2(ca.vertcat(m[2, 1] - m[1, 2], m[0, 2] - m[2, 0], m[1, 0] - m[0, 1])) / 2
     cos_part = (ca.trace(m) - 1) / 2
-    return ca.atan2(sin_part, cos_part)
+    return atan2(sin_part, cos_part)
 
 
-def orientation_error_rotvec(rot_des: ca.SX, rot: ca.SX) -> ca.SX:
+def orientation_error_rotvec(rot_des: ca.SX, rot: ca.SX, atan2: Atan2 = ca.atan2) -> ca.SX:
     """Rotation vector (axis·angle, 3×1, rad) of R_d Rᵀ; equals the vee form to first order."""
     m = rot_des @ rot.T
     vee = ca.vertcat(m[2, 1] - m[1, 2], m[0, 2] - m[2, 0], m[1, 0] - m[0, 1])
     sin_part = ca.norm_2(vee) / 2
-    angle = ca.atan2(sin_part, (ca.trace(m) - 1) / 2)
+    angle = atan2(sin_part, (ca.trace(m) - 1) / 2)
     factor = ca.if_else(sin_part < 1e-12, 0.5, angle / (2 * sin_part))
     return factor * vee
 
@@ -226,7 +228,9 @@ def _ik_point(model: RobotModel, settings: PlanningSettings, trace: bool) -> ca.
     cos_rpy, sin_rpy = sincos(pose[3:])
     rot_des = rpy_to_matrix(pose[3:], cos_rpy, sin_rpy)
     omega_des = rpy_rate_matrix(cos_rpy, sin_rpy) @ rate[3:]
-    rot_err = _ORIENTATION_ERRORS[settings.orientation_error](rot_des, frames.tool_rotation)
+    rot_err = _ORIENTATION_ERRORS[settings.orientation_error](
+        rot_des, frames.tool_rotation, ATAN2_BY_NUMERICS[settings.numerics]
+    )
     err = ca.vertcat(pose[:3] - frames.tool_position, rot_err)
     v = ca.vertcat(rate[:3], omega_des) + settings.kp * err
     null = settings.k_null * _limit_gradient(model, settings, q)
@@ -279,7 +283,7 @@ def _final_pose_error(model: RobotModel, settings: PlanningSettings) -> ca.Funct
     pos_err = ca.norm_2(frames.tool_position - goal[:3])
     goal_rpy = ca.SX(goal[3:])  # constants: SX folds their cos/sin when the graph is built
     rot_goal = rpy_to_matrix(goal_rpy, *sincos(goal_rpy))
-    ang_err = rotation_angle(rot_goal, frames.tool_rotation)
+    ang_err = rotation_angle(rot_goal, frames.tool_rotation, ATAN2_BY_NUMERICS[settings.numerics])
     return ca.Function("final_pose_error", [q], [pos_err, ang_err], ["q"], ["pos_err", "ang_err"])
 
 
@@ -314,6 +318,10 @@ class _State:
             ("sums", 3),  # Σ_n Σ|q̇|, Σ_n Σ|q⃛|, Σ_n Σ(q̇τ)² (trapezoid end weights added later)
             ("d_min", 1),
             ("excursion", 1),
+            # the per-rollout constants (5×6, column-major) ride along in the state: a fold's
+            # other inputs are per step, so passing them there would make CasADi store one
+            # copy per step (N × 30 values of work memory per rollout, per SIMD lane)
+            ("consts", 30),
         ]
         self.slices: dict[str, slice] = {}
         start = 0
@@ -342,8 +350,8 @@ def _fold_body(
     differences, running sums and minima, and the Euler step to q_{m+1}."""
     dt = settings.dt
     x = ca.SX.sym("state", state.size)
-    consts = ca.SX.sym("c", 5, 6)
     s = state.split(x)
+    consts = ca.reshape(s["consts"], 5, 6)
     ik_out = ik(s["q"], s["cos_theta"], s["sin_theta"], consts)
     qd, cos_q, sin_q, clear = ik_out[:4]
     qdd, qddd = _central(qd, s["qd1"], s["qd2"], dt)
@@ -363,6 +371,7 @@ def _fold_body(
         "sums": s["sums"] + ca.vertcat(cost[0], cost[1], cost[2]),
         "d_min": ca.fmin(s["d_min"], ca.mmin(clear)),
         "excursion": ca.fmax(s["excursion"], cost[3]),
+        "consts": s["consts"],
     }
     outs = [state.join(nxt)]
     names = ["next_state"]
@@ -371,7 +380,7 @@ def _fold_body(
         outs += [s["q"], qd, clear, *ik_out[4:8], qdd, qddd, cost[4]]
         names += ["q", "qd", "clearance", "ee_position", "ee_rpy", "target_position",
                   "target_rpy", "qdd_prev", "qddd_prev", "tau_prev"]  # fmt: skip
-    return ca.Function("fold_body", [x, consts], outs, ["state", "c"], names)
+    return ca.Function("fold_body", [x], outs, ["state"], names)
 
 
 @dataclass(frozen=True)
@@ -443,14 +452,15 @@ def build_rollout(model: RobotModel, settings: PlanningSettings, trace: bool = F
             "sums": ca.vertcat(cost0[0], cost0[1], cost0[2]),
             "d_min": ca.fmin(ca.mmin(clears[0]), ca.mmin(clears[1])),
             "excursion": cost0[3],
+            "consts": ca.vec(consts),
         }
     )
     n_iter = n_steps - 1  # m = 2..N
     if trace:
-        loop = body.mapaccum("time_loop", n_iter)(init, consts)
+        loop = body.mapaccum("time_loop", n_iter)(init)
         last = loop[0][:, n_iter - 1]
     else:
-        last = body.fold(n_iter)(init, consts)
+        last = body.fold(n_iter)(init)
     s = layout.split(last)
 
     # epilogue: sample N with the t_f stencil (neighbours earlier in time)

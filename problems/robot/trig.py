@@ -117,6 +117,92 @@ def sincos(x: ca.SX) -> tuple[ca.SX, ca.SX]:
     return cos_x, sin_x
 
 
+def _atan_fraction(c: Fraction, terms: int = 200) -> Fraction:
+    """arctan(c) for rational 0 ≤ c ≤ 0.6 by its Taylor series (error < c^(2·terms+1))."""
+    total, power, c2 = Fraction(0), c, c * c
+    for n in range(terms):
+        total += Fraction((-1) ** n, 2 * n + 1) * power
+        power = power * c2
+    return total
+
+
+def _hi_lo(value: Fraction) -> tuple[float, float]:
+    """``value`` as an unevaluated sum of two doubles (hi = nearest double, lo = the rest)."""
+    hi = float(value)
+    return hi, float(value - Fraction(hi))
+
+
+def _pi_fraction() -> Fraction:
+    """π to ~10^-160 by Machin's formula, exactly in rationals."""
+
+    def arctan_inv(n: int, terms: int) -> Fraction:
+        total, power = Fraction(0), Fraction(1, n)
+        for k in range(terms):
+            total += Fraction((-1) ** k, 2 * k + 1) * power
+            power /= n * n
+        return total
+
+    return 16 * arctan_inv(5, 120) - 4 * arctan_inv(239, 60)
+
+
+_PI = _pi_fraction()
+#: reduction points c_k ≈ tan(k·π/12), k = 0..3, as doubles; ATAN_HI/LO[k] = arctan(c_k) exactly
+#: (to 2^-106) for the rounded c_k, so the identity below holds for the constants as stored
+ATAN_POINTS: tuple[float, ...] = (0.0, 2.0 - 3.0**0.5, 1.0 / 3.0**0.5, 1.0)
+_ATAN_EXACT = [Fraction(0), *(_atan_fraction(Fraction(c)) for c in ATAN_POINTS[1:3]), _PI / 4]
+ATAN_HI: tuple[float, ...] = tuple(_hi_lo(a)[0] for a in _ATAN_EXACT)
+ATAN_LO: tuple[float, ...] = tuple(_hi_lo(a)[1] for a in _ATAN_EXACT)
+#: switch points between the c_k: tan((2k − 1)·π/24), k = 1..3 (any nearby values would do)
+ATAN_SWITCH: tuple[float, ...] = (0.13165249758739583, 0.41421356237309503, 0.7673269879789604)
+PI_HI, PI_LO = _hi_lo(_PI)
+HALF_PI_HI, HALF_PI_LO = _hi_lo(_PI / 2)
+#: arctan u = u + u·Σ_i ATAN_COEFFS[i]·z^(i+1), z = u², (−1)^(i+1)/(2i+3): terms u³ .. u^19,
+#: enough for |u| ≤ tan(π/24) ≈ 0.132 (first neglected term < 2^-60 relative)
+ATAN_COEFFS: tuple[float, ...] = tuple(
+    float(Fraction((-1) ** (i + 1), 2 * i + 3)) for i in range(9)
+)
+
+
+def atan2(y: ca.SX, x: ca.SX) -> ca.SX:
+    """atan2(y, x) elementwise (rad, in [−π, π]) from basic IEEE operations, like
+    :func:`sincos`: bit-identical on every path and machine.
+
+    Method: with t = min(|x|, |y|)/max(|x|, |y|) ∈ [0, 1], choose the point c_k ≈ tan(kπ/12)
+    nearest t and use arctan t = arctan c_k + arctan u, u = (t − c_k)/(1 + t·c_k), |u| ≤ 0.132,
+    with arctan c_k stored as a sum of two doubles and arctan u a Taylor polynomial to u^19;
+    then π/2 − a if |y| > |x|, π − a if x < 0, negated if y < 0. Within about 1 ulp of glibc
+    (measured in ``tests/test_trig.py``). Differences from C's atan2, none of which the
+    rollouts meet (they take the angle of a rotation, y ≥ 0, finite): y = −0 gives +0 or +π
+    (C: −0, −π), atan2(0, 0) = 0 for either sign of x, an infinite argument gives NaN.
+    """
+    y, x = ca.SX(y), ca.SX(x)
+    ax, ay = ca.fabs(x), ca.fabs(y)
+    swap = ay > ax
+    num = ca.if_else(swap, ax, ay)
+    den = ca.if_else(swap, ay, ax)
+    t = num / ca.if_else(den == 0.0, 1.0, den)
+    k1, k2, k3 = t > ATAN_SWITCH[0], t > ATAN_SWITCH[1], t > ATAN_SWITCH[2]
+
+    def pick(values: tuple[float, ...]) -> ca.SX:
+        v0, v1, v2, v3 = values
+        return ca.if_else(k3, v3, ca.if_else(k2, v2, ca.if_else(k1, v1, v0)))
+
+    c, a_hi, a_lo = pick(ATAN_POINTS), pick(ATAN_HI), pick(ATAN_LO)
+    u = (t - c) / (1.0 + t * c)
+    z = u * u
+    atan_u = u + u * (z * _horner(ATAN_COEFFS, z))
+    a = a_hi + (a_lo + atan_u)  # arctan t ∈ [0, π/4]
+    a = ca.if_else(swap, HALF_PI_HI - (a - HALF_PI_LO), a)
+    a = ca.if_else(x < 0.0, PI_HI - (a - PI_LO), a)
+    return a * (1.0 - 2.0 * (y < 0.0))
+
+
+#: ``(y, x) -> atan2(y, x)`` elementwise on CasADi SX expressions.
+Atan2 = Callable[[ca.SX, ca.SX], ca.SX]
+#: The atan2 of each numerics version: libm's (1) or :func:`atan2` (2).
+ATAN2_BY_NUMERICS: dict[int, Atan2] = {1: ca.atan2, 2: atan2}
+
+
 def libm_sincos(x: ca.SX) -> tuple[ca.SX, ca.SX]:
     """``(ca.cos(x), ca.sin(x))``: the C library's functions (numerics version 1)."""
     return ca.cos(x), ca.sin(x)
