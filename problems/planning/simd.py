@@ -228,6 +228,7 @@ class SimdEvaluator:
         self.n_in = function.nnz_in(0)
         self.sizes = [function.nnz_out(k) for k in range(function.n_out())]
         self._pool: ThreadPoolExecutor | None = None
+        self._pool_pid = 0
 
     def _chunks(self, rows: int) -> list[tuple[int, int]]:
         """Contiguous row ranges, one per thread, cut at multiples of the lane width so only
@@ -254,10 +255,12 @@ class SimdEvaluator:
             if len(chunks) == 1:
                 codes = [run(chunks[0])]
             else:
-                if self._pool is None:
+                if self._pool is None or self._pool_pid != os.getpid():
+                    # a forked child inherits the pool object but not its threads: make its own
                     self._pool = ThreadPoolExecutor(
                         self.threads, thread_name_prefix="trajbench-simd"
                     )
+                    self._pool_pid = os.getpid()
                 codes = list(self._pool.map(run, chunks))
             if any(codes):
                 raise RuntimeError(f"the SIMD rollout failed (codes {codes})")
