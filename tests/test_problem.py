@@ -154,7 +154,7 @@ def test_compiled_and_virtual_machine_agree() -> None:
 
 def test_no_compiler_falls_back_with_one_warning(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(compiled, "find_compiler", lambda: None)
-    monkeypatch.setattr(compiled, "_WARNED_FALLBACK", False)
+    monkeypatch.setattr(compiled, "_WARNED", set())
     x = random_x(problems.get_problem("paper"), 5, seed=8)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")

@@ -174,19 +174,15 @@ def compile_source(
     return CompiledLibrary(target, key, time.perf_counter() - start, True)
 
 
-_WARNED_FALLBACK = False
+#: topics warned about in this process (each fallback is announced once, not per problem)
+_WARNED: set[str] = set()
 
 
-def _warn_fallback(reason: str) -> None:
-    global _WARNED_FALLBACK
-    if not _WARNED_FALLBACK:
-        warnings.warn(
-            f"trajbench: {reason}; evaluating with CasADi's virtual machine instead "
-            "(same numbers, roughly 5-10x slower). Install gcc or set $CC to compile.",
-            RuntimeWarning,
-            stacklevel=3,
-        )
-        _WARNED_FALLBACK = True
+def warn_once(topic: str, message: str) -> None:
+    """Issue ``message`` as a RuntimeWarning the first time ``topic`` comes up in a process."""
+    if topic not in _WARNED:
+        _WARNED.add(topic)
+        warnings.warn(f"trajbench: {message}", RuntimeWarning, stacklevel=3)
 
 
 class BatchEvaluator:
@@ -232,7 +228,11 @@ class BatchEvaluator:
             except CompilerUnavailable as exc:
                 if backend == "compiled" or lanes not in (None, 1):
                     raise
-                _warn_fallback(str(exc))
+                warn_once(
+                    "no C compiler",
+                    f"{exc}; evaluating with CasADi's virtual machine instead (same numbers, "
+                    "roughly 100x slower). Install gcc or set $CC to compile.",
+                )
                 self.backend = "vm"
         else:
             self.backend = "vm"
@@ -251,7 +251,11 @@ class BatchEvaluator:
                 except CompilerUnavailable as exc:
                     if lanes is not None:
                         raise
-                    simd.warn_no_cxx(str(exc))
+                    warn_once(
+                        "no C++ compiler",
+                        f"{exc}; evaluating with the scalar C path instead (same numbers, "
+                        "about 5x slower). Install g++ or set $CXX for the SIMD path.",
+                    )
         self._base = base
         self._maps: dict[int, ca.Function] = {}
 

@@ -26,7 +26,6 @@ import os
 import re
 import shutil
 import tempfile
-import warnings
 from concurrent.futures import ThreadPoolExecutor
 from functools import cache
 from pathlib import Path
@@ -271,19 +270,3 @@ class SimdEvaluator:
         pool = getattr(self, "_pool", None)
         if pool is not None:
             pool.shutdown(wait=False)
-
-
-_WARNED_NO_CXX = False
-
-
-def warn_no_cxx(reason: str) -> None:
-    """One warning per process that the SIMD path is unavailable."""
-    global _WARNED_NO_CXX
-    if not _WARNED_NO_CXX:
-        warnings.warn(
-            f"trajbench: {reason}; evaluating with the scalar C path instead (same numbers, "
-            "about 3x slower). Install g++ or set $CXX for the SIMD path.",
-            RuntimeWarning,
-            stacklevel=3,
-        )
-        _WARNED_NO_CXX = True
