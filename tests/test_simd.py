@@ -251,7 +251,8 @@ print(json.dumps({
 @pytest.mark.skipif(not AVAILABLE, reason="this CPU runs no SIMD width")
 def test_fresh_processes_on_different_paths_give_identical_tables(tmp_path: Path) -> None:
     runs = {}
-    for lanes in (None, 1):
+    forced = list(AVAILABLE[1:])  # narrower widths this CPU also runs
+    for lanes in (None, *forced, 1):
         proc = subprocess.run(
             [sys.executable, "-c", _CHILD, str(tmp_path / str(lanes)), json.dumps(lanes)],
             capture_output=True, text=True, check=False, cwd=Path(__file__).parents[1],
@@ -262,5 +263,6 @@ def test_fresh_processes_on_different_paths_give_identical_tables(tmp_path: Path
     assert runs[1]["paths"] == ["scalar"]
     assert len(runs[1]["fronts"]["key"]) > 4
     # same keys (lanes is execution-only), same front points to the bit, same tables
-    assert runs[None]["fronts"] == runs[1]["fronts"]
-    assert runs[None]["tidy"] == runs[1]["tidy"]
+    for lanes in (*forced, 1):
+        assert runs[lanes]["fronts"] == runs[None]["fronts"], lanes
+        assert runs[lanes]["tidy"] == runs[None]["tidy"], lanes

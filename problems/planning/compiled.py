@@ -64,14 +64,19 @@ def default_cache_dir() -> Path:
     return Path(base) / "trajbench"
 
 
-def find_compiler() -> str | None:
-    """Path of the C compiler: ``$CC`` if set, else the first of cc, gcc, clang on PATH."""
-    candidates = [os.environ["CC"]] if os.environ.get("CC") else ["cc", "gcc", "clang"]
+def find_program(variable: str, names: tuple[str, ...]) -> str | None:
+    """Path of ``$variable`` if it is set (and only that), else of the first of ``names`` on PATH."""
+    candidates = [os.environ[variable]] if os.environ.get(variable) else list(names)
     for name in candidates:
         path = shutil.which(name)
         if path:
             return path
     return None
+
+
+def find_compiler() -> str | None:
+    """Path of the C compiler: ``$CC`` if set, else the first of cc, gcc, clang on PATH."""
+    return find_program("CC", ("cc", "gcc", "clang"))
 
 
 def _compiler_identity(compiler: str) -> str:

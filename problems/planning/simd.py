@@ -24,7 +24,6 @@ import ctypes
 import itertools
 import os
 import re
-import shutil
 import tempfile
 from concurrent.futures import ThreadPoolExecutor
 from functools import cache
@@ -33,7 +32,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from .compiled import CFLAGS, CompiledLibrary, CompilerUnavailable, compile_source
+from .compiled import CFLAGS, CompiledLibrary, CompilerUnavailable, compile_source, find_program
 
 #: lanes -> (CPU features needed as NumPy names them, compiler flags)
 WIDTHS: dict[int, tuple[tuple[str, ...], tuple[str, ...]]] = {
@@ -53,12 +52,7 @@ class UnsupportedSource(RuntimeError):
 
 def find_cxx_compiler() -> str | None:
     """Path of the C++ compiler: ``$CXX`` if set, else the first of c++, g++, clang++ on PATH."""
-    candidates = [os.environ["CXX"]] if os.environ.get("CXX") else ["c++", "g++", "clang++"]
-    for name in candidates:
-        path = shutil.which(name)
-        if path:
-            return path
-    return None
+    return find_program("CXX", ("c++", "g++", "clang++"))
 
 
 @cache
