@@ -7,7 +7,15 @@ import argparse
 import sys
 from pathlib import Path
 
-from ._common import EXIT_OK, Command, UsageError, check_writable_file, positive_int, usage_errors
+from ._common import (
+    EXIT_OK,
+    Command,
+    UsageError,
+    add_store_options,
+    check_writable_file,
+    positive_int,
+    usage_errors,
+)
 
 
 def _progress(msg: str) -> None:
@@ -148,7 +156,102 @@ def _validate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _configure_reproduce(p: argparse.ArgumentParser) -> None:
+    add_store_options(p, "reproduction")
+    p.add_argument("--seeds", type=positive_int, default=10, help="seeds (default 10)")
+    p.add_argument(
+        "--budget", type=positive_int, default=101_000, help="evaluations per run (default 101000)"
+    )
+    p.add_argument("--pop", type=positive_int, default=1000, help="MOPSO swarm n_P (default 1000)")
+    p.add_argument(
+        "--archive", type=positive_int, default=1500, help="MOPSO repository n_R (default 1500)"
+    )
+    p.add_argument(
+        "--nsga2-pop",
+        default="100,1000",
+        metavar="P[,P...]",
+        help="NSGA-II populations to compare at the same budget (default 100,1000)",
+    )
+    p.add_argument("--steps", type=positive_int, default=400, help="time steps N (default 400)")
+    p.add_argument(
+        "--docs",
+        metavar="DIR",
+        help="where reproduction.md and its figures go (default: the project's docs/)",
+    )
+    p.add_argument("--jobs", type=positive_int, default=1, help="worker processes (default 1)")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
+
+
+def _docs_dir(given: str | None) -> Path:
+    if given is not None:
+        return Path(given)
+    checkout = Path(__file__).resolve().parents[2]
+    if (checkout / "pyproject.toml").is_file() and (checkout / "benchmark").is_dir():
+        return checkout / "docs"
+    raise UsageError("not running from a checkout: say where the page goes with --docs DIR")
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    from ..experiments.config import default_results_dir
+    from ..studies.reproduction import ReproductionConfig, reproduce, write
+
+    try:
+        pops = tuple(int(v) for v in args.nsga2_pop.split(",") if v.strip())
+    except ValueError:
+        raise UsageError(f"--nsga2-pop {args.nsga2_pop!r}: give integers like 100,1000") from None
+    if any(p < 1 for p in pops):
+        raise UsageError(f"--nsga2-pop {args.nsga2_pop!r}: populations must be >= 1")
+    docs = _docs_dir(args.docs)
+    try:
+        docs.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"--docs {str(docs)!r} cannot be created ({exc.strerror})") from None
+    check_writable_file(str(docs / "reproduction.md"), "--docs")
+    config = ReproductionConfig(
+        seeds=args.seeds,
+        budget=args.budget,
+        pop=args.pop,
+        archive=args.archive,
+        nsga2_pops=pops,
+        n_steps=args.steps,
+        out=Path(args.out) if args.out else default_results_dir(),
+        name=args.name,
+        docs=docs,
+        jobs=args.jobs,
+    )
+    command = "bench reproduce" + "".join(
+        f" --{flag} {value}"
+        for flag, value, default in (
+            ("seeds", args.seeds, 10),
+            ("budget", args.budget, 101_000),
+            ("pop", args.pop, 1000),
+            ("archive", args.archive, 1500),
+            ("nsga2-pop", args.nsga2_pop, "100,1000"),
+            ("steps", args.steps, 400),
+        )
+        if value != default
+    )
+    with usage_errors():
+        rep = reproduce(config, None if args.quiet else _progress)
+    page = write(rep, command)
+    for claim in rep.claims:
+        print(f"{claim.verdict:>22s}  {claim.claim}")
+    print(f"\n{page} written in {rep.seconds:.0f} s (figures in {page.parent / 'reproduction'})")
+    return EXIT_OK
+
+
 COMMANDS = (
+    Command(
+        "reproduce",
+        "reproduce the paper's study: Figs. 6-12, Table 2, its claims, and NSGA-II",
+        "Run (or reuse from the store) the paper's MOPSO study on `paper` (n_P = 1000, n_R = "
+        "1500, c1 = c2 = 2.05, 101,000 evaluations, 10 seeds, a checkpoint after every flight) "
+        "and NSGA-II at the same budget, and write docs/reproduction.md with the paper's "
+        "figures, Table 2 beside ours, a claims table with bootstrap intervals and verdicts, "
+        "and the comparison of the optimisers. Smaller --budget/--seeds make a quick check.",
+        _configure_reproduce,
+        _reproduce,
+    ),
     Command(
         "perf",
         "measure rollouts/s of the compiled, VM and NumPy evaluators",

@@ -32,8 +32,9 @@ class ArchivingProblem(Problem):
 
     Attributes after a run: ``n_eval``, ``n_feasible``, ``eval_seconds``, the archive
     ``X`` (k, n_var), ``F`` (k, n_obj), ``G`` (k, n_constr), ``snapshots``: a list of
-    (n_eval, F copy) taken at the first batch that reaches each count of ``checkpoints``, and
-    ``batches``: (start, evaluation seconds, rows) of every ``evaluate`` call.
+    (n_eval, F copy) taken at the first batch that reaches each count of ``checkpoints``,
+    ``batches``: (start, evaluation seconds, rows) of every ``evaluate`` call, and ``last``:
+    (X, F, G) of the last batch, feasible or not (for a swarm: its final particles).
     """
 
     def __init__(self, inner: Problem, checkpoints: np.ndarray) -> None:
@@ -53,6 +54,7 @@ class ArchivingProblem(Problem):
         self.G = np.empty((0, inner.n_ieq_constr))
         self.snapshots: list[tuple[int, np.ndarray]] = []
         self.batches: list[tuple[float, float, int]] = []
+        self.last: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._next = 0
 
     @property
@@ -69,6 +71,7 @@ class ArchivingProblem(Problem):
         if self.n_ieq_constr:
             out["G"] = g
         self.n_eval += len(x)
+        self.last = (np.array(x, dtype=float), f.copy(), g.copy())
         feasible = (g <= 0).all(axis=1)
         self.n_feasible += int(feasible.sum())
         if feasible.any():
@@ -84,9 +87,13 @@ class ArchivingProblem(Problem):
 
 def checkpoint_schedule(pop: int, budget: int, count: int) -> np.ndarray:
     """Evaluation counts at which the archive is snapshot: geometric from one population to
-    the budget (the last is always the budget), (≤ count,) increasing integers."""
+    the budget (the last is always the budget), (≤ count,) increasing integers; after every
+    generation (multiples of ``pop``, then the budget) when ``count`` is at least the number of
+    generations, since a geometric schedule that dense would repeat generations and skip others."""
     if count <= 1 or budget <= pop:
         return np.array([budget], dtype=np.int64)
+    if count >= budget // pop:
+        return np.unique(np.r_[np.arange(pop, budget, pop), budget]).astype(np.int64)
     pts = np.unique(np.round(np.geomspace(pop, budget, count)).astype(np.int64))
     pts[-1] = budget
     return pts
@@ -141,6 +148,7 @@ def execute(
             f=wrapped.F,
             g=wrapped.G,
             snapshots=wrapped.snapshots,
+            last_batch=wrapped.last,
             counts=counts,
             details={
                 "evaluator_backend": _backend_of(inner),

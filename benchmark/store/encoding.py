@@ -193,6 +193,8 @@ class RunResult:
     f: np.ndarray | None = None
     g: np.ndarray | None = None
     snapshots: list[tuple[int, np.ndarray]] = field(default_factory=list)
+    #: (X, F, G) of the last evaluated batch, feasible or not (for a swarm: its last flight)
+    last_batch: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
     counts: dict[str, float] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
     details: dict[str, Any] = field(default_factory=dict)

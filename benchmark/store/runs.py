@@ -5,6 +5,8 @@ Layout under ``<out>/<experiment>/``::
     runs/<key>/record.json        manifest: resolved config, counts, timings, versions, machine
     runs/<key>/front.parquet      final feasible non-dominated set: x0.., f0.., g0.. columns
     runs/<key>/checkpoints.parquet  archive snapshots: checkpoint, n_eval, f0.. (long form)
+    runs/<key>/last_batch.parquet   the last evaluated batch, feasible or not: x0.., f0.., g0..
+                                    (for a swarm its final particles; absent in older runs)
     runs/<key>.error.json         a run that raised (retried by the next ``bench run``)
     experiment.json               the last resolved experiment (informational)
 
@@ -94,6 +96,8 @@ class StoredRun:
     record: dict[str, Any]
     front: pd.DataFrame
     checkpoints: pd.DataFrame
+    #: the last evaluated batch (x, f, g columns), or None for runs stored before it was kept
+    last_batch: pd.DataFrame | None = None
 
     @functools.cached_property
     def config(self) -> RunConfig:
@@ -166,7 +170,9 @@ class RunStore:
         record = json.loads((folder / "record.json").read_text())
         front = pd.read_parquet(folder / "front.parquet")
         checkpoints = pd.read_parquet(folder / "checkpoints.parquet")
-        return StoredRun(key, record, front, checkpoints)
+        last = folder / "last_batch.parquet"
+        last_batch = pd.read_parquet(last) if last.is_file() else None
+        return StoredRun(key, record, front, checkpoints, last_batch)
 
     def load_all(self) -> list[StoredRun]:
         return [self.load(k) for k in self.keys()]
@@ -217,8 +223,12 @@ class RunStore:
             tmp.chmod(0o755)  # mkdtemp makes it private; records are meant to be shared
             _front_frame(result).to_parquet(tmp / "front.parquet", index=False)
             _checkpoint_frame(result).to_parquet(tmp / "checkpoints.parquet", index=False)
+            names = ["front.parquet", "checkpoints.parquet", "record.json"]
+            if result.last_batch is not None:
+                _xfg_frame(*result.last_batch).to_parquet(tmp / "last_batch.parquet", index=False)
+                names.append("last_batch.parquet")
             (tmp / "record.json").write_text(json.dumps(record, indent=2, default=str))
-            for name in ("front.parquet", "checkpoints.parquet", "record.json"):
+            for name in names:
                 _fsync_file(tmp / name)
             _fsync_dir(tmp)
             os.rename(tmp, final)
@@ -233,8 +243,13 @@ class RunStore:
 
 def _front_frame(result: RunResult) -> pd.DataFrame:
     assert result.x is not None and result.f is not None and result.g is not None
+    return _xfg_frame(result.x, result.f, result.g)
+
+
+def _xfg_frame(x: np.ndarray, f: np.ndarray, g: np.ndarray) -> pd.DataFrame:
+    """Columns x0.., f0.., g0.. of decision vectors, objectives and constraints (rows alike)."""
     cols: dict[str, np.ndarray] = {}
-    for name, arr in (("x", result.x), ("f", result.f), ("g", result.g)):
+    for name, arr in (("x", x), ("f", f), ("g", g)):
         for j in range(arr.shape[1]):
             cols[f"{name}{j}"] = arr[:, j]
     return pd.DataFrame(cols)

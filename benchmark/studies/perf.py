@@ -124,7 +124,8 @@ def _rel_diff(a: np.ndarray, b: np.ndarray) -> tuple[float, int]:
     return (float(worst[agree].max()) if agree.any() else float("nan")), int((~agree).sum())
 
 
-def _cpu_model() -> str:
+def cpu_model() -> str:
+    """The CPU's model name (``/proc/cpuinfo``), else what ``platform`` says."""
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
             if line.startswith("model name"):
@@ -227,7 +228,7 @@ def measure(
         n_steps=n_steps,
         population=population,
         threads=default.threads,
-        cpu=_cpu_model(),
+        cpu=cpu_model(),
         default_path=default.path,
         load_seconds=load_seconds,
         paths=tuple(figures),
