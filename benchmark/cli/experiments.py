@@ -128,6 +128,12 @@ def _configure_report(p: argparse.ArgumentParser) -> None:
         default="table",
         help="table (default), csv (the tidy table), markdown or latex",
     )
+    p.add_argument(
+        "--html",
+        action="store_true",
+        help="also write report/report.html: one self-contained page (tables, figures, "
+        "configuration, versions) that opens offline from the file system",
+    )
 
 
 def _report(args: argparse.Namespace) -> int:
@@ -144,6 +150,11 @@ def _report(args: argparse.Namespace) -> int:
         raise UsageError(
             f"cannot write the report under {str(results.directory)!r}: {exc.strerror}"
         ) from None
+    if args.html:
+        from ..page import write_page
+
+        page = write_page(results)
+        print(f"page: {page}", file=sys.stderr)
     if args.format == "csv":
         sys.stdout.write(results.tidy().to_csv(index=False))
         return EXIT_OK

@@ -1,0 +1,219 @@
+"""One self-contained HTML page per experiment (``bench report --html``).
+
+The page ties together what ``bench report`` and ``bench plot`` produce: the experiment's
+configuration, the summary table, the per-run table, the figures (fronts, anytime curves,
+minimum objectives, indicator boxes, attainment functions where the results offer them, and the
+trajectories of chosen solutions of trajectory problems), the reference sets and the package
+versions. Figures are embedded as ``data:`` URIs and the style sheet is inline, so the file
+opens from the file system, offline, in any browser, and can be mailed as one attachment.
+
+Numbers in the tables are written with Python's shortest round-trip representation (as in the
+CSV files of ``bench report``), so the page and ``report/*.csv`` agree to the last digit.
+"""
+
+from __future__ import annotations
+
+import base64
+import datetime as dt
+import html
+import io
+import json
+import os
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+from .figures.plots import draws_trajectories
+from .results import Results
+
+_STYLE = """
+body { font-family: system-ui, -apple-system, "Segoe UI", sans-serif; margin: 2em auto;
+       max-width: 1200px; color: #222; line-height: 1.4; padding: 0 1em; }
+h1 { font-size: 1.6em; } h2 { margin-top: 2em; border-bottom: 1px solid #ccc; }
+table { border-collapse: collapse; font-size: 0.85em; margin: 0.5em 0 1.5em; }
+th, td { border: 1px solid #ddd; padding: 0.25em 0.5em; text-align: right; }
+th { background: #f3f3f3; } td.text, th.text { text-align: left; }
+figure { margin: 1em 0 2em; } figure img { max-width: 100%; border: 1px solid #eee; }
+figcaption { font-size: 0.9em; color: #555; } pre { background: #f7f7f7; padding: 0.8em;
+overflow-x: auto; font-size: 0.85em; } .note { color: #555; font-size: 0.9em; }
+"""
+
+#: per-run columns of the page (those present): identity, counts, timings
+RUN_COLUMNS = (
+    "key",
+    "problem",
+    "algorithm",
+    "seed",
+    "counts.evaluations",
+    "counts.feasible_fraction",
+    "counts.front_size",
+    "counts.nonfinite",
+    "timings.wall_seconds",
+    "details.evaluator_path",
+)
+
+
+def cell(value: Any) -> str:
+    """A table cell's text: floats in shortest round-trip form (as pandas writes CSV)."""
+    if isinstance(value, float | np.floating):
+        v = float(value)
+        return "" if np.isnan(v) else repr(v)
+    if isinstance(value, np.integer):
+        return str(int(value))
+    return html.escape(str(value))
+
+
+def table(frame: pd.DataFrame, table_id: str) -> str:
+    """``frame`` as an HTML table with ``id``; text columns left-aligned."""
+    text_cols = {c for c in frame.columns if frame[c].dtype == object}
+    head = "".join(
+        f'<th class="{"text" if c in text_cols else "num"}">{html.escape(str(c))}</th>'
+        for c in frame.columns
+    )
+    rows = []
+    for values in frame.itertuples(index=False):
+        cells = "".join(
+            f'<td class="{"text" if c in text_cols else "num"}">{cell(v)}</td>'
+            for c, v in zip(frame.columns, values, strict=True)
+        )
+        rows.append(f"<tr>{cells}</tr>")
+    return f'<table id="{table_id}"><thead><tr>{head}</tr></thead><tbody>{"".join(rows)}</tbody></table>'
+
+
+def figure_html(fig: Figure, caption: str, dpi: int = 90) -> str:
+    """``fig`` as an ``<img>`` with a PNG ``data:`` URI, in a ``<figure>`` with a caption."""
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=dpi, bbox_inches="tight")
+    data = base64.b64encode(buffer.getvalue()).decode("ascii")
+    alt = html.escape(caption)
+    return (
+        f'<figure><img alt="{alt}" src="data:image/png;base64,{data}">'
+        f"<figcaption>{alt}</figcaption></figure>"
+    )
+
+
+def _figures(results: Results, max_trajectories: int) -> list[str]:
+    parts: list[str] = []
+
+    def add(caption: str, make: Callable[..., Figure], *args: Any, **kwargs: Any) -> None:
+        try:
+            parts.append(figure_html(make(*args, **kwargs), caption))
+        except ValueError as exc:  # e.g. a problem without feasible points: say so, go on
+            note = f"{caption}: not drawn ({exc})"
+            parts.append(f'<p class="note">{html.escape(note)}</p>')
+
+    n_algorithms = len({*results.tidy().algorithm})
+    for label in results.problems():
+        parts.append(f"<h3>{html.escape(label)}</h3>")
+        add(f"{label}: feasible fronts (best-median run)", results.plot_fronts, label)
+        add(f"{label}: hypervolume against evaluations", results.plot_anytime, label)
+        add(f"{label}: minimum objectives in the archive", results.plot_min_objectives, label)
+        add(f"{label}: indicators over seeds", results.plot_boxes, label)
+        eaf = getattr(results, "plot_eaf", None)
+        if eaf is not None:
+            add(f"{label}: empirical attainment surfaces (best, median, worst)", eaf, label)
+        eaf_diff = getattr(results, "plot_eaf_diff", None)
+        if eaf_diff is not None and n_algorithms >= 2:
+            add(f"{label}: EAF difference of the first two algorithms", eaf_diff, label)
+        best = results.best_median_runs(label)
+        ranked = [a for a in _ranked_algorithms(results, label) if a in best]
+        for alg in ranked[:max_trajectories]:
+            run = best[alg]
+            if not len(run.front):
+                continue
+            if not draws_trajectories(run):
+                break
+            seed = run.config.seed_index
+            add(
+                f"{label}, {alg} seed {seed}: trajectory of the knee solution",
+                results.plot_trajectory,
+                label,
+                alg,
+                seed=seed,
+                pick="knee",
+            )
+    return parts
+
+
+def _ranked_algorithms(results: Results, label: str) -> list[str]:
+    """Algorithms of ``label`` by median hv, best first (every algorithm once)."""
+    summary = results.summary()
+    hv = summary[(summary.problem == label) & (summary.indicator == "hv")]
+    return [str(a) for a in hv.sort_values("median", ascending=False).algorithm]
+
+
+def render(results: Results, max_trajectories: int = 3) -> str:
+    """The page of ``results`` as one HTML document (a string)."""
+    results.require_runs()
+    name = results.directory.name
+    experiment = results.directory / "experiment.json"
+    config = (
+        json.dumps(json.loads(experiment.read_text()), indent=2)
+        if experiment.is_file()
+        else "(no experiment.json)"
+    )
+    records = results.records()
+    runs = records[[c for c in RUN_COLUMNS if c in records.columns]]
+    refs = results.reference_sets()
+    ref_rows = pd.DataFrame(
+        [
+            {
+                "problem": label,
+                "kind": ref.kind,
+                "points": len(ref.points),
+                "ideal": " ".join(repr(float(v)) for v in ref.ideal),
+                "nadir": " ".join(repr(float(v)) for v in ref.nadir),
+            }
+            for label, ref in sorted(refs.items())
+        ]
+    )
+    env = results.runs[0].record.get("environment", {})
+    versions = pd.DataFrame(
+        sorted((k, str(v)) for k, v in (env.get("packages") or {}).items()),
+        columns=["package", "version"],
+    )
+    now = dt.datetime.now(dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
+    failed = len(results.failed)
+    body = [
+        f"<h1>Experiment {html.escape(name)}</h1>",
+        f'<p class="note">{len(results.runs)} finished runs, {failed} failed; page written '
+        f"{now} from <code>{html.escape(str(results.directory))}</code> "
+        f"(git {html.escape(str(env.get('git_commit', 'unknown')))}). Tables equal "
+        "<code>report/summary.csv</code> and <code>report/indicators.csv</code>.</p>",
+        "<h2>Summary</h2>",
+        '<p class="note">Per problem, indicator and algorithm: median, IQR, mean, std, best; '
+        "p_holm = Holm-corrected Wilcoxon rank-sum p-value against the best algorithm, a12 = "
+        "Vargha–Delaney effect size, friedman_rank = mean rank over seeds. Failed and undefined "
+        "runs count as the worst value.</p>",
+        table(results.summary(), "summary"),
+        "<h2>Runs</h2>",
+        table(runs, "runs"),
+        "<h2>Figures</h2>",
+        *_figures(results, max_trajectories),
+        "<h2>Reference sets</h2>",
+        table(ref_rows, "reference"),
+        "<h2>Configuration</h2>",
+        f"<pre>{html.escape(config)}</pre>",
+        "<h2>Versions</h2>",
+        table(versions, "versions"),
+    ]
+    return (
+        '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
+        f"<title>trajbench: {html.escape(name)}</title><style>{_STYLE}</style></head>"
+        f"<body>{''.join(body)}</body></html>\n"
+    )
+
+
+def write_page(results: Results, max_trajectories: int = 3) -> Path:
+    """Write ``<experiment>/report/report.html`` atomically and return its path."""
+    folder = results.directory / "report"
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / "report.html"
+    tmp = folder / f".report.{os.getpid()}.tmp"
+    tmp.write_text(render(results, max_trajectories), encoding="utf-8")
+    tmp.replace(path)
+    return path
