@@ -152,9 +152,9 @@ def test_page_renders_offline_in_a_real_browser(page, tmp_path: Path) -> None:
     cmd += ["--virtual-time-budget=15000", "--dump-dom", copy.as_uri()]
     offline = shutil.which("unshare")
     if offline and subprocess.run([offline, "-n", "true"], capture_output=True).returncode == 0:
-        cmd = [offline, "-n", *cmd]  # no network namespace: nothing can be fetched
-    elif os.environ.get("CI") == "true":
-        pytest.fail("CI=true but `unshare -n` does not work here: cannot prove offline rendering")
+        cmd = [offline, "-n", *cmd]  # an empty network namespace: nothing can be fetched
+    else:  # no namespaces here: every host unresolvable and a dead proxy instead
+        cmd[1:1] = ["--host-resolver-rules=MAP * ~NOTFOUND", "--proxy-server=127.0.0.1:9"]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr[-2000:]
     n_images = text.count("<img ")
