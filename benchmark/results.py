@@ -10,6 +10,7 @@ behind your back (:meth:`Results.save_plots` writes the set ``bench plot`` write
 from __future__ import annotations
 
 import functools
+import itertools
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -18,6 +19,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from .analysis import attainment
 from .analysis.report import (
     ReferenceSet,
     algorithm_label,
@@ -28,10 +30,15 @@ from .analysis.report import (
     write_report,
 )
 from .experiments.campaign import CampaignSummary
+from .figures import attainment as eaf_plots
 from .figures import plots
 from .store import RunConfig, RunStore, StoredRun
 
 PICKS = ("knee", "min-f1", "min-f2", "min-f3")
+
+#: with more algorithms than this, ``save_plots`` draws each EAF difference against the first
+#: algorithm only (instead of every pair)
+EAFDIFF_ALL_PAIRS = 4
 
 
 class Results:
@@ -231,6 +238,90 @@ class Results:
         """Every indicator over seeds, per algorithm."""
         return plots.boxes_figure(self._tables[0], self._problem(problem))
 
+    def eaf_runs(self, problem: str | None = None) -> dict[str, list[np.ndarray]]:
+        """Per algorithm, each run's feasible objectives (n_i, m) in raw units, in seed order;
+        a run without a feasible point, or one that raised, is an empty (0, m) array: it
+        attains nothing but counts as a run in every attainment level (the EAF's runs)."""
+        label = self._problem(problem)
+        m = self._n_objectives(label)
+        keyed: dict[str, list[tuple[int, np.ndarray]]] = {}
+        for r in self._members(label):
+            f = r.objectives() if len(r.front) else np.empty((0, m))
+            keyed.setdefault(algorithm_label(r), []).append((r.config.seed_index, f))
+        for cfg in self.failed:
+            if cfg.problem.label == label:
+                keyed.setdefault(cfg.algorithm.label, []).append((cfg.seed_index, np.empty((0, m))))
+        return {
+            alg: [f for _, f in sorted(runs, key=lambda t: t[0])]
+            for alg, runs in sorted(keyed.items())
+        }
+
+    def plot_eaf(
+        self,
+        problem: str | None = None,
+        *,
+        bounds: tuple[Sequence[float], Sequence[float]] | None = None,
+    ) -> Figure:
+        """The best, median and worst attainment surfaces of every algorithm over its runs
+        (one row per pair of objectives for three), in raw objective units; ``bounds``
+        (lower, upper), each (m,), fixes the axes. Levels: see
+        :mod:`benchmark.analysis.attainment`."""
+        label = self._problem(problem)
+        m = self._n_objectives(label)
+        surfaces = {alg: attainment.pairwise_surfaces(runs, m=m) for alg, runs in self._eaf(label)}
+        return eaf_plots.attainment_figure(
+            surfaces,
+            self._labels(label),
+            f"{label}: attainment surfaces over runs (best, median, worst)",
+            bounds=bounds,
+        )
+
+    def plot_eaf_diff(
+        self,
+        problem: str | None = None,
+        a: str | None = None,
+        b: str | None = None,
+        *,
+        bounds: tuple[Sequence[float], Sequence[float]] | None = None,
+    ) -> Figure:
+        """Where algorithm ``a`` attains more often than ``b`` (left) and the reverse (right),
+        per pair of objectives; default: the first two algorithms by label (``b`` defaults to
+        the first one other than ``a``)."""
+        label = self._problem(problem)
+        groups = dict(self._eaf(label))
+        algs = sorted(groups)
+        if len(algs) < 2:
+            raise ValueError(
+                f"an EAF difference compares two algorithms; {label} has runs of "
+                f"{', '.join(algs)} only"
+            )
+        for name in (a, b):
+            if name is not None and name not in groups:
+                raise ValueError(
+                    f"algorithm {name!r} has no runs on {label}; one of {', '.join(algs)}"
+                )
+        a = algs[0] if a is None else a
+        b = next(x for x in algs if x != a) if b is None else b
+        if a == b:
+            raise ValueError(f"a={a!r} and b={b!r}: choose two different algorithms")
+        return eaf_plots.eafdiff_figure(
+            attainment.pairwise_differences(groups[a], groups[b], m=self._n_objectives(label)),
+            self._labels(label),
+            (a, b),
+            f"{label}: EAF differences, {a} vs {b}",
+            bounds=bounds,
+        )
+
+    def _n_objectives(self, label: str) -> int:
+        return int(self.reference_sets()[label].points.shape[1])
+
+    def _eaf(self, label: str) -> list[tuple[str, list[np.ndarray]]]:
+        """:meth:`eaf_runs` of ``label`` with at least one feasible point among them."""
+        groups = self.eaf_runs(label)
+        if not any(len(f) for runs in groups.values() for f in runs):
+            raise ValueError(f"no run on {label} has a feasible point: no attainment to draw")
+        return list(groups.items())
+
     def solution(
         self,
         problem: str | None = None,
@@ -309,7 +400,9 @@ class Results:
     ) -> list[Path]:
         """Save every figure ``bench plot`` draws (PNG and PDF) under ``directory/plots``:
         per problem the fronts, anytime and minimum-objective curves, box plots and, for
-        trajectory problems, each pick of every algorithm's best-median run."""
+        trajectory problems, each pick of every algorithm's best-median run; the attainment
+        surfaces and, per pair of algorithms (each against the first one when there are more
+        than four), the EAF differences."""
         folder = self.directory / "plots"
         paths: list[Path] = []
         save = plots.save_figure
@@ -319,6 +412,7 @@ class Results:
             paths += save(self.plot_anytime(label), folder, f"anytime_{slug}")
             paths += save(self.plot_min_objectives(label), folder, f"minobj_{slug}")
             paths += save(self.plot_boxes(label), folder, f"box_{slug}")
+            paths += self._save_eaf(label, folder)
             for alg, run in sorted(self.best_median_runs(label).items()):
                 if not len(run.front) or not plots.draws_trajectories(run):
                     continue
@@ -330,4 +424,22 @@ class Results:
                     paths += save(
                         self.plot_arm(label, alg, seed=seed, pick=pick), folder, f"arm_{stem}"
                     )
+        return paths
+
+    def _save_eaf(self, label: str, folder: Path) -> list[Path]:
+        """``eaf_<problem>`` and the ``eafdiff_<problem>_<a>_vs_<b>`` figures, or nothing when
+        no run on the problem has a feasible point."""
+        groups = self.eaf_runs(label)
+        if not any(len(f) for runs in groups.values() for f in runs):
+            return []
+        slug = plots.slug(label)
+        paths = plots.save_figure(self.plot_eaf(label), folder, f"eaf_{slug}")
+        algs = sorted(groups)
+        if len(algs) <= EAFDIFF_ALL_PAIRS:
+            duels = list(itertools.combinations(algs, 2))
+        else:
+            duels = [(algs[0], other) for other in algs[1:]]
+        for a, b in duels:
+            stem = f"eafdiff_{slug}_{plots.slug(a)}_vs_{plots.slug(b)}"
+            paths += plots.save_figure(self.plot_eaf_diff(label, a, b), folder, stem)
         return paths
