@@ -128,3 +128,21 @@ def test_compare_example_writes_a_summary_and_a_figure(tmp_path: Path) -> None:
     summary = pd.read_csv(folder / "summary.csv")
     assert set(summary.algorithm) == {"nsga2", "mopso"}
     assert (folder / "fronts.png").stat().st_size > 5000
+
+
+def test_plots_and_tables_read_the_same_runs_after_a_reconfiguration(tmp_path: Path) -> None:
+    """A store keeps the runs of an earlier budget; `bench plot` and `bench report` both read
+    only the experiment's current cells, so a figure never mixes budgets."""
+    common = {"name": "re", "out": tmp_path, "problems": ["zdt1"], "algorithms": ["nsga2"]}
+    run_experiment(Experiment(**common, seeds=2, budget=300, pop=20))
+    current = run_experiment(Experiment(**common, seeds=2, budget=500, pop=20))
+    opened = open_results(tmp_path, "re")
+    assert len(list((tmp_path / "re" / "runs").glob("*/record.json"))) == 4
+    assert opened.keys == current.keys and len(opened.keys) == 2
+    assert set(opened.anytime()["n_eval"].groupby(opened.anytime()["seed"]).max()) == {500}
+    assert main(["plot", "--out", str(tmp_path), "--name", "re"]) == 0
+    assert main(["report", "--out", str(tmp_path), "--name", "re", "--format", "csv"]) == 0
+    tidy = pd.read_csv(tmp_path / "re" / "report" / "indicators.csv")
+    assert sorted(set(tidy.seed)) == [0, 1] and len(tidy) == 2 * tidy.indicator.nunique()
+    drawn = {r.key for r in opened.best_median_runs().values()}
+    assert drawn <= set(current.keys)
