@@ -36,9 +36,10 @@ from .store import RunConfig, RunStore, StoredRun
 
 PICKS = ("knee", "min-f1", "min-f2", "min-f3")
 
-#: with more algorithms than this, ``save_plots`` draws each EAF difference against the first
-#: algorithm only (instead of every pair)
+#: with more algorithms than this, ``save_plots`` draws the EAF differences of the best one
+#: (by median hypervolume) against its ``EAFDIFF_RIVALS`` runners-up instead of every pair
 EAFDIFF_ALL_PAIRS = 4
+EAFDIFF_RIVALS = 3
 
 
 class Results:
@@ -401,8 +402,8 @@ class Results:
         """Save every figure ``bench plot`` draws (PNG and PDF) under ``directory/plots``:
         per problem the fronts, anytime and minimum-objective curves, box plots and, for
         trajectory problems, each pick of every algorithm's best-median run; the attainment
-        surfaces and, per pair of algorithms (each against the first one when there are more
-        than four), the EAF differences."""
+        surfaces and, per pair of algorithms (with more than four: the best by median
+        hypervolume against its three runners-up), the EAF differences."""
         folder = self.directory / "plots"
         paths: list[Path] = []
         save = plots.save_figure
@@ -437,8 +438,12 @@ class Results:
         algs = sorted(groups)
         if len(algs) <= EAFDIFF_ALL_PAIRS:
             duels = list(itertools.combinations(algs, 2))
-        else:
-            duels = [(algs[0], other) for other in algs[1:]]
+        else:  # the best by median hypervolume against its nearest rivals: the duels that matter
+            summary = self.summary()
+            hv = summary[(summary.problem == label) & (summary.indicator == "hv")]
+            ranked = [str(a) for a in hv.sort_values("median", ascending=False).algorithm]
+            ranked = [a for a in ranked if a in groups]
+            duels = [(ranked[0], other) for other in ranked[1 : EAFDIFF_RIVALS + 1]]
         for a, b in duels:
             stem = f"eafdiff_{slug}_{plots.slug(a)}_vs_{plots.slug(b)}"
             paths += plots.save_figure(self.plot_eaf_diff(label, a, b), folder, stem)

@@ -227,3 +227,21 @@ def test_results_eaf_errors_name_the_valid_algorithms(results: Results) -> None:
     failed.failed = [dataclasses.replace(only.runs[0].config, seed_index=9)]
     counted = failed.eaf_runs(only.runs[0].config.problem.label)["nsga2"]
     assert [len(f) > 0 for f in counted] == [True, True, False]
+
+
+def test_many_algorithms_get_the_best_against_its_runners_up(
+    results: Results, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import benchmark.results as results_module
+
+    monkeypatch.setattr(results_module, "EAFDIFF_ALL_PAIRS", 1)
+    zdt1 = Results(
+        results.directory, keys=[r.key for r in results.runs if r.config.problem.name == "zdt1"]
+    )
+    hv = zdt1.summary().query("indicator == 'hv'").sort_values("median", ascending=False)
+    best, rival = list(hv.algorithm)
+    paths = zdt1._save_eaf("zdt1", zdt1.directory / "plots")
+    assert {p.name for p in paths if p.name.startswith("eafdiff")} == {
+        f"eafdiff_zdt1_{best}_vs_{rival}.png",
+        f"eafdiff_zdt1_{best}_vs_{rival}.pdf",
+    }
