@@ -1,6 +1,6 @@
 """The ``bench`` command line: a table of commands, each a parser and a handler side by side
-(:mod:`.experiments`: run, report, plot, list; :mod:`.measure`: perf, calibrate,
-convergence, overhead, validate). Every handler raises :class:`UsageError` (or the
+(:mod:`.experiments`: run, report, plot, list; :mod:`.measure`: reproduce, perf,
+calibrate, convergence, overhead, validate). Every handler raises :class:`UsageError` (or the
 configuration, plug-in and store errors) for bad input; :func:`main` prints it on one line
 and exits 2."""
 
@@ -26,7 +26,9 @@ _EPILOG = """examples:
   bench run --algo my_module:make_algo --problem zdt1 --name mine
   bench run --config experiment.toml --scheduler tcp://scheduler-host:8786
   bench report --name cmp --format markdown    indicators, statistics; tables in results/cmp/report
+  bench report --name cmp --html               also one self-contained page, report/report.html
   bench plot --name cmp                        figures in results/cmp/plots
+  bench reproduce                              the paper's study -> docs/reproduction.md
   bench list -v                                problems, algorithms, indicators, with origins
 
 Runs are stored one per (problem, algorithm, seed) keyed by their resolved configuration;

@@ -26,6 +26,8 @@ from matplotlib.figure import Figure
 
 from problems.planning.problem import Simulation
 
+from . import plots
+
 #: the paper's colours of Fig. 7: feasible (obstacle avoided) red, colliding blue
 FEASIBLE_COLOR, COLLIDING_COLOR = "tab:red", "tab:blue"
 
@@ -61,30 +63,37 @@ def front_with_swarm(
 ) -> Figure:
     """Fig. 7: the front ``front`` (k, 3) in 3-D and as f2 against f3, with the last swarm's
     particles ``swarm_f`` (n, 3) split by ``swarm_collides`` (n,) bool. The paper's axes are
-    linear; its blue particles carry the collision penalty λ2 in f1."""
+    linear; its blue particles carry the collision penalty λ2 in f1. The axes show the front
+    and the particles near it (:func:`_near_front`); the others, e.g. of a diverging motion
+    whose f3 reaches 1e90, sit on the border, counted in the legend."""
     fig = Figure(figsize=(11.5, 4.8))
     ax3 = fig.add_subplot(1, 2, 1, projection="3d")
     ax = fig.add_subplot(1, 2, 2)
+    groups: list[tuple[np.ndarray, dict[str, Any], str]] = []
     if swarm_f is not None and swarm_collides is not None and len(swarm_f):
         for mask, color, what in (
             (~swarm_collides, FEASIBLE_COLOR, "last swarm, obstacle avoided"),
             (swarm_collides, COLLIDING_COLOR, "last swarm, collides"),
         ):
-            pts = swarm_f[mask]
-            kw: dict[str, Any]
-            if len(pts):
-                kw = {
-                    "s": 5,
-                    "color": color,
-                    "alpha": 0.35,
-                    "label": f"{what} ({len(pts)})",
-                }
-                ax3.scatter(pts[:, 0], pts[:, 1], pts[:, 2], **kw)
-                ax.scatter(pts[:, 1], pts[:, 2], **kw)
-    kw = {"s": 14, "color": "k", "marker": "x", "label": f"front ({len(front)})"}
-    if len(front):
-        ax3.scatter(front[:, 0], front[:, 1], front[:, 2], **kw)
-        ax.scatter(front[:, 1], front[:, 2], **kw)
+            groups.append((swarm_f[mask], {"s": 5, "color": color, "alpha": 0.35}, what))
+    groups.append((front, {"s": 14, "color": "k", "marker": "x"}, "front"))
+    if not len(front) and not any(len(g[0]) for g in groups):
+        return fig
+    shown = plots.front_range(_near_front(front, [g[0] for g in groups[:-1]]))
+    for pts, kw, what in groups:
+        if not len(pts):
+            continue
+        xyz, moved3 = shown.clip(pts, (0, 1, 2))
+        xy = xyz[:, 1:]  # the f2-f3 plane of the same clipped points
+        beyond = int(moved3.sum())
+        note = f", {beyond} beyond the range (on the border)" if beyond else ""
+        ax3.scatter(xyz[:, 0], xyz[:, 1], xyz[:, 2], **kw)
+        ax.scatter(xy[:, 0], xy[:, 1], label=f"{what} ({len(pts)}{note})", **kw)
+    ax3.set_xlim(*shown.axis[0])
+    ax3.set_ylim(*shown.axis[1])
+    ax3.set_zlim(*shown.axis[2])
+    ax.set_xlim(*shown.axis[1])
+    ax.set_ylim(*shown.axis[2])
     ax3.set_xlabel(labels[0], fontsize=7)
     ax3.set_ylabel(labels[1], fontsize=7)
     ax3.set_zlabel(labels[2], fontsize=7)
@@ -94,6 +103,21 @@ def front_with_swarm(
     ax.legend(fontsize=7)
     fig.suptitle(title or "Pareto front and the last swarm")
     return fig
+
+
+def _near_front(front: np.ndarray, swarms: Sequence[np.ndarray], widths: float = 2.0) -> np.ndarray:
+    """The front (k, m) and the swarm particles within ``widths`` times the front's span of
+    it in every objective: the points that set Fig. 7's axes."""
+    if not len(front):
+        return np.vstack([s for s in swarms if len(s)])
+    lo, hi = front.min(axis=0), front.max(axis=0)
+    span = np.where(hi > lo, hi - lo, np.abs(hi) + 1e-12)
+    near = [
+        s[np.all((s >= lo - widths * span) & (s <= hi + widths * span), axis=1)]
+        for s in swarms
+        if len(s)
+    ]
+    return np.vstack([front, *near])
 
 
 def _panels(sims: Mapping[str, Simulation], height: float = 3.4) -> tuple[Figure, np.ndarray]:
