@@ -32,9 +32,13 @@ def run_experiment(
     return Results(experiment.directory, campaign=summary)
 
 
-def open_results(out: Path | str | None = None, name: str = "default") -> Results:
+def open_results(
+    out: Path | str | None = None, name: str = "default", *, skip_damaged: bool = False
+) -> Results:
     """The results stored under ``out/name`` (``out`` defaults to the project's
     ``results/`` or ``$TRAJBENCH_RESULTS``): the runs of the experiment's last configuration.
-    Raises ``ValueError`` when nothing is stored there."""
+    Raises ``ValueError`` when nothing is stored there and :class:`~benchmark.store.StoreError`
+    naming each damaged run unless ``skip_damaged`` (then they are left out:
+    ``Results.damaged`` lists them)."""
     folder = (Path(out) if out is not None else default_results_dir()) / name
-    return Results(folder).require_runs()
+    return Results(folder, skip_damaged=skip_damaged).require_runs()

@@ -32,7 +32,7 @@ from .analysis.report import (
 from .experiments.campaign import CampaignSummary
 from .figures import attainment as eaf_plots
 from .figures import plots
-from .store import RunConfig, RunStore, StoredRun
+from .store import RunCheck, RunConfig, RunStore, StoredRun, StoreError
 
 PICKS = ("knee", "min-f1", "min-f2", "min-f3")
 
@@ -59,6 +59,7 @@ class Results:
         keys: Sequence[str] | None = None,
         all_runs: bool = False,
         campaign: CampaignSummary | None = None,
+        skip_damaged: bool = False,
     ) -> None:
         self.directory = Path(directory)
         self.campaign = campaign
@@ -70,6 +71,20 @@ class Results:
         self.keys: list[str] = (
             sorted(stored) if wanted is None else [k for k in wanted if k in stored]
         )
+        # never mix damaged and good data: refuse, or leave the damaged runs out and say so
+        checks = [self._store.check(k) for k in self.keys]
+        self.damaged: list[RunCheck] = [c for c in checks if c.damaged]
+        self.unverified: list[str] = [c.key for c in checks if c.status == "unverified"]
+        if self.damaged and not skip_damaged:
+            lines = "\n  ".join(c.line() for c in self.damaged)
+            raise StoreError(
+                f"{len(self.damaged)} damaged run(s) under {str(self.directory)!r}:\n  {lines}\n"
+                "run `bench verify --repair` (moves them to quarantine/; the next `bench run` "
+                "computes them again), or report without them with --skip-damaged"
+            )
+        bad = {c.key for c in self.damaged}
+        self.keys = [k for k in self.keys if k not in bad]
+        stored -= bad
         # runs that raised: no front, but they count (as the worst value) in every statistic
         missing = (
             [e["key"] for e in self._store.errors()]
@@ -99,7 +114,7 @@ class Results:
     @functools.cached_property
     def runs(self) -> list[StoredRun]:
         """The stored runs, in key order (``ValueError`` if there are none)."""
-        return [self._store.load(k) for k in self.require_runs().keys]
+        return [self._store.load(k, checked=True) for k in self.require_runs().keys]
 
     @functools.cached_property
     def _tables(self) -> tuple[pd.DataFrame, dict[str, ReferenceSet]]:
@@ -394,7 +409,13 @@ class Results:
     # --- files ---------------------------------------------------------------------------------
     def write_report(self) -> Path:
         """Write the tables of ``bench report`` under ``directory/report`` and return it."""
-        return write_report(self.directory, self.tidy(), self.summary(), self.reference_sets())
+        return write_report(
+            self.directory,
+            self.tidy(),
+            self.summary(),
+            self.reference_sets(),
+            skipped_damaged=[c.key for c in self.damaged],
+        )
 
     def save_plots(
         self, runs: str = "best", picks: Sequence[str] = ("knee", "min-f2", "min-f3")

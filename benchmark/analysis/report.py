@@ -172,9 +172,15 @@ def current_keys(root: Path) -> list[str] | None:
 
 
 def write_report(
-    root: Path, tidy: pd.DataFrame, summary: pd.DataFrame, refs: dict[str, ReferenceSet]
+    root: Path,
+    tidy: pd.DataFrame,
+    summary: pd.DataFrame,
+    refs: dict[str, ReferenceSet],
+    skipped_damaged: Sequence[str] = (),
 ) -> Path:
-    """Write indicators.csv, summary.csv, reference_<i>.csv and reference.json under root/report."""
+    """Write indicators.csv, summary.csv, reference_<i>.csv and reference.json under root/report.
+    ``skipped_damaged``: keys of damaged runs left out (recorded in reference.json, whose union
+    reference sets were computed without them)."""
     out = root / "report"
     out.mkdir(parents=True, exist_ok=True)
     _atomic_csv(tidy, out / "indicators.csv")
@@ -193,6 +199,11 @@ def write_report(
             "ideal": ref.ideal.tolist(),
             "nadir": ref.nadir.tolist(),
             "hv_reference_point": indicators.REF_POINT,
+        }
+    if skipped_damaged:
+        meta["skipped_damaged_runs"] = {
+            "keys": list(skipped_damaged),
+            "note": "damaged runs left out of every table and of the union reference sets",
         }
     _atomic_text(out / "reference.json", json.dumps(meta, indent=2))
     return out

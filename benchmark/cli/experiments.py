@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import shutil
 import sys
 from pathlib import Path
+from typing import Any
 
 from ._common import (
     EXIT_OK,
@@ -120,6 +122,25 @@ def _warn_broken_plugins() -> None:
         print(f"bench: warning: {line}", file=sys.stderr)
 
 
+def _add_skip_damaged(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--skip-damaged",
+        action="store_true",
+        help="leave out runs that fail their integrity checks (and say so) instead of refusing",
+    )
+
+
+def _note_skipped(results: Any) -> None:
+    if results.damaged:
+        print(
+            f"note: {len(results.damaged)} damaged run(s) left out of every table and figure "
+            "(and of the union reference sets): "
+            + ", ".join(c.key for c in results.damaged)
+            + "; `bench verify --repair` quarantines them for the next `bench run`",
+            file=sys.stderr,
+        )
+
+
 def _configure_report(p: argparse.ArgumentParser) -> None:
     add_store_options(p, "default")
     p.add_argument(
@@ -128,6 +149,7 @@ def _configure_report(p: argparse.ArgumentParser) -> None:
         default="table",
         help="table (default), csv (the tidy table), markdown or latex",
     )
+    _add_skip_damaged(p)
     p.add_argument(
         "--html",
         action="store_true",
@@ -142,7 +164,8 @@ def _report(args: argparse.Namespace) -> int:
     from ..api import open_results
 
     with usage_errors():
-        results = open_results(args.out, args.name)
+        results = open_results(args.out, args.name, skip_damaged=args.skip_damaged)
+    _note_skipped(results)
     summary = results.summary()
     try:
         where = results.write_report()
@@ -197,18 +220,64 @@ def _configure_plot(p: argparse.ArgumentParser) -> None:
         choices=["knee", "min-f1", "min-f2", "min-f3"],
         help="solutions to decode (default knee, min-f2, min-f3)",
     )
+    _add_skip_damaged(p)
 
 
 def _plot(args: argparse.Namespace) -> int:
     from ..api import open_results
 
     with usage_errors():
-        results = open_results(args.out, args.name)
+        results = open_results(args.out, args.name, skip_damaged=args.skip_damaged)
+    _note_skipped(results)
     paths = results.save_plots(args.runs, tuple(args.pick or ("knee", "min-f2", "min-f3")))
     for path in paths:
         if path.suffix == ".png":
             print(path)
     return EXIT_OK
+
+
+def _configure_verify(p: argparse.ArgumentParser) -> None:
+    add_store_options(p, "default")
+    p.add_argument(
+        "--repair",
+        action="store_true",
+        help="move each damaged run to the store's quarantine/ folder (never deleted) so the "
+        "next `bench run` computes it again; remove stale temporary folders",
+    )
+
+
+def _verify(args: argparse.Namespace) -> int:
+    from ..experiments.config import default_results_dir
+    from ..store import RunStore
+
+    root = (Path(args.out) if args.out else default_results_dir()) / args.name
+    store = RunStore(root)
+    if not store.runs.is_dir():
+        raise UsageError(f"no run store under {str(root)!r}; check --out/--name")
+    keys = sorted(p.name for p in store.runs.iterdir() if p.is_dir() and not p.name.startswith("."))
+    checks = [store.check(k) for k in keys]
+    damaged = [c for c in checks if c.damaged]
+    unverified = [c for c in checks if c.status == "unverified"]
+    for c in damaged:
+        print(f"damaged     {c.line()}")
+    for c in unverified:
+        print(f"unverified  {c.line()} (written before checksums existed)")
+    stale = store.stale_temporaries()
+    for tmp in stale:
+        print(f"stale       {tmp} (a killed run's temporary folder)")
+    if args.repair:
+        for c in damaged:
+            print(f"quarantined {c.key} -> {store.quarantine(c.key)}")
+        for tmp in stale:
+            shutil.rmtree(tmp, ignore_errors=True)
+            print(f"removed     {tmp}")
+    ok = len(checks) - len(damaged) - len(unverified)
+    print(
+        f"{len(checks)} run(s) checked under {root}: {ok} ok, {len(unverified)} unverified, "
+        f"{len(damaged)} damaged{' (quarantined)' if args.repair and damaged else ''}; "
+        f"{len(stale)} stale temporary folder(s){' (removed)' if args.repair and stale else ''}"
+    )
+    return EXIT_RUN_ERRORS if damaged else EXIT_OK
 
 
 def _configure_list(p: argparse.ArgumentParser) -> None:
@@ -283,5 +352,18 @@ COMMANDS = (
         "with the distribution and version), and any plug-in that failed to load.",
         _configure_list,
         _list,
+    ),
+    Command(
+        "verify",
+        "check every stored run: checksums, configuration, fronts, counts",
+        "Check every run of an experiment's store: the record parses and hashes to its "
+        "checksum, the configuration hashes to the run's key, every listed file is present with "
+        "its size and SHA-256, the fronts load and are non-dominated and feasible, the counts "
+        "agree with the files. One line per problem found, then a summary; exit 0 when clean, 1 "
+        "when damage was found. Runs written before checksums existed are reported as "
+        "unverified. --repair moves damaged runs to quarantine/ so the next `bench run` "
+        "computes them again.",
+        _configure_verify,
+        _verify,
     ),
 )

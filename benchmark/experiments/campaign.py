@@ -213,6 +213,22 @@ class CampaignSummary:
     seconds: float
 
 
+def _quarantine_damaged(store: RunStore, cells: list[Cell]) -> None:
+    """A stored cell that fails its integrity checks counts as missing: it is moved to the
+    store's quarantine (one warning line each) and computed again."""
+    for cell in cells:
+        if not store.done(cell.key):
+            continue
+        check = store.check(cell.key)
+        if check.damaged:
+            where = store.quarantine(cell.key)
+            print(
+                f"warning: stored run {check.line()}; moved to {where} and computing it again",
+                file=sys.stderr,
+                flush=True,
+            )
+
+
 def run_campaign(
     exp: Experiment,
     jobs: int = 1,
@@ -230,6 +246,7 @@ def run_campaign(
     cells = plan(exp)
     if scheduler:
         files_to_ship(cells)  # refuse what cannot reach the workers before anything is written
+    _quarantine_damaged(store, cells)
     pending = [c for c in cells if not store.done(c.key)]
 
     def open_store() -> None:  # once the workers are known to be able to run the cells

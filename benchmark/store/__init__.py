@@ -9,17 +9,21 @@ from .encoding import (
     format_label,
     jsonable,
 )
+from .integrity import DamagedRun, RunCheck, check_run
 from .runs import FORMAT_VERSION, RunStore, StoredRun, StoreError, environment
 
 __all__ = [
     "FORMAT_VERSION",
     "ComponentConfig",
+    "DamagedRun",
+    "RunCheck",
     "RunConfig",
     "RunResult",
     "RunStore",
     "StoreError",
     "StoredRun",
     "as_tuples",
+    "check_run",
     "config_key",
     "environment",
     "format_label",

@@ -8,7 +8,13 @@ Layout under ``<out>/<experiment>/``::
     runs/<key>/last_batch.parquet   the last evaluated batch, feasible or not: x0.., f0.., g0..
                                     (for a swarm its final particles; absent in older runs)
     runs/<key>.error.json         a run that raised (retried by the next ``bench run``)
+    quarantine/<key>-<time>/      damaged runs moved aside by ``bench verify --repair`` or
+                                  ``bench run`` (never deleted)
     experiment.json               the last resolved experiment (informational)
+
+Every record lists its data files with size and SHA-256 and carries a digest of its own
+content (:mod:`.integrity`); :meth:`RunStore.load` checks them and raises
+:class:`~.integrity.DamagedRun` naming the run and the file.
 
 ``key`` is a hash of the resolved configuration, so a changed configuration is a new record
 and a finished record is never overwritten. A run is written into a temporary folder and
@@ -37,8 +43,10 @@ import numpy as np
 import pandas as pd
 
 from .encoding import RunConfig, RunResult
+from .integrity import DamagedRun, RunCheck, StoreError, check_run, seal
 
-FORMAT_VERSION = 1
+#: 2: records list their data files with size and SHA-256 and carry their own digest
+FORMAT_VERSION = 2
 
 
 @cache
@@ -84,10 +92,6 @@ def environment() -> dict[str, Any]:
     }
 
 
-class StoreError(RuntimeError):
-    """The store folder cannot be used (the message says why and what to do)."""
-
-
 @dataclass(frozen=True)
 class StoredRun:
     """A finished run read back from the store."""
@@ -131,13 +135,8 @@ class RunStore:
 
     def _clean_stale(self) -> None:
         """Remove temporary folders left by runs that were killed (their writer is gone)."""
-        for tmp in self.runs.glob(".tmp-*"):
-            try:
-                pid = int(tmp.name.split("-")[1])
-            except (IndexError, ValueError):
-                continue
-            if pid != os.getpid() and not _alive(pid):
-                shutil.rmtree(tmp, ignore_errors=True)
+        for tmp in self.stale_temporaries():
+            shutil.rmtree(tmp, ignore_errors=True)
 
     def write_experiment(self, data: dict[str, Any]) -> None:
         _atomic_write_text(self.root / "experiment.json", json.dumps(data, indent=2, default=str))
@@ -165,8 +164,43 @@ class RunStore:
         path = self.runs / f"{key}.error.json"
         return json.loads(path.read_text()) if path.is_file() else None
 
-    def load(self, key: str) -> StoredRun:
+    def check(self, key: str) -> RunCheck:
+        """Every integrity check of the stored run ``key`` (see :func:`.integrity.check_run`)."""
+        return check_run(self.runs / key, key)
+
+    def quarantine(self, key: str) -> Path:
+        """Move the run ``key`` to ``quarantine/<key>-<UTC time>/`` (never deleted), so the next
+        ``bench run`` computes it again; returns the new folder."""
+        import datetime as dt
+
+        stamp = dt.datetime.now(dt.UTC).strftime("%Y%m%dT%H%M%S%fZ")
+        target = self.root / "quarantine" / f"{key}-{stamp}"
+        target.parent.mkdir(parents=True, exist_ok=True)
+        os.rename(self.runs / key, target)
+        _fsync_dir(self.runs)
+        return target
+
+    def stale_temporaries(self) -> list[Path]:
+        """Temporary run folders whose writer process is gone (a killed run's leftovers)."""
+        stale = []
+        for tmp in sorted(self.runs.glob(".tmp-*")) if self.runs.is_dir() else []:
+            try:
+                pid = int(tmp.name.split("-")[1])
+            except (IndexError, ValueError):
+                continue
+            if pid != os.getpid() and not _alive(pid):
+                stale.append(tmp)
+        return stale
+
+    def load(self, key: str, *, checked: bool = False) -> StoredRun:
+        """The stored run ``key``, after its integrity checks (:class:`DamagedRun` if one fails;
+        runs written before checksums existed are read unverified). ``checked``: the caller
+        has just run :meth:`check` on it."""
         folder = self.runs / key
+        if not checked:
+            check = self.check(key)
+            if check.damaged:
+                raise DamagedRun(key, folder, check.problems)
         record = json.loads((folder / "record.json").read_text())
         front = pd.read_parquet(folder / "front.parquet")
         checkpoints = pd.read_parquet(folder / "checkpoints.parquet")
@@ -223,12 +257,13 @@ class RunStore:
             tmp.chmod(0o755)  # mkdtemp makes it private; records are meant to be shared
             _front_frame(result).to_parquet(tmp / "front.parquet", index=False)
             _checkpoint_frame(result).to_parquet(tmp / "checkpoints.parquet", index=False)
-            names = ["front.parquet", "checkpoints.parquet", "record.json"]
+            names = ["front.parquet", "checkpoints.parquet"]
             if result.last_batch is not None:
                 _xfg_frame(*result.last_batch).to_parquet(tmp / "last_batch.parquet", index=False)
                 names.append("last_batch.parquet")
-            (tmp / "record.json").write_text(json.dumps(record, indent=2, default=str))
-            for name in names:
+            sealed = seal(record, tmp, names)
+            (tmp / "record.json").write_text(json.dumps(sealed, indent=2))
+            for name in [*names, "record.json"]:
                 _fsync_file(tmp / name)
             _fsync_dir(tmp)
             os.rename(tmp, final)

@@ -1,0 +1,193 @@
+"""Integrity of stored runs: checksums written with every run, and the checks that read them.
+
+Every data file of a run is listed in its ``record.json`` with its size and SHA-256, and the
+record carries the SHA-256 of its own canonical content (``record_sha256``: the record without
+that field, as sorted compact JSON), so a changed digit in a count is caught as surely as a
+truncated Parquet file. All of it is written before the run folder's atomic rename.
+
+A run is then
+
+* ``ok`` — every check passed;
+* ``unverified`` — written before checksums existed (no ``files``/``record_sha256``): read as
+  before, reported as unverified, never as damaged (its structural checks still apply);
+* ``damaged`` — something does not match: the record does not parse or hash, the
+  configuration does not hash to the folder's key, a listed file is missing or differs, a
+  table does not load, the front is not non-dominated or the counts disagree with the files.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from moocore import is_nondominated
+
+from .encoding import RunConfig
+
+#: the data files a run may have (record.json lists those it has)
+DATA_FILES = ("front.parquet", "checkpoints.parquet", "last_batch.parquet")
+REQUIRED_FILES = ("front.parquet", "checkpoints.parquet")
+
+
+class StoreError(RuntimeError):
+    """The store folder cannot be used (the message says why and what to do)."""
+
+
+class DamagedRun(StoreError):
+    """A stored run fails its checks; ``problems`` says what is wrong, each naming a file."""
+
+    def __init__(self, key: str, folder: Path, problems: list[str]) -> None:
+        self.key, self.folder, self.problems = key, folder, problems
+        super().__init__(f"run {key} ({folder}) is damaged: {'; '.join(problems)}")
+
+
+def file_digest(path: Path) -> dict[str, Any]:
+    """``{"bytes": size, "sha256": hex}`` of a file."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return {"bytes": path.stat().st_size, "sha256": digest.hexdigest()}
+
+
+def record_digest(record: dict[str, Any]) -> str:
+    """SHA-256 of the record's canonical JSON without ``record_sha256`` (the record as it reads
+    back from its file, so writer and reader hash the same thing)."""
+    body = {k: v for k, v in record.items() if k != "record_sha256"}
+    canonical = json.dumps(body, sort_keys=True, separators=(",", ":"), ensure_ascii=False)
+    return hashlib.sha256(canonical.encode("utf-8")).hexdigest()
+
+
+def seal(record: dict[str, Any], folder: Path, names: list[str]) -> dict[str, Any]:
+    """``record`` with the digests of the files ``names`` in ``folder`` and its own digest,
+    in the form it will read back (JSON round trip)."""
+    sealed = json.loads(json.dumps(record, default=str))
+    sealed["files"] = {name: file_digest(folder / name) for name in names}
+    sealed["record_sha256"] = record_digest(sealed)
+    return sealed
+
+
+@dataclass
+class RunCheck:
+    """The outcome of :func:`check_run`: status ``ok``/``unverified``/``damaged``, the problems
+    found and, when the record parses, the run's identity for messages."""
+
+    key: str
+    status: str
+    problems: list[str] = field(default_factory=list)
+    problem: str = "?"
+    algorithm: str = "?"
+    seed: int | None = None
+
+    @property
+    def damaged(self) -> bool:
+        return self.status == "damaged"
+
+    def line(self) -> str:
+        seed = "?" if self.seed is None else str(self.seed)
+        what = "; ".join(self.problems) if self.problems else self.status
+        return f"{self.key}  {self.problem} / {self.algorithm} / seed {seed}: {what}"
+
+
+def check_run(folder: Path, key: str | None = None) -> RunCheck:
+    """Every check of the run in ``folder`` (named by its key unless ``key`` is given)."""
+    key = key or folder.name
+    out = RunCheck(key, "ok")
+    path = folder / "record.json"
+    try:
+        record = json.loads(path.read_text(encoding="utf-8"))
+        if not isinstance(record, dict):
+            raise ValueError("not a JSON object")
+    except (OSError, ValueError, UnicodeDecodeError) as exc:
+        out.status, out.problems = "damaged", [f"record.json does not parse ({_short(exc)})"]
+        return out
+    try:
+        config = RunConfig.from_json(record["config"])
+        out.problem, out.algorithm = config.problem.label, config.algorithm.label
+        out.seed = config.seed_index
+        if config.key() != key:
+            out.problems.append(
+                f"record.json: its configuration hashes to {config.key()}, not {key}"
+            )
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
+        out.problems.append(f"record.json: configuration unreadable ({_short(exc)})")
+    files = record.get("files")
+    sealed = "record_sha256" in record or "files" in record or record.get("format", 1) >= 2
+    if sealed:  # a record of this format must carry both; losing either is damage
+        if record_digest(record) != record.get("record_sha256"):
+            out.problems.append("record.json: its content does not match its checksum")
+        if not isinstance(files, dict):
+            out.problems.append("record.json: the list of data files is missing")
+            files = {}
+        for name, meta in files.items():
+            p = folder / name
+            if not p.is_file():
+                out.problems.append(f"{name}: missing")
+                continue
+            got = file_digest(p)
+            if got["bytes"] != meta.get("bytes"):
+                out.problems.append(
+                    f"{name}: {got['bytes']} bytes, the record says {meta.get('bytes')}"
+                )
+            elif got["sha256"] != meta.get("sha256"):
+                out.problems.append(f"{name}: content differs from its checksum")
+    tables = _read_tables(folder, out.problems)
+    if "front.parquet" in tables:
+        _check_front(tables["front.parquet"], record, out.problems)
+    if "checkpoints.parquet" in tables:
+        _check_checkpoints(tables["checkpoints.parquet"], record, out.problems)
+    if out.problems:
+        out.status = "damaged"
+    elif not sealed:
+        out.status = "unverified"
+    return out
+
+
+def _read_tables(folder: Path, problems: list[str]) -> dict[str, pd.DataFrame]:
+    tables = {}
+    for name in DATA_FILES:
+        p = folder / name
+        if not p.is_file():
+            if name in REQUIRED_FILES and f"{name}: missing" not in problems:
+                problems.append(f"{name}: missing")
+            continue
+        try:
+            tables[name] = pd.read_parquet(p)
+        except Exception as exc:  # pyarrow raises several types for a damaged file
+            problems.append(f"{name}: unreadable ({_short(exc)})")
+    return tables
+
+
+def _check_front(front: pd.DataFrame, record: dict[str, Any], problems: list[str]) -> None:
+    counts = record.get("counts", {})
+    if "front_size" in counts and counts["front_size"] != len(front):
+        problems.append(
+            f"front.parquet: {len(front)} points, the record counts {counts['front_size']}"
+        )
+    f = front[[c for c in front.columns if c.startswith("f")]].to_numpy(dtype=float)
+    if len(f) and not np.isfinite(f).all():
+        problems.append("front.parquet: non-finite objective values")
+    elif len(f) > 1 and not is_nondominated(f).all():
+        problems.append("front.parquet: the front contains dominated points")
+    g = front[[c for c in front.columns if c.startswith("g")]].to_numpy(dtype=float)
+    if len(g) and not (g <= 0).all():
+        problems.append("front.parquet: infeasible points in the feasible front")
+
+
+def _check_checkpoints(ck: pd.DataFrame, record: dict[str, Any], problems: list[str]) -> None:
+    evaluations = record.get("counts", {}).get("evaluations")
+    if len(ck) and "n_eval" in ck and evaluations is not None and ck["n_eval"].max() > evaluations:
+        problems.append(
+            f"checkpoints.parquet: a checkpoint at {int(ck['n_eval'].max())} evaluations, the "
+            f"record counts {evaluations}"
+        )
+
+
+def _short(exc: BaseException) -> str:
+    text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    return text[:160]
