@@ -18,6 +18,9 @@ from ._common import (
     usage_errors,
 )
 
+#: exit status of a campaign stopped by Ctrl-C (128 + SIGINT, as shells report it)
+EXIT_SIGINT = 130
+
 
 def _configure_run(p: argparse.ArgumentParser) -> None:
     names = "name, module:callable, repeatable or a comma list"
@@ -65,6 +68,7 @@ def _configure_run(p: argparse.ArgumentParser) -> None:
 
 def _run(args: argparse.Namespace) -> int:
     from ..api import run_experiment
+    from ..experiments.campaign import Interrupted, stop_on_sigterm
     from ..experiments.config import build_experiment, load_toml
 
     data = load_toml(Path(args.config)) if args.config else None
@@ -102,7 +106,14 @@ def _run(args: argparse.Namespace) -> int:
                 f"pop {exp.pop if exp.pop is not None else 'per algorithm'} -> {exp.directory}",
                 file=sys.stderr,
             )
-        results = run_experiment(exp, jobs=args.jobs, scheduler=scheduler, progress=not args.quiet)
+        with stop_on_sigterm():
+            results = run_experiment(
+                exp, jobs=args.jobs, scheduler=scheduler, progress=not args.quiet
+            )
+    except KeyboardInterrupt:
+        return EXIT_SIGINT
+    except Interrupted as exc:
+        return 128 + exc.signum
     finally:
         if scheduler is not None:
             scheduler.close()

@@ -203,6 +203,30 @@ def _fmt(seconds: float) -> str:
     return f"{h}:{m:02d}:{s:02d}" if h else f"{m}:{s:02d}"
 
 
+class Interrupted(BaseException):
+    """SIGTERM arrived: like ``KeyboardInterrupt`` for SIGINT, it stops a campaign cleanly
+    (``bench run`` exits 128 + ``signum``)."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(f"signal {signum}")
+        self.signum = signum
+
+
+@contextlib.contextmanager
+def stop_on_sigterm() -> Iterator[None]:
+    """Within the block (main thread), SIGTERM raises :class:`Interrupted`."""
+    import signal
+
+    def handler(signum: int, _frame: Any) -> None:
+        raise Interrupted(signum)
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 @dataclass
 class CampaignSummary:
     total: int
@@ -280,9 +304,23 @@ def run_campaign(
         if on_result:
             on_result(cell, result)
 
-    execute_cells(
-        pending, jobs=jobs, scheduler=scheduler, before=open_store, claim=claim, on_result=done
-    )
+    try:
+        execute_cells(
+            pending, jobs=jobs, scheduler=scheduler, before=open_store, claim=claim, on_result=done
+        )
+    except (KeyboardInterrupt, Interrupted) as exc:
+        bar.close()
+        remaining = sum(1 for c in cells if not store.done(c.key))
+        name = "SIGTERM" if isinstance(exc, Interrupted) else "SIGINT"
+        print(
+            f"interrupted by {name}: {tally['ran']} run(s) stored in this session, "
+            f"{len(cells) - remaining} of {len(cells)} done, {remaining} remaining (the runs "
+            "in flight were abandoned: nothing half-written, their locks released); run the "
+            "same command again to complete the experiment",
+            file=sys.stderr,
+            flush=True,
+        )
+        raise
     bar.close()
     return CampaignSummary(
         len(cells),
@@ -317,20 +355,32 @@ def execute_cells(
         if before is not None:
             before()
         inflight: dict[Any, tuple[Cell, Callable[[], None]]] = {}
-        while pending or inflight:
-            while pending and len(inflight) < backend.capacity:
-                cell = pending.popleft()
-                release = claim(cell) if claim else _nothing
-                if release is not None:
-                    inflight[backend.submit(cell, threads)] = (cell, release)
-            if not inflight:
-                break
-            for fut in backend.wait_any(list(inflight)):
-                cell, release = inflight.pop(fut)
-                try:
-                    on_result(cell, fut.result())
-                finally:
-                    release()
+        try:
+            while pending or inflight:
+                while pending and len(inflight) < backend.capacity:
+                    cell = pending.popleft()
+                    release = claim(cell) if claim else _nothing
+                    if release is not None:
+                        try:
+                            fut = backend.submit(cell, threads)
+                        except BaseException:  # interrupted inside an in-process run
+                            release()
+                            raise
+                        inflight[fut] = (cell, release)
+                if not inflight:
+                    break
+                for fut in backend.wait_any(list(inflight)):
+                    cell, release = inflight.pop(fut)
+                    try:
+                        on_result(cell, fut.result())
+                    finally:
+                        release()
+        except BaseException:
+            # stop: abandon the runs in flight (nothing of theirs is stored yet) and free them
+            backend.abandon(list(inflight))
+            for _, release in inflight.values():
+                release()
+            raise
 
 
 def _nothing() -> None:
@@ -350,11 +400,24 @@ class _Backend:
     def wait_any(self, futures: list[Any]) -> list[Any]:
         return list(cf.wait(futures, return_when=cf.FIRST_COMPLETED).done)
 
+    def abandon(self, futures: list[Any]) -> None:
+        """Give up the runs of ``futures`` at once (the campaign is being stopped)."""
+        for fut in futures:
+            fut.cancel()
+
 
 class _Processes(_Backend):
     def __init__(self, pool: cf.ProcessPoolExecutor, jobs: int) -> None:
         self.pool = pool
         self.capacity = jobs
+
+    def abandon(self, futures: list[Any]) -> None:
+        # the pool would wait for its running tasks at shutdown: end the workers instead
+        # (they never write to the store; the parent stores what they return)
+        workers = list(getattr(self.pool, "_processes", {}).values())
+        self.pool.shutdown(wait=False, cancel_futures=True)
+        for process in workers:
+            process.terminate()
 
     def submit(self, cell: Cell, threads: int | None) -> Any:
         return self.pool.submit(execute, cell.key, cell.config, threads)

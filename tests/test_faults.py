@@ -1,0 +1,88 @@
+"""Campaigns that survive faults: signals, closed pipes (more in the issue's fault table)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from benchmark.store import RunStore
+
+ARGS = ["--problem", "zdt1", "--algo", "nsga2", "--seeds", "6", "--budget", "6000", "--pop", "20"]
+
+
+def bench(*args: str, **kwargs) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", "benchmark.cli", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        **kwargs,
+    )
+
+
+def fronts(root: Path) -> dict[str, pd.DataFrame]:
+    store = RunStore(root)
+    return {k: store.load(k).front for k in store.keys()}
+
+
+@pytest.fixture(scope="module")
+def undisturbed(tmp_path_factory: pytest.TempPathFactory) -> dict[str, pd.DataFrame]:
+    out = tmp_path_factory.mktemp("calm")
+    proc = bench("run", *ARGS, "--name", "f", "--out", str(out), "--quiet")
+    assert proc.wait(timeout=300) == 0, proc.stderr.read() if proc.stderr else ""
+    return fronts(out / "f")
+
+
+@pytest.mark.parametrize(("sig", "status", "jobs"), [
+    (signal.SIGTERM, 143, "1"), (signal.SIGINT, 130, "1"), (signal.SIGTERM, 143, "2"),
+])  # fmt: skip
+def test_a_signal_stops_cleanly_and_the_same_command_completes(
+    tmp_path: Path, undisturbed: dict[str, pd.DataFrame], sig: int, status: int, jobs: str
+) -> None:
+    root = tmp_path / "f"
+    cmd = ["run", *ARGS, "--name", "f", "--out", str(tmp_path), "--quiet", "--jobs", jobs]
+    proc = bench(*cmd)
+    deadline = time.monotonic() + 120
+    while not list((root / "runs").glob("*/record.json")) and time.monotonic() < deadline:
+        time.sleep(0.05)  # wait for the first stored run: the campaign is under way
+    assert proc.poll() is None, "the campaign finished before it could be interrupted"
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == status, err
+    assert "interrupted by" in err and "remaining" in err and "Traceback" not in err
+    store = RunStore(root)
+    done = store.keys()
+    assert 1 <= len(done) < 6
+    assert all(store.check(k).status == "ok" for k in done)  # nothing half-written
+    for key in [c.name for c in (root / "runs" / ".locks").iterdir()]:
+        handle = store.try_lock(key.removesuffix(".lock"))
+        assert handle is not None, f"{key} still locked"  # every lock released
+        store.unlock(handle)
+    again = bench(*cmd)
+    assert again.wait(timeout=300) == 0
+    assert not list((root / "runs").glob(".tmp-*"))
+    completed = fronts(root)
+    assert completed.keys() == undisturbed.keys()
+    for k, front in undisturbed.items():
+        pd.testing.assert_frame_equal(completed[k], front)
+
+
+def test_output_into_a_closed_pipe_ends_quietly(tmp_path: Path) -> None:
+    for args in (["list", "-v"], ["--help"]):
+        read, write = os.pipe()
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "benchmark.cli", *args], stdout=write, stderr=subprocess.PIPE
+        )
+        os.close(write)
+        os.read(read, 10)
+        os.close(read)  # like `| head -c 10`: the reader is gone
+        _, err = proc.communicate(timeout=60)
+        assert proc.returncode == 0, err
+        assert b"Traceback" not in err and b"BrokenPipeError" not in err
