@@ -86,3 +86,60 @@ def test_output_into_a_closed_pipe_ends_quietly(tmp_path: Path) -> None:
         _, err = proc.communicate(timeout=60)
         assert proc.returncode == 0, err
         assert b"Traceback" not in err and b"BrokenPipeError" not in err
+
+
+def test_a_full_disk_while_storing_records_the_run_as_failed(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys
+) -> None:
+    import errno
+
+    from benchmark import Experiment, run_experiment
+    from benchmark.store import runs
+
+    real = runs._fsync_file
+    calls = {"n": 0}
+
+    def failing(path: Path) -> None:
+        calls["n"] += 1
+        if calls["n"] == 5:  # the second run's second file: half of it is on disk
+            raise OSError(errno.ENOSPC, "No space left on device", str(path))
+        real(path)
+
+    monkeypatch.setattr(runs, "_fsync_file", failing)
+    exp = Experiment(
+        name="d", out=tmp_path, problems=["zdt1"], algorithms=["nsga2"], seeds=3, budget=200,
+        pop=20,
+    )  # fmt: skip
+    summary = run_experiment(exp).campaign
+    err = capsys.readouterr().err
+    assert summary is not None and (summary.ran, summary.errors) == (3, 1)
+    assert "error: storing run" in err and "No space left on device" in err
+    store = RunStore(tmp_path / "d")
+    assert len(store.keys()) == 2 and not list((tmp_path / "d" / "runs").glob(".tmp-*"))
+    (failed,) = store.errors()
+    assert "No space left on device" in failed["error"] and str(tmp_path) in failed["error"]
+    monkeypatch.setattr(runs, "_fsync_file", real)
+    again = run_experiment(exp).campaign
+    assert again is not None and again.ran == 1 and len(store.keys()) == 3 and not store.errors()
+
+
+def test_a_killed_worker_process_is_retried_and_the_tables_are_unchanged(
+    tmp_path: Path, undisturbed: dict[str, pd.DataFrame]
+) -> None:
+    root = tmp_path / "f"
+    proc = bench("run", *ARGS, "--name", "f", "--out", str(tmp_path), "--quiet", "--jobs", "2")
+    deadline = time.monotonic() + 120
+    while not list((root / "runs").glob("*/record.json")) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    children = subprocess.run(
+        ["pgrep", "-P", str(proc.pid)], capture_output=True, text=True
+    ).stdout.split()
+    workers = [int(c) for c in children]
+    assert workers, "no worker processes found"
+    os.kill(workers[-1], signal.SIGKILL)
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0, err
+    completed = fronts(root)
+    assert completed.keys() == undisturbed.keys()
+    for k, front in undisturbed.items():
+        pd.testing.assert_frame_equal(completed[k], front)

@@ -237,6 +237,19 @@ class CampaignSummary:
     seconds: float
 
 
+def _storage_failure(result: RunResult, exc: OSError) -> RunResult:
+    """``result`` as a failed run whose error says which path could not be written and why
+    (the store has already removed its half-written temporary folder)."""
+    where = exc.filename or "the run folder"
+    reason = exc.strerror or str(exc)
+    return dataclasses.replace(
+        result,
+        status="error",
+        error=f"storing run {result.key} failed: {where}: {reason} (nothing of it was kept; the "
+        "next `bench run` computes it again)",
+    )
+
+
 def _quarantine_damaged(store: RunStore, cells: list[Cell]) -> None:
     """A stored cell that fails its integrity checks counts as missing: it is moved to the
     store's quarantine (one warning line each) and computed again."""
@@ -297,7 +310,15 @@ def run_campaign(
         return functools.partial(store.unlock, lock)
 
     def done(cell: Cell, result: RunResult) -> None:
-        store.write(result)
+        try:
+            store.write(result)
+        except OSError as exc:  # a full disk, an unwritable file: the run failed, the rest go on
+            result = _storage_failure(result, exc)
+            try:
+                store.write(result)
+            except OSError:
+                pass  # not even the error record fits: the message below is all there is
+            print(f"error: {result.error}", file=sys.stderr, flush=True)
         tally["ran"] += 1
         tally["errors"] += result.status != "ok"
         bar.update(cell, result)
@@ -355,6 +376,7 @@ def execute_cells(
         if before is not None:
             before()
         inflight: dict[Any, tuple[Cell, Callable[[], None]]] = {}
+        attempts: collections.Counter[str] = collections.Counter()
         try:
             while pending or inflight:
                 while pending and len(inflight) < backend.capacity:
@@ -372,7 +394,15 @@ def execute_cells(
                 for fut in backend.wait_any(list(inflight)):
                     cell, release = inflight.pop(fut)
                     try:
-                        on_result(cell, fut.result())
+                        result = fut.result()
+                    except Exception as exc:  # the worker died (or the pool broke) under it
+                        attempts[cell.key] += 1
+                        if backend.retry_after(exc) and attempts[cell.key] <= WORKER_RETRIES:
+                            inflight[backend.submit(cell, threads)] = (cell, release)
+                            continue
+                        result = _worker_failure(cell, exc, attempts[cell.key])
+                    try:
+                        on_result(cell, result)
                     finally:
                         release()
         except BaseException:
@@ -385,6 +415,25 @@ def execute_cells(
 
 def _nothing() -> None:
     return None
+
+
+#: how often a cell whose local worker process died is tried again before it is recorded as
+#: failed (Dask retries by itself, ``distributed.scheduler.allowed-failures``)
+WORKER_RETRIES = 2
+
+
+def _worker_failure(cell: Cell, exc: BaseException, attempts: int) -> RunResult:
+    """A failed run for a cell whose worker died ``attempts`` times (a crash of the process,
+    not an exception of the run: those come back as results)."""
+    return RunResult(
+        key=cell.key,
+        config=cell.config,
+        status="error",
+        error=f"the worker process running it died {attempts} time(s); last: "
+        f"{type(exc).__name__}: {exc}",
+        started=time.time(),
+        finished=time.time(),
+    )
 
 
 class _Backend:
@@ -405,11 +454,33 @@ class _Backend:
         for fut in futures:
             fut.cancel()
 
+    def retry_after(self, exc: BaseException) -> bool:
+        """Whether a cell whose future raised ``exc`` should be submitted again (after making
+        the backend usable again)."""
+        return False
+
 
 class _Processes(_Backend):
-    def __init__(self, pool: cf.ProcessPoolExecutor, jobs: int) -> None:
-        self.pool = pool
+    def __init__(self, jobs: int) -> None:
         self.capacity = jobs
+        self.pool = self._new_pool()
+
+    def _new_pool(self) -> cf.ProcessPoolExecutor:
+        return cf.ProcessPoolExecutor(max_workers=self.capacity, mp_context=mp.get_context("spawn"))
+
+    def retry_after(self, exc: BaseException) -> bool:
+        if not isinstance(exc, cf.process.BrokenProcessPool):
+            return False
+        self._renew_if_broken()
+        return True
+
+    def _renew_if_broken(self) -> None:
+        if getattr(self.pool, "_broken", False):  # one new pool for all the cells it took down
+            self.pool.shutdown(wait=False, cancel_futures=True)
+            self.pool = self._new_pool()
+
+    def close(self) -> None:
+        self.pool.shutdown(wait=True, cancel_futures=True)
 
     def abandon(self, futures: list[Any]) -> None:
         # the pool would wait for its running tasks at shutdown: end the workers instead
@@ -420,7 +491,12 @@ class _Processes(_Backend):
             process.terminate()
 
     def submit(self, cell: Cell, threads: int | None) -> Any:
-        return self.pool.submit(execute, cell.key, cell.config, threads)
+        self._renew_if_broken()  # a worker died since the last submission
+        try:
+            return self.pool.submit(execute, cell.key, cell.config, threads)
+        except cf.process.BrokenProcessPool:  # it died just now
+            self._renew_if_broken()
+            return self.pool.submit(execute, cell.key, cell.config, threads)
 
 
 class _Dask(_Backend):
@@ -518,7 +594,10 @@ def _backend(jobs: int, scheduler: Any) -> Iterator[_Backend]:
         with Client(scheduler) as client:
             yield _Dask(client)
     elif jobs > 1:
-        with cf.ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as pool:
-            yield _Processes(pool, jobs)
+        processes = _Processes(jobs)
+        try:
+            yield processes
+        finally:
+            processes.close()
     else:
         yield _Backend()
