@@ -143,3 +143,60 @@ def test_a_killed_worker_process_is_retried_and_the_tables_are_unchanged(
     assert completed.keys() == undisturbed.keys()
     for k, front in undisturbed.items():
         pd.testing.assert_frame_equal(completed[k], front)
+
+
+def test_four_processes_on_one_store_run_every_cell_once(tmp_path: Path) -> None:
+    args = ["run", "--problem", "zdt1", "--algo", "nsga2,random", "--seeds", "20", "--budget",
+            "200", "--pop", "20", "--quiet", "--name", "four", "--out", str(tmp_path)]  # fmt: skip
+    procs = [bench(*args) for _ in range(4)]
+    outs = [p.communicate(timeout=300)[0] for p in procs]
+    assert all(p.returncode == 0 for p in procs), outs
+    ran = [int(o.split(" run(s) done")[0].split()[-1]) for o in outs]
+    assert sum(ran) == 40  # every cell once
+    store = RunStore(tmp_path / "four")
+    assert len(store.keys()) == 40 and all(store.check(k).status == "ok" for k in store.keys())
+    serial = tmp_path / "serial"
+    assert bench(*args[:-2], "--out", str(serial)).wait(timeout=300) == 0
+    a, b = fronts(tmp_path / "four"), fronts(serial / "four")
+    assert a.keys() == b.keys()
+    for k in a:
+        pd.testing.assert_frame_equal(a[k], b[k])
+
+
+def test_a_dask_worker_killed_mid_campaign_is_survived(
+    tmp_path: Path, undisturbed: dict[str, pd.DataFrame]
+) -> None:
+    import threading
+
+    distributed = pytest.importorskip("distributed")
+    from benchmark import Experiment
+    from benchmark.experiments.campaign import run_campaign
+
+    exp = Experiment(
+        name="f", out=tmp_path, problems=["zdt1"], algorithms=["nsga2"], seeds=6, budget=6000,
+        pop=20,
+    )  # fmt: skip
+    with (
+        distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        outcome: dict[str, object] = {}
+        worker = threading.Thread(
+            target=lambda: outcome.update(summary=run_campaign(exp, scheduler=client))
+        )
+        worker.start()
+        deadline = time.monotonic() + 120
+        while not list((tmp_path / "f" / "runs").glob("*/record.json")):
+            assert time.monotonic() < deadline
+            time.sleep(0.05)
+        nanny = next(iter(cluster.workers.values()))
+        os.kill(nanny.process.process.pid, signal.SIGKILL)  # the worker, not its nanny
+        worker.join(timeout=300)
+    summary = outcome["summary"]
+    assert summary.ran == 6 and summary.errors == 0  # type: ignore[attr-defined]
+    completed = fronts(tmp_path / "f")
+    assert completed.keys() == undisturbed.keys()
+    for k, front in undisturbed.items():
+        pd.testing.assert_frame_equal(completed[k], front)
