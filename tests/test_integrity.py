@@ -129,6 +129,7 @@ def test_records_without_checksums_are_unverified_not_damaged(store: Path, capsy
             rec.pop(field)
         rec["format"] = 1
         path.write_text(json.dumps(rec, indent=2))
+        (path.parent / "record.json.sha256").unlink()  # records of format 1 had none
     code, text = verify(store, capsys)
     assert code == 0 and "4 ok" not in text and "0 ok, 4 unverified, 0 damaged" in text
     assert len(open_results(store, "v").unverified) == 4

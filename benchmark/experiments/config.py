@@ -146,7 +146,9 @@ class Experiment:
 
     def __post_init__(self) -> None:
         put = functools.partial(object.__setattr__, self)
-        if self.preset is not None and self.preset not in PRESETS:
+        if self.preset is not None and (
+            not isinstance(self.preset, str) or self.preset not in PRESETS
+        ):
             raise ConfigError(
                 f"preset={self.preset!r} is unknown; valid presets: {', '.join(PRESETS)}"
             )
@@ -162,6 +164,11 @@ class Experiment:
                 isinstance(raw, tuple) and len(raw) == 2 and isinstance(raw[1], Mapping)
             ):
                 raw = [raw]  # one component given without a list
+            if not isinstance(raw, list | tuple):
+                raise ConfigError(
+                    f"{kind}={raw!r} is not allowed; give a list of names or tables, e.g. "
+                    f'{kind} = ["{"zdt1" if kind == "problems" else "nsga2"}"]'
+                )
             if not raw:
                 flag = "--problem" if kind == "problems" else "--algo"
                 raise ConfigError(f"no {kind[:-1]} given; use {flag} NAME (see `bench list`)")
@@ -228,6 +235,11 @@ def _as_component(value: Any) -> Component:
 
 def _seed_indices(seeds: Any, seed_list: Any) -> tuple[int, ...]:
     if seed_list is not None:
+        if not isinstance(seed_list, str | list | tuple):
+            raise ConfigError(
+                f"seed list {seed_list!r} must be a list of integers >= 0 (or a string like "
+                "'0,1,5')"
+            )
         items = seed_list.split(",") if isinstance(seed_list, str) else list(seed_list)
         try:
             idx = tuple(int(str(s).strip()) for s in items if str(s).strip())

@@ -3,7 +3,9 @@
 Every data file of a run is listed in its ``record.json`` with its size and SHA-256, and the
 record carries the SHA-256 of its own canonical content (``record_sha256``: the record without
 that field, as sorted compact JSON), so a changed digit in a count is caught as surely as a
-truncated Parquet file. All of it is written before the run folder's atomic rename.
+truncated Parquet file; ``record.json.sha256`` beside it holds the SHA-256 of the record's
+exact bytes, so even a change that leaves the JSON's content alone (white space) is seen. All
+of it is written before the run folder's atomic rename.
 
 A run is then
 
@@ -32,6 +34,8 @@ from .encoding import RunConfig
 #: the data files a run may have (record.json lists those it has)
 DATA_FILES = ("front.parquet", "checkpoints.parquet", "last_batch.parquet")
 REQUIRED_FILES = ("front.parquet", "checkpoints.parquet")
+#: beside record.json: the SHA-256 of its exact bytes
+RECORD_DIGEST = "record.json.sha256"
 
 
 class StoreError(RuntimeError):
@@ -61,6 +65,13 @@ def record_digest(record: dict[str, Any]) -> str:
     body = {k: v for k, v in record.items() if k != "record_sha256"}
     canonical = json.dumps(body, sort_keys=True, separators=(",", ":"), ensure_ascii=False)
     return hashlib.sha256(canonical.encode("utf-8")).hexdigest()
+
+
+def write_record(folder: Path, record: dict[str, Any]) -> None:
+    """Write ``record.json`` and ``record.json.sha256`` (the digest of its bytes) in ``folder``."""
+    text = json.dumps(record, indent=2).encode("utf-8")
+    (folder / "record.json").write_bytes(text)
+    (folder / RECORD_DIGEST).write_text(hashlib.sha256(text).hexdigest() + "\n", encoding="ascii")
 
 
 def seal(record: dict[str, Any], folder: Path, names: list[str]) -> dict[str, Any]:
@@ -118,6 +129,16 @@ def check_run(folder: Path, key: str | None = None) -> RunCheck:
         out.problems.append(f"record.json: configuration unreadable ({_short(exc)})")
     files = record.get("files")
     sealed = "record_sha256" in record or "files" in record or record.get("format", 1) >= 2
+    sidecar = folder / RECORD_DIGEST
+    if sealed or sidecar.exists():
+        try:
+            expected = sidecar.read_text(encoding="ascii").strip()
+        except (OSError, UnicodeDecodeError):
+            expected = None
+        if expected is None:
+            out.problems.append(f"{RECORD_DIGEST}: missing or unreadable")
+        elif expected != hashlib.sha256(path.read_bytes()).hexdigest():
+            out.problems.append(f"record.json: its bytes do not match {RECORD_DIGEST}")
     if sealed:  # a record of this format must carry both; losing either is damage
         if record_digest(record) != record.get("record_sha256"):
             out.problems.append("record.json: its content does not match its checksum")

@@ -2,7 +2,9 @@
 
 Layout under ``<out>/<experiment>/``::
 
-    runs/<key>/record.json        manifest: resolved config, counts, timings, versions, machine
+    runs/<key>/record.json        manifest: resolved config, counts, timings, versions, machine,
+                                  and the size and SHA-256 of every data file
+    runs/<key>/record.json.sha256 the SHA-256 of record.json's bytes
     runs/<key>/front.parquet      final feasible non-dominated set: x0.., f0.., g0.. columns
     runs/<key>/checkpoints.parquet  archive snapshots: checkpoint, n_eval, f0.. (long form)
     runs/<key>/last_batch.parquet   the last evaluated batch, feasible or not: x0.., f0.., g0..
@@ -43,7 +45,15 @@ import numpy as np
 import pandas as pd
 
 from .encoding import RunConfig, RunResult
-from .integrity import DamagedRun, RunCheck, StoreError, check_run, seal
+from .integrity import (
+    RECORD_DIGEST,
+    DamagedRun,
+    RunCheck,
+    StoreError,
+    check_run,
+    seal,
+    write_record,
+)
 
 #: 2: records list their data files with size and SHA-256 and carry their own digest
 FORMAT_VERSION = 2
@@ -261,9 +271,8 @@ class RunStore:
             if result.last_batch is not None:
                 _xfg_frame(*result.last_batch).to_parquet(tmp / "last_batch.parquet", index=False)
                 names.append("last_batch.parquet")
-            sealed = seal(record, tmp, names)
-            (tmp / "record.json").write_text(json.dumps(sealed, indent=2))
-            for name in [*names, "record.json"]:
+            write_record(tmp, seal(record, tmp, names))
+            for name in [*names, "record.json", RECORD_DIGEST]:
                 _fsync_file(tmp / name)
             _fsync_dir(tmp)
             os.rename(tmp, final)
