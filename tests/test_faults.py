@@ -200,3 +200,76 @@ def test_a_dask_worker_killed_mid_campaign_is_survived(
     assert completed.keys() == undisturbed.keys()
     for k, front in undisturbed.items():
         pd.testing.assert_frame_equal(completed[k], front)
+
+
+CRASHER = '''
+import os
+
+from pymoo.algorithms.moo.nsga2 import NSGA2
+
+
+class Crashing(NSGA2):
+    def _initialize_infill(self):
+        os._exit(1)  # the process running the cell dies as the run starts
+
+
+def make(pop_size=20, crash=0):
+    """NSGA-II, or with crash=1 one whose process dies when it starts running."""
+    return (Crashing if crash else NSGA2)(pop_size=pop_size)
+'''
+
+
+def crash_experiment(tmp_path: Path):
+    from benchmark import Experiment
+
+    (tmp_path / "crasher.py").write_text(CRASHER)
+    return Experiment(
+        name="c", out=tmp_path / "out", problems=["zdt1"],
+        algorithms=["crasher:make", ("crasher:make", {"crash": 1})], seeds=2, budget=200, pop=20,
+    )  # fmt: skip
+
+
+def test_a_cell_whose_worker_always_dies_is_recorded_as_failed_and_the_rest_complete(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from benchmark.experiments import campaign
+
+    monkeypatch.chdir(tmp_path)  # module:callable plug-ins come from the current folder
+    exp = crash_experiment(tmp_path)
+    summary = campaign.run_campaign(exp, jobs=2)
+    assert (summary.ran, summary.errors) == (4, 2)
+    store = RunStore(exp.directory)
+    assert len(store.keys()) == 2
+    errors = store.errors()
+    assert len(errors) == 2
+    assert all(f"died {campaign.WORKER_RETRIES + 1} time(s)" in e["error"] for e in errors)
+
+
+def test_dask_giving_up_on_a_cell_records_it_as_failed(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    distributed = pytest.importorskip("distributed")
+    import dask
+
+    from benchmark.experiments import campaign
+
+    monkeypatch.chdir(tmp_path)
+    exp = crash_experiment(tmp_path)
+    with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
+        with (
+            distributed.LocalCluster(
+                n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+            ) as cluster,
+            distributed.Client(cluster) as client,
+        ):
+            summary = campaign.run_campaign(exp, scheduler=client)
+            # a task that shared a worker with a crashing one may be given up on too (Dask
+            # counts the failure against every task the dead worker held): the next run
+            # retries it
+            again = campaign.run_campaign(exp, scheduler=client)
+    assert summary.ran == 4 and summary.errors >= 2
+    store = RunStore(exp.directory)
+    errors = store.errors()
+    assert all("KilledWorker" in e["error"] for e in errors)
+    assert sorted(e["config"]["algorithm"]["options"].get("crash") for e in errors) == [1, 1]
+    assert len(store.keys()) == 2 and again.errors == 2  # the crashing cells, once more
