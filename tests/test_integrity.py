@@ -163,3 +163,11 @@ def test_any_changed_byte_in_any_run_file_is_detected(store: Path, capsys) -> No
             assert code == 1 and path.parent.name in text, (path.name, i)
         path.write_bytes(original)
     assert verify(store, capsys)[0] == 0
+
+
+def test_a_damaged_experiment_file_is_refused_not_guessed(store: Path, capsys) -> None:
+    (store / "v" / "experiment.json").write_text("{not json")
+    assert main(["report", "--out", str(store), "--name", "v"]) == 2
+    assert "experiment.json" in capsys.readouterr().err
+    run_experiment(experiment(store))  # the experiment's bench run rewrites it
+    assert main(["report", "--out", str(store), "--name", "v"]) == 0

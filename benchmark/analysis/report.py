@@ -31,7 +31,7 @@ from moocore import is_nondominated
 import problems
 
 from .. import indicators, plugins
-from ..store import RunConfig, StoredRun, as_tuples
+from ..store import RunConfig, StoredRun, StoreError, as_tuples
 from .statistics import COLUMNS, summary_table
 
 
@@ -165,9 +165,19 @@ def current_keys(root: Path) -> list[str] | None:
     or ``None`` if unknown (then every stored run is reported)."""
     path = root / "experiment.json"
     try:
-        cells = json.loads(path.read_text()).get("cells")
-    except (OSError, ValueError):
+        text = path.read_text()
+    except OSError:
         return None
+    try:
+        data = json.loads(text)
+    except ValueError:
+        data = None
+    if not isinstance(data, dict):  # damaged: reading every stored run could mix budgets
+        raise StoreError(
+            f"{str(path)!r} is damaged, so which runs belong to the experiment is unknown; "
+            "run its `bench run` command again (stored runs are kept) to rewrite it"
+        )
+    cells = data.get("cells")
     return list(cells) if isinstance(cells, list) else None
 
 
