@@ -171,30 +171,30 @@ def _limit_lines(ax: object, q_min: np.ndarray, q_max: np.ndarray) -> None:
         ax.axhline(value, color="k", ls=":", lw=0.9)  # type: ignore[attr-defined]
 
 
-def joint_angles(sims: Mapping[str, Simulation], q_min: np.ndarray, q_max: np.ndarray) -> Figure:
-    """Fig. 11: joint angles (deg) over time with the joint limits (dotted), per solution."""
+def _joint_panels(
+    sims: Mapping[str, Simulation], series: str, ylabel: str, limits: tuple | None = None
+) -> Figure:
+    """One panel per solution of a per-joint time series (``q`` or ``qd``, drawn in degrees)."""
     fig, axes = _panels(sims, 3.8)
     for ax, (name, sim) in zip(axes, sims.items(), strict=True):
-        ax.plot(sim.t, np.rad2deg(sim.q))
-        _limit_lines(ax, q_min, q_max)
+        values = getattr(sim, series)
+        ax.plot(sim.t, np.rad2deg(values))
+        if limits is not None:
+            _limit_lines(ax, *limits)
         ax.set_title(name)
         ax.set_xlabel("time (s)")
-        ax.set_ylabel("joint angle (deg)")
+        ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)
-        ax.legend([f"q{i + 1}" for i in range(sim.q.shape[1])], fontsize=7, ncol=2)
+        ax.legend([f"q{i + 1}" for i in range(values.shape[1])], fontsize=7, ncol=2)
     fig.tight_layout()
     return fig
+
+
+def joint_angles(sims: Mapping[str, Simulation], q_min: np.ndarray, q_max: np.ndarray) -> Figure:
+    """Fig. 11: joint angles (deg) over time with the joint limits (dotted), per solution."""
+    return _joint_panels(sims, "q", "joint angle (deg)", (q_min, q_max))
 
 
 def joint_velocities(sims: Mapping[str, Simulation]) -> Figure:
     """Fig. 12: joint angular velocities (deg/s) over time, per solution."""
-    fig, axes = _panels(sims, 3.8)
-    for ax, (name, sim) in zip(axes, sims.items(), strict=True):
-        ax.plot(sim.t, np.rad2deg(sim.qd))
-        ax.set_title(name)
-        ax.set_xlabel("time (s)")
-        ax.set_ylabel("joint velocity (deg/s)")
-        ax.grid(alpha=0.3)
-        ax.legend([f"q{i + 1}" for i in range(sim.qd.shape[1])], fontsize=7, ncol=2)
-    fig.tight_layout()
-    return fig
+    return _joint_panels(sims, "qd", "joint velocity (deg/s)")
