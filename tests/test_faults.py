@@ -273,3 +273,26 @@ def test_dask_giving_up_on_a_cell_records_it_as_failed(
     assert all("KilledWorker" in e["error"] for e in errors)
     assert sorted(e["config"]["algorithm"]["options"].get("crash") for e in errors) == [1, 1]
     assert len(store.keys()) == 2 and again.errors == 2  # the crashing cells, once more
+
+
+def test_a_file_in_the_way_of_a_run_folder_fails_that_run_with_its_path(
+    tmp_path: Path, capsys
+) -> None:
+    from benchmark import Experiment, run_experiment
+    from benchmark.experiments.campaign import plan
+
+    exp = Experiment(
+        name="b", out=tmp_path, problems=["zdt1"], algorithms=["nsga2"], seeds=2, budget=200,
+        pop=20,
+    )  # fmt: skip
+    blocked = plan(exp)[0].key
+    runs = tmp_path / "b" / "runs"
+    runs.mkdir(parents=True)
+    (runs / blocked).write_text("a file where the run's folder belongs")
+    summary = run_experiment(exp).campaign
+    assert summary is not None and (summary.ran, summary.errors) == (2, 1)
+    assert str(runs / blocked) in capsys.readouterr().err
+    store = RunStore(tmp_path / "b")
+    assert len(store.keys()) == 1 and not list(runs.glob(".tmp-*"))
+    (error,) = store.errors()
+    assert error["key"] == blocked and str(runs / blocked) in error["error"]

@@ -240,7 +240,7 @@ class CampaignSummary:
 def _storage_failure(result: RunResult, exc: OSError) -> RunResult:
     """``result`` as a failed run whose error says which path could not be written and why
     (the store has already removed its half-written temporary folder)."""
-    where = exc.filename or "the run folder"
+    where = exc.filename2 or exc.filename or "the run folder"  # a rename names its target second
     reason = exc.strerror or str(exc)
     return dataclasses.replace(
         result,

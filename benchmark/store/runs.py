@@ -26,6 +26,7 @@ per-key ``fcntl`` lock keeps two ``bench run`` processes from running the same c
 
 from __future__ import annotations
 
+import errno
 import fcntl
 import functools
 import json
@@ -260,8 +261,10 @@ class RunStore:
             )
             return
         final = self.runs / result.key
-        if final.exists():
+        if (final / "record.json").is_file():
             return  # another process stored the same configuration first: identical by design
+        if final.exists() and not final.is_dir():
+            raise OSError(errno.ENOTDIR, "a file is in the way of the run's folder", str(final))
         tmp = Path(tempfile.mkdtemp(dir=self.runs, prefix=f".tmp-{os.getpid()}-"))
         try:
             tmp.chmod(0o755)  # mkdtemp makes it private; records are meant to be shared
@@ -278,9 +281,9 @@ class RunStore:
             os.rename(tmp, final)
         except OSError:
             shutil.rmtree(tmp, ignore_errors=True)
-            if not final.exists():
+            if not (final / "record.json").is_file():
                 raise
-            return
+            return  # another process stored the same configuration first: identical by design
         (self.runs / f"{result.key}.error.json").unlink(missing_ok=True)
         _fsync_dir(self.runs)
 
