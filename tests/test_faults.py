@@ -27,6 +27,13 @@ def bench(*args: str, **kwargs) -> subprocess.Popen:
     )
 
 
+def stored(root: Path) -> int:
+    """Runs renamed into place (not the temporary ``.tmp-*`` folders being written)."""
+    return sum(
+        1 for p in (root / "runs").glob("*/record.json") if not p.parent.name.startswith(".")
+    )
+
+
 def fronts(root: Path) -> dict[str, pd.DataFrame]:
     store = RunStore(root)
     return {k: store.load(k).front for k in store.keys()}
@@ -50,7 +57,7 @@ def test_a_signal_stops_cleanly_and_the_same_command_completes(
     cmd = ["run", *ARGS, "--name", "f", "--out", str(tmp_path), "--quiet", "--jobs", jobs]
     proc = bench(*cmd)
     deadline = time.monotonic() + 120
-    while not list((root / "runs").glob("*/record.json")) and time.monotonic() < deadline:
+    while not stored(root) and time.monotonic() < deadline:
         time.sleep(0.05)  # wait for the first stored run: the campaign is under way
     assert proc.poll() is None, "the campaign finished before it could be interrupted"
     proc.send_signal(sig)
@@ -129,7 +136,7 @@ def test_a_killed_worker_process_is_retried_and_the_tables_are_unchanged(
     root = tmp_path / "f"
     proc = bench("run", *ARGS, "--name", "f", "--out", str(tmp_path), "--quiet", "--jobs", "2")
     deadline = time.monotonic() + 120
-    while not list((root / "runs").glob("*/record.json")) and time.monotonic() < deadline:
+    while not stored(root) and time.monotonic() < deadline:
         time.sleep(0.05)
     children = subprocess.run(
         ["pgrep", "-P", str(proc.pid)], capture_output=True, text=True
@@ -188,7 +195,7 @@ def test_a_dask_worker_killed_mid_campaign_is_survived(
         )
         worker.start()
         deadline = time.monotonic() + 120
-        while not list((tmp_path / "f" / "runs").glob("*/record.json")):
+        while not stored(tmp_path / "f"):
             assert time.monotonic() < deadline
             time.sleep(0.05)
         nanny = next(iter(cluster.workers.values()))
