@@ -182,18 +182,9 @@ def _configure_reproduce(p: argparse.ArgumentParser) -> None:
     p.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
 
 
-def _docs_dir(given: str | None) -> Path:
-    if given is not None:
-        return Path(given)
-    checkout = Path(__file__).resolve().parents[2]
-    if (checkout / "pyproject.toml").is_file() and (checkout / "benchmark").is_dir():
-        return checkout / "docs"
-    raise UsageError("not running from a checkout: say where the page goes with --docs DIR")
-
-
 def _reproduce(args: argparse.Namespace) -> int:
     from ..experiments.config import default_results_dir
-    from ..studies.reproduction import ReproductionConfig, reproduce, write
+    from ..studies.reproduction import ReproductionConfig, default_docs_dir, reproduce, write
 
     try:
         pops = tuple(int(v) for v in args.nsga2_pop.split(",") if v.strip())
@@ -201,7 +192,8 @@ def _reproduce(args: argparse.Namespace) -> int:
         raise UsageError(f"--nsga2-pop {args.nsga2_pop!r}: give integers like 100,1000") from None
     if any(p < 1 for p in pops):
         raise UsageError(f"--nsga2-pop {args.nsga2_pop!r}: populations must be >= 1")
-    docs = _docs_dir(args.docs)
+    with usage_errors():
+        docs = Path(args.docs) if args.docs is not None else default_docs_dir()
     try:
         docs.mkdir(parents=True, exist_ok=True)
     except OSError as exc:

@@ -80,7 +80,7 @@ class ReproductionConfig:
     n_steps: int = 400
     out: Path | None = None
     name: str = "reproduction"
-    docs: Path = Path("docs")
+    docs: Path | None = None  # None: the checkout's docs/ (see default_docs_dir)
     jobs: int = 1
 
     def experiment(self) -> Experiment:
@@ -633,9 +633,18 @@ def markdown(rep: Reproduction, command: str, image_dir: str) -> str:
     return "\n".join(lines)
 
 
+def default_docs_dir() -> Path:
+    """The project's ``docs/`` when running from a checkout; elsewhere there is no sensible
+    default (``ValueError``): the page must not land in the current folder by surprise."""
+    checkout = Path(__file__).resolve().parents[2]
+    if (checkout / "pyproject.toml").is_file() and (checkout / "benchmark").is_dir():
+        return checkout / "docs"
+    raise ValueError("not running from a checkout: say where the page goes (--docs DIR, docs=)")
+
+
 def write(rep: Reproduction, command: str) -> Path:
     """Write ``<docs>/reproduction.md`` and its PNGs (each atomically); returns the page."""
-    docs = Path(rep.config.docs)
+    docs = Path(rep.config.docs) if rep.config.docs is not None else default_docs_dir()
     images = docs / "reproduction"
     images.mkdir(parents=True, exist_ok=True)
     for stem, fig in rep.figures.items():
