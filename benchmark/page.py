@@ -120,7 +120,7 @@ def _figures(results: Results, max_trajectories: int) -> list[str]:
         if eaf_diff is not None and n_algorithms >= 2:
             add(f"{label}: EAF difference of the first two algorithms", eaf_diff, label)
         best = results.best_median_runs(label)
-        ranked = [a for a in _ranked_algorithms(results, label) if a in best]
+        ranked = [a for a in results.ranked_algorithms(label) if a in best]
         for alg in ranked[:max_trajectories]:
             run = best[alg]
             if not len(run.front):
@@ -137,13 +137,6 @@ def _figures(results: Results, max_trajectories: int) -> list[str]:
                 pick="knee",
             )
     return parts
-
-
-def _ranked_algorithms(results: Results, label: str) -> list[str]:
-    """Algorithms of ``label`` by median hv, best first (every algorithm once)."""
-    summary = results.summary()
-    hv = summary[(summary.problem == label) & (summary.indicator == "hv")]
-    return [str(a) for a in hv.sort_values("median", ascending=False).algorithm]
 
 
 def render(results: Results, max_trajectories: int = 3) -> str:

@@ -73,6 +73,7 @@ class Results:
         )
         # never mix damaged and good data: refuse, or leave the damaged runs out and say so
         checks = [self._store.check(k) for k in self.keys]
+        self._checks = {c.key: c for c in checks if not c.damaged}
         self.damaged: list[RunCheck] = [c for c in checks if c.damaged]
         self.unverified: list[str] = [c.key for c in checks if c.status == "unverified"]
         if self.damaged and not skip_damaged:
@@ -114,7 +115,7 @@ class Results:
     @functools.cached_property
     def runs(self) -> list[StoredRun]:
         """The stored runs, in key order (``ValueError`` if there are none)."""
-        return [self._store.load(k, checked=True) for k in self.require_runs().keys]
+        return [self._store.stored(self._checks[k]) for k in self.require_runs().keys]
 
     @functools.cached_property
     def _tables(self) -> tuple[pd.DataFrame, dict[str, ReferenceSet]]:
@@ -213,6 +214,13 @@ class Results:
     def _labels(self, label: str) -> list[str]:
         ref = self.reference_sets()[label]
         return plots.objective_labels(self._members(label)[0], ref.points.shape[1])
+
+    def ranked_algorithms(self, problem: str | None = None) -> list[str]:
+        """The problem's algorithms by median hypervolume, best first."""
+        label = self._problem(problem)
+        summary = self.summary()
+        hv = summary[(summary.problem == label) & (summary.indicator == "hv")]
+        return [str(a) for a in hv.sort_values("median", ascending=False).algorithm]
 
     def best_median_runs(self, problem: str | None = None) -> dict[str, StoredRun]:
         """Per algorithm, the run whose hv is the median (lower median for even counts)."""
@@ -460,10 +468,7 @@ class Results:
         if len(algs) <= EAFDIFF_ALL_PAIRS:
             duels = list(itertools.combinations(algs, 2))
         else:  # the best by median hypervolume against its nearest rivals: the duels that matter
-            summary = self.summary()
-            hv = summary[(summary.problem == label) & (summary.indicator == "hv")]
-            ranked = [str(a) for a in hv.sort_values("median", ascending=False).algorithm]
-            ranked = [a for a in ranked if a in groups]
+            ranked = [a for a in self.ranked_algorithms(label) if a in groups]
             duels = [(ranked[0], other) for other in ranked[1 : EAFDIFF_RIVALS + 1]]
         for a, b in duels:
             stem = f"eafdiff_{slug}_{plots.slug(a)}_vs_{plots.slug(b)}"

@@ -23,6 +23,15 @@ from benchmark.experiments.config import TOML_KEYS
 NAMES = ["zdt1", "dtlz2", "nsga2", "mopso", "random", "nope", "zdt1:x", ""]
 
 
+#: the same examples in every run (a fast, reproducible default suite); fixtures are reset by hand
+BOUNDARY = settings(
+    max_examples=60,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
+
+
 class Planned(Exception):
     """Raised by the stand-in for run_experiment: the experiment was accepted and planned."""
 
@@ -81,12 +90,7 @@ def refused_or_planned(argv: list[str], out: Path, monkeypatch: pytest.MonkeyPat
     assert not out.exists() or not any(out.rglob("*")), "a refused experiment wrote files"
 
 
-@settings(
-    max_examples=60,
-    deadline=None,
-    derandomize=True,  # the same examples in every run: a fast, reproducible default suite
-    suppress_health_check=[HealthCheck.function_scoped_fixture],
-)
+@BOUNDARY
 @given(text=raw_files)
 def test_any_experiment_file_is_planned_or_refused(
     text: str, monkeypatch: pytest.MonkeyPatch
@@ -113,12 +117,7 @@ flags = st.lists(
 )  # fmt: skip
 
 
-@settings(
-    max_examples=60,
-    deadline=None,
-    derandomize=True,  # the same examples in every run: a fast, reproducible default suite
-    suppress_health_check=[HealthCheck.function_scoped_fixture],
-)
+@BOUNDARY
 @given(pairs=flags)
 def test_any_flag_combination_is_planned_or_refused(
     pairs: list[tuple[str, str]], monkeypatch: pytest.MonkeyPatch
@@ -143,12 +142,7 @@ def stored(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
-@settings(
-    max_examples=40,
-    deadline=None,
-    derandomize=True,
-    suppress_health_check=[HealthCheck.function_scoped_fixture],
-)
+@settings(BOUNDARY, max_examples=40)
 @given(data=st.data())
 def test_any_changed_byte_of_a_run_is_detected(stored: Path, data: st.DataObject, capsys) -> None:
     run = next(p for p in (stored / "p" / "runs").iterdir() if not p.name.startswith("."))

@@ -400,7 +400,7 @@ def boxes_figure(tidy: pd.DataFrame, problem: str) -> Figure:
 def pick_solution(run: StoredRun, pick: str, ideal: np.ndarray, nadir: np.ndarray) -> np.ndarray:
     """Decision vector (n_var,) of the knee or of the minimum of f2 / f3 in the run's front."""
     f = run.objectives()
-    x = run.front[[c for c in run.front.columns if c.startswith("x")]].to_numpy(dtype=float)
+    x = run.decisions()
     if pick == "knee":
         idx = int(np.argmin(np.linalg.norm(normalize(f, ideal, nadir), axis=1)))
     elif pick in ("min-f1", "min-f2", "min-f3"):

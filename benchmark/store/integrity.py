@@ -94,6 +94,9 @@ class RunCheck:
     problem: str = "?"
     algorithm: str = "?"
     seed: int | None = None
+    #: what the check read, for :meth:`RunStore.stored`: the record and the data tables
+    record: dict[str, Any] | None = field(default=None, repr=False, compare=False)
+    tables: dict[str, pd.DataFrame] = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def damaged(self) -> bool:
@@ -164,8 +167,10 @@ def check_run(folder: Path, key: str | None = None) -> RunCheck:
         _check_checkpoints(tables["checkpoints.parquet"], record, out.problems)
     if out.problems:
         out.status = "damaged"
-    elif not sealed:
-        out.status = "unverified"
+    else:
+        out.record, out.tables = record, tables
+        if not sealed:
+            out.status = "unverified"
     return out
 
 

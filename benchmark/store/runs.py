@@ -120,7 +120,13 @@ class StoredRun:
         return RunConfig.from_json(self.record["config"])
 
     def objectives(self) -> np.ndarray:
+        """The front's objective vectors (k, n_obj)."""
         cols = [c for c in self.front.columns if c.startswith("f")]
+        return self.front[cols].to_numpy(dtype=float)
+
+    def decisions(self) -> np.ndarray:
+        """The front's decision vectors (k, n_var), rows as in :meth:`objectives`."""
+        cols = [c for c in self.front.columns if c.startswith("x")]
         return self.front[cols].to_numpy(dtype=float)
 
 
@@ -203,21 +209,24 @@ class RunStore:
                 stale.append(tmp)
         return stale
 
-    def load(self, key: str, *, checked: bool = False) -> StoredRun:
+    def load(self, key: str) -> StoredRun:
         """The stored run ``key``, after its integrity checks (:class:`DamagedRun` if one fails;
-        runs written before checksums existed are read unverified). ``checked``: the caller
-        has just run :meth:`check` on it."""
-        folder = self.runs / key
-        if not checked:
-            check = self.check(key)
-            if check.damaged:
-                raise DamagedRun(key, folder, check.problems)
-        record = json.loads((folder / "record.json").read_text())
-        front = pd.read_parquet(folder / "front.parquet")
-        checkpoints = pd.read_parquet(folder / "checkpoints.parquet")
-        last = folder / "last_batch.parquet"
-        last_batch = pd.read_parquet(last) if last.is_file() else None
-        return StoredRun(key, record, front, checkpoints, last_batch)
+        runs written before checksums existed are read unverified)."""
+        return self.stored(self.check(key))
+
+    def stored(self, check: RunCheck) -> StoredRun:
+        """The run of a :meth:`check` that passed, from the record and tables the check read
+        (nothing is read twice)."""
+        if check.damaged or check.record is None:
+            raise DamagedRun(check.key, self.runs / check.key, check.problems)
+        t = check.tables
+        return StoredRun(
+            check.key,
+            check.record,
+            t["front.parquet"],
+            t["checkpoints.parquet"],
+            t.get("last_batch.parquet"),
+        )
 
     def load_all(self) -> list[StoredRun]:
         return [self.load(k) for k in self.keys()]

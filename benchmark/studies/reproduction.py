@@ -151,10 +151,6 @@ def _fmt(med_ci: Sequence[float], digits: int = 3) -> str:
     return f"{med:.{digits}g} [{lo:.{digits}g}, {hi:.{digits}g}]"
 
 
-def _x(run_front: pd.DataFrame) -> np.ndarray:
-    return run_front[[c for c in run_front.columns if c.startswith("x")]].to_numpy(dtype=float)
-
-
 def select(runs: Sequence[StoredRun]) -> dict[str, tuple[int, np.ndarray, np.ndarray]]:
     """S2 and S3 of the union of the runs' fronts: (seed, x, f) of the feasible non-dominated
     solutions with minimum f2 and minimum f3 (the stored fronts are feasible already)."""
@@ -162,7 +158,7 @@ def select(runs: Sequence[StoredRun]) -> dict[str, tuple[int, np.ndarray, np.nda
     for run in runs:
         if len(run.front):
             fs.append(run.objectives())
-            xs.append(_x(run.front))
+            xs.append(run.decisions())
             seeds += [run.config.seed_index] * len(run.front)
     if not fs:
         raise ValueError("no MOPSO run found a feasible solution: nothing to select")
@@ -439,11 +435,6 @@ def reproduce(
     return rep
 
 
-def _median_run(runs: Sequence[StoredRun], results: Results, mopso: str) -> StoredRun:
-    best = results.best_median_runs()
-    return best.get(mopso, runs[0])
-
-
 def _figures(
     rep: Reproduction,
     mopso_runs: Sequence[StoredRun],
@@ -452,7 +443,7 @@ def _figures(
 ) -> dict[str, Figure]:
     labels = plots.objective_labels(mopso_runs[0], 3)
     sims = {name: sel.sim for name, sel in rep.selected.items()}
-    median = _median_run(mopso_runs, rep.results, rep.mopso)
+    median = rep.results.best_median_runs().get(rep.mopso, mopso_runs[0])
     swarm = median.last_batch
     swarm_f = swarm_collides = None
     if swarm is not None:

@@ -28,7 +28,7 @@ import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import casadi as ca
 import numpy as np
@@ -121,13 +121,19 @@ def compile_function(
     compiler = compiler or find_compiler()
     if compiler is None:
         raise CompilerUnavailable("no C compiler found (set $CC or install gcc)")
+    source = generate_source(function, ".c")
+    return compile_source(function.name(), source, compiler, CFLAGS, cache_dir, suffix=".c")
+
+
+def generate_source(function: ca.Function, suffix: str, **options: Any) -> bytes:
+    """The code CasADi generates for ``function`` (one file, no header) with extra
+    ``CodeGenerator`` ``options`` (e.g. ``cpp=True``)."""
     name = function.name()
     with tempfile.TemporaryDirectory(prefix="trajbench-gen-") as tmp:
-        generator = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+        generator = ca.CodeGenerator(f"{name}{suffix}", {"with_header": False, **options})
         generator.add(function)
         generator.generate(tmp + os.sep)
-        source = (Path(tmp) / f"{name}.c").read_bytes()
-    return compile_source(name, source, compiler, CFLAGS, cache_dir, suffix=".c")
+        return (Path(tmp) / f"{name}{suffix}").read_bytes()
 
 
 def compile_source(

@@ -24,7 +24,6 @@ import ctypes
 import itertools
 import os
 import re
-import tempfile
 from concurrent.futures import ThreadPoolExecutor
 from functools import cache
 from pathlib import Path
@@ -32,7 +31,14 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from .compiled import CFLAGS, CompiledLibrary, CompilerUnavailable, compile_source, find_program
+from .compiled import (
+    CFLAGS,
+    CompiledLibrary,
+    CompilerUnavailable,
+    compile_source,
+    find_program,
+    generate_source,
+)
 
 #: lanes -> (CPU features needed as NumPy names them, compiler flags)
 WIDTHS: dict[int, tuple[tuple[str, ...], tuple[str, ...]]] = {
@@ -162,14 +168,7 @@ def simd_source(function: ca.Function, lanes: int) -> str:
             raise ValueError(
                 f"output {k} of {function.name()} is sparse; the SIMD path needs dense outputs"
             )
-    name = function.name()
-    with tempfile.TemporaryDirectory(prefix="trajbench-gen-") as tmp:
-        generator = ca.CodeGenerator(
-            f"{name}.cpp", {"with_header": False, "cpp": True, "casadi_real": REAL_TYPE}
-        )
-        generator.add(function)
-        generator.generate(tmp + os.sep)
-        generated = (Path(tmp) / f"{name}.cpp").read_text()
+    generated = generate_source(function, ".cpp", cpp=True, casadi_real=REAL_TYPE).decode()
     return (
         f"#define TRAJBENCH_LANES {lanes}\n"
         + _HEADER.read_text()
