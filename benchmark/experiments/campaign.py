@@ -463,6 +463,7 @@ class _Backend:
 class _Processes(_Backend):
     def __init__(self, jobs: int) -> None:
         self.capacity = jobs
+        self.abandoned = False
         self.pool = self._new_pool()
 
     def _new_pool(self) -> cf.ProcessPoolExecutor:
@@ -480,15 +481,19 @@ class _Processes(_Backend):
             self.pool = self._new_pool()
 
     def close(self) -> None:
-        self.pool.shutdown(wait=True, cancel_futures=True)
+        # after an abandon the workers are gone: waiting for the pool could wait forever
+        self.pool.shutdown(wait=not self.abandoned, cancel_futures=True)
 
     def abandon(self, futures: list[Any]) -> None:
         # the pool would wait for its running tasks at shutdown: end the workers instead
         # (they never write to the store; the parent stores what they return)
         workers = list(getattr(self.pool, "_processes", {}).values())
+        self.abandoned = True
         self.pool.shutdown(wait=False, cancel_futures=True)
         for process in workers:
             process.terminate()
+        for process in workers:
+            process.join(timeout=10)
 
     def submit(self, cell: Cell, threads: int | None) -> Any:
         self._renew_if_broken()  # a worker died since the last submission
