@@ -2,7 +2,8 @@
 
 Decision vector ξ (12) = [T_1..T_6 (s), φ_1..φ_6 (rad)], one (period, phase) pair per pose
 coordinate (x, y, z, α, β, γ). Three minimised objectives and three inequality constraints
-(G ≤ 0 feasible) in the spec's order: g1 collision, g2 joint limits, g3 final pose; their exact
+(G ≤ 0 feasible) in the spec's order: g1 collision, g2 joint limits, g3 final pose, plus g4
+joint speed and g5 joint torque for a robot with actuator limits (the Panda); their exact
 definitions are in :mod:`problems.planning.rollout`.
 """
 
@@ -19,7 +20,7 @@ from pymoo.core.problem import Problem
 from ..robot.kinematics import kinematics_function, matrix_to_rpy, rpy_to_matrix
 from ..robot.model import RobotModel
 from .compiled import BACKENDS, Backend, BatchEvaluator, check_threads
-from .rollout import N_CONSTR, N_OBJ, N_VAR, TRACE_OUTPUTS, build_rollout
+from .rollout import N_OBJ, N_VAR, TRACE_OUTPUTS, build_rollout, constraint_names
 from .settings import PlanningSettings
 from .simd import check_lanes
 
@@ -36,10 +37,10 @@ VARIABLE_NAMES: tuple[str, ...] = tuple(
 class Simulation:
     """One decoded rollout on the time grid (N + 1 samples). Units: s, rad, m, N·m.
 
-    ``q, qd, qdd, qddd, tau`` are (N+1, 7); ``ee_position, ee_rpy, target_position,
+    ``q, qd, qdd, qddd, tau`` are (N+1, n) for n joints; ``ee_position, ee_rpy, target_position,
     target_rpy`` are (N+1, 3) (achieved and commanded tool pose; RPY with R = Rz(γ)Ry(β)Rx(α));
     ``link_clearance`` is (N+1, n_links) in the robot's capsule order and ``clearance`` its row
-    minimum; ``F`` (3,) and ``G`` (3,) are what ``evaluate`` returns for the same ξ.
+    minimum; ``F`` (3,) and ``G`` (m,) (m = 3, or 5 with actuator limits) are what ``evaluate`` returns for the same ξ.
     """
 
     x: np.ndarray
@@ -116,7 +117,7 @@ class TrajectoryProblem(Problem):
         super().__init__(
             n_var=N_VAR,
             n_obj=N_OBJ,
-            n_ieq_constr=N_CONSTR,
+            n_ieq_constr=len(constraint_names(robot)),
             xl=np.r_[np.full(6, t_lo), np.full(6, p_lo)],
             xu=np.r_[np.full(6, t_hi), np.full(6, p_hi)],
             vtype=float,
@@ -212,7 +213,7 @@ class TrajectoryProblem(Problem):
         bad = not (np.isfinite(f).all() and np.isfinite(g).all())
         if bad:
             f = np.full(N_OBJ, NONFINITE_PENALTY)
-            g = np.full(N_CONSTR, NONFINITE_PENALTY)
+            g = np.full(self.n_ieq_constr, NONFINITE_PENALTY)
         arrays = {
             name: np.array(val, dtype=float).T
             for name, val in zip(TRACE_OUTPUTS, out[2:], strict=True)

@@ -36,6 +36,15 @@ Objectives (minimised) and constraints (G ≤ 0 feasible), spec §6:
 * g3 = max(‖p(t_f) − p_des‖ − tol_p, (tol_p/tol_θ)·(θ_err − tol_θ)) (m): both the position and
   the orientation error at t_f within tolerance; the orientation term is scaled to metres so
   the two reach 0 together. θ_err is the angle of R_des·R(t_f)ᵀ.
+
+A robot with actuator limits (:attr:`~problems.robot.model.RobotModel.has_actuator_limits`,
+e.g. one read from a URDF) adds two real-robot constraints, on every grid sample n:
+
+* g4 = max_{n,i} |q̇_i| / q̇max_i − 1 (dimensionless): the joint speeds within their limits
+* g5 = max_{n,i} |τ_i| / τmax_i − 1 (dimensionless): the RNEA torques within their limits
+
+Joints without a limit (``inf``) are left out of the maxima; :func:`constraint_names` gives
+the constraints of a robot in order.
 """
 
 from __future__ import annotations
@@ -63,7 +72,24 @@ from .settings import PlanningSettings
 
 N_VAR = 12
 N_OBJ = 3
+#: The paper's constraints g1–g3; :func:`constraint_names` adds g4, g5 for actuator limits.
 N_CONSTR = 3
+CONSTRAINTS = (
+    "g1: collision, −d_min (m)",
+    "g2: joint-limit excursion (rad)",
+    "g3: final-pose error beyond tolerance (m)",
+)
+ACTUATOR_CONSTRAINTS = (
+    "g4: joint speed, max |q̇|/q̇max − 1",
+    "g5: joint torque, max |τ|/τmax − 1",
+)
+
+
+def constraint_names(model: RobotModel) -> tuple[str, ...]:
+    """Labels of the constraints a rollout of ``model`` returns, in the order of G."""
+    return CONSTRAINTS + (ACTUATOR_CONSTRAINTS if model.has_actuator_limits else ())
+
+
 #: Names of the trace outputs of :func:`build_rollout` with ``trace=True``, after F and G.
 TRACE_OUTPUTS = (
     "q",
@@ -266,6 +292,9 @@ def _sample_costs(model: RobotModel, trace: bool) -> ca.Function:
         viol = ca.fmax(viol, excursion[i])
     outs = [ca.sum1(ca.fabs(qd)), ca.sum1(ca.fabs(qddd)), ca.sum1((qd * tau) ** 2), viol]
     names = ["abs_qd", "abs_qddd", "power_sq", "limit_excursion"]
+    if model.has_actuator_limits:
+        outs += [_ratio_excess(qd, model.velocity_max), _ratio_excess(tau, model.effort_max)]
+        names += ["speed_excess", "torque_excess"]
     if trace:
         outs.append(tau)
         names.append("tau")
@@ -273,6 +302,18 @@ def _sample_costs(model: RobotModel, trace: bool) -> ca.Function:
     return ca.Function(
         "sample_costs", inputs, outs, ["q", "cos_q", "sin_q", "qd", "qdd", "qddd"], names
     )
+
+
+def _ratio_excess(values: ca.SX, limits: np.ndarray) -> ca.SX:
+    """max_i |v_i| / limit_i − 1 over the joints with a finite limit (−1 if none has one)."""
+    out: ca.SX = ca.SX(-1.0)
+    first = True
+    for i, limit in enumerate(limits):
+        if np.isfinite(limit):
+            ratio = ca.fabs(values[i]) / float(limit) - 1
+            out = ratio if first else ca.fmax(out, ratio)
+            first = False
+    return out
 
 
 def _final_pose_error(model: RobotModel, settings: PlanningSettings) -> ca.Function:
@@ -303,7 +344,7 @@ def _one_sided(qd0: Any, qd1: Any, qd2: Any, qd3: Any, dt: float, sign: float) -
 class _State:
     """Layout of the fold's state vector (all SX/MX columns)."""
 
-    def __init__(self, n: int, n_links: int) -> None:
+    def __init__(self, n: int, n_links: int, actuator: bool = False) -> None:
         sizes = [
             ("q", n),  # q_m
             ("cos_theta", 6),  # phase angles at t_m
@@ -323,6 +364,8 @@ class _State:
             # copy per step (N × 30 values of work memory per rollout, per SIMD lane)
             ("consts", 30),
         ]
+        if actuator:
+            sizes.append(("actuator", 2))  # running maxima of the speed and torque excesses
         self.slices: dict[str, slice] = {}
         start = 0
         for name, size in sizes:
@@ -373,11 +416,13 @@ def _fold_body(
         "excursion": ca.fmax(s["excursion"], cost[3]),
         "consts": s["consts"],
     }
+    if "actuator" in state.slices:
+        nxt["actuator"] = ca.fmax(s["actuator"], ca.vertcat(cost[4], cost[5]))
     outs = [state.join(nxt)]
     names = ["next_state"]
     if trace:
         # per step: quantities at t_m, then the derivatives and torque of sample m − 1
-        outs += [s["q"], qd, clear, *ik_out[4:8], qdd, qddd, cost[4]]
+        outs += [s["q"], qd, clear, *ik_out[4:8], qdd, qddd, cost[-1]]
         names += ["q", "qd", "clearance", "ee_position", "ee_rpy", "target_position",
                   "target_rpy", "qdd_prev", "qddd_prev", "tau_prev"]  # fmt: skip
     return ca.Function("fold_body", [x], outs, ["state"], names)
@@ -385,7 +430,8 @@ def _fold_body(
 
 @dataclass(frozen=True)
 class Rollout:
-    """A single-rollout CasADi function ``xi (12×1) -> F (3×1), G (3×1)[, traces]``."""
+    """A single-rollout CasADi function ``xi (12×1) -> F (3×1), G (m×1)[, traces]`` with the m
+    constraints of :func:`constraint_names`."""
 
     function: ca.Function
     trace: bool
@@ -411,7 +457,8 @@ def build_rollout(model: RobotModel, settings: PlanningSettings, trace: bool = F
     ik = _ik_point(model, settings, trace)
     costs = _sample_costs(model, trace)
     final = _final_pose_error(model, settings)
-    layout = _State(n, n_links)
+    actuator = model.has_actuator_limits
+    layout = _State(n, n_links, actuator)
     body = _fold_body(model, settings, layout, ik, costs, trace)
 
     xi = ca.MX.sym("xi", N_VAR)
@@ -453,6 +500,7 @@ def build_rollout(model: RobotModel, settings: PlanningSettings, trace: bool = F
             "d_min": ca.fmin(ca.mmin(clears[0]), ca.mmin(clears[1])),
             "excursion": cost0[3],
             "consts": ca.vec(consts),
+            **({"actuator": ca.vertcat(cost0[4], cost0[5])} if actuator else {}),
         }
     )
     n_iter = n_steps - 1  # m = 2..N
@@ -481,6 +529,8 @@ def build_rollout(model: RobotModel, settings: PlanningSettings, trace: bool = F
     )
     f = ca.vertcat(f1, f2, f3)
     g = ca.vertcat(-d_min, ca.fmax(s["excursion"], cost_n[3]), g3)
+    if actuator:
+        g = ca.vertcat(g, ca.fmax(s["actuator"], ca.vertcat(cost_n[4], cost_n[5])))
     outs = [f, g]
     names = ["F", "G"]
     if trace:
@@ -489,7 +539,7 @@ def build_rollout(model: RobotModel, settings: PlanningSettings, trace: bool = F
         qd_all = ca.horzcat(qd_pts[0], qd_pts[1], per["qd"])
         qdd_all = ca.horzcat(qdd0, per["qdd_prev"], qdd_n)
         qddd_all = ca.horzcat(qddd0, per["qddd_prev"], qddd_n)
-        tau_all = ca.horzcat(cost0[4], per["tau_prev"], cost_n[4])
+        tau_all = ca.horzcat(cost0[-1], per["tau_prev"], cost_n[-1])
         pose_all = [
             ca.horzcat(extras[0][k], extras[1][k], per[key])
             for k, key in enumerate(("ee_position", "ee_rpy", "target_position", "target_rpy"))

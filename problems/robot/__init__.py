@@ -1,7 +1,8 @@
 """Robot models as data and their CasADi kinematics and dynamics."""
 
-from .arms import paper_arm
+from .arms import panda_arm, paper_arm
 from .model import Body, Capsule, Joint, Node, NodeSphere, Placement, RobotModel, modified_dh
+from .urdf import URDFError, load_urdf
 
 __all__ = [
     "Body",
@@ -11,6 +12,9 @@ __all__ = [
     "NodeSphere",
     "Placement",
     "RobotModel",
+    "URDFError",
+    "load_urdf",
     "modified_dh",
+    "panda_arm",
     "paper_arm",
 ]

@@ -1,4 +1,5 @@
-"""The paper's 7-DOF S-R-S arm (spec §9), in its two calibrated variants.
+"""The built-in arms: the paper's 7-DOF S-R-S arm (spec §9) in its two calibrated variants,
+and the Franka Emika Panda read from its published URDF (docs/panda.md).
 
 Fig. 5 of Liu et al. (2022) is lost; the geometry below is the RECONSTRUCTED instance of
 ``shared/spec/problem.md`` §9 (modified DH, 1.1 m pedestal, 2.20 m and 1.15 m booms, 0.30 m
@@ -9,9 +10,13 @@ DH link frame. The two variants differ only in the joint offsets, which set the 
 
 from __future__ import annotations
 
+import functools
+import importlib.metadata
 import math
+from pathlib import Path
 
 from .model import Body, Capsule, Joint, Node, NodeSphere, Placement, RobotModel, modified_dh
+from .urdf import load_urdf
 
 _DEG = math.pi / 180.0
 
@@ -108,4 +113,40 @@ def paper_arm(variant: str = "paper") -> RobotModel:
         capsules=capsules,
         spheres=spheres,
         description=f"S-R-S 7-DOF arm of spec §9, variant {variant!r}",
+    )
+
+
+#: The Franka Emika Panda's description with primitive collision geometry, in example-robot-data.
+PANDA_URDF = "robots/panda_description/urdf/panda_collision.urdf"
+#: Its end-effector frame (between the closed fingertips) and base link.
+PANDA_TIP, PANDA_BASE = "panda_hand_tcp", "panda_link0"
+
+
+def example_robot_data_file(relative: str) -> Path:
+    """A file of the ``example-robot-data`` distribution (it has no Python locator since 4.4).
+
+    Raises ``ModuleNotFoundError`` saying what to install when the package is missing.
+    """
+    try:
+        dist = importlib.metadata.distribution("example-robot-data")
+    except importlib.metadata.PackageNotFoundError:
+        raise ModuleNotFoundError(
+            "the Panda problems need the robot descriptions of example-robot-data (~430 MB): "
+            "pip install 'trajbench[robots]' (or pip install example-robot-data)"
+        ) from None
+    for entry in dist.files or ():
+        if str(entry).endswith(relative):
+            return Path(str(dist.locate_file(entry)))
+    raise ModuleNotFoundError(
+        f"example-robot-data {dist.version} has no {relative}; reinstall it "
+        "(pip install --force-reinstall example-robot-data)"
+    )
+
+
+@functools.cache
+def panda_arm() -> RobotModel:
+    """The Franka Emika Panda from ``panda_collision.urdf`` of example-robot-data: 7 revolute
+    joints from ``panda_link0`` to ``panda_hand_tcp``, fingers locked closed, 13 capsules."""
+    return load_urdf(
+        example_robot_data_file(PANDA_URDF), PANDA_TIP, base_link=PANDA_BASE, name="panda"
     )

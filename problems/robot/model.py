@@ -22,7 +22,7 @@ Conventions (units: m, rad, kg, kg m²):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -66,13 +66,17 @@ class Placement:
 
 @dataclass(frozen=True)
 class Joint:
-    """A revolute joint: placement of its frame in the parent frame, axis, limits (rad)."""
+    """A revolute joint: placement of its frame in the parent frame, axis, position limits
+    (rad) and actuator limits: speed ``velocity_max`` (rad/s) and torque ``effort_max`` (N·m),
+    ``inf`` when the arm's data gives none."""
 
     name: str
     placement: Placement
     axis: Vec3 = (0.0, 0.0, 1.0)
     q_min: float = -math.pi
     q_max: float = math.pi
+    velocity_max: float = math.inf
+    effort_max: float = math.inf
 
 
 @dataclass(frozen=True)
@@ -95,7 +99,8 @@ class Node:
 
 @dataclass(frozen=True)
 class Capsule:
-    """Segment between two nodes swept by a sphere of ``radius`` (m)."""
+    """Segment between two nodes swept by a sphere of ``radius`` (m). With ``start == end`` the
+    segment is a point and the capsule a sphere (a URDF's lone collision sphere)."""
 
     name: str
     start: str
@@ -157,6 +162,12 @@ class RobotModel:
                     f"{self.name}: joint {joint.name!r} has q_min={joint.q_min} >= "
                     f"q_max={joint.q_max}"
                 )
+            for limit in ("velocity_max", "effort_max"):
+                if not getattr(joint, limit) > 0:
+                    raise ValueError(
+                        f"{self.name}: joint {joint.name!r} has {limit}={getattr(joint, limit)!r}; "
+                        "it must be > 0 (math.inf for none)"
+                    )
 
     @property
     def n_joints(self) -> int:
@@ -173,6 +184,22 @@ class RobotModel:
         return np.array([j.q_max for j in self.joints])
 
     @property
+    def velocity_max(self) -> np.ndarray:
+        """Joint speed limits, shape (n,), rad/s (``inf``: none)."""
+        return np.array([j.velocity_max for j in self.joints])
+
+    @property
+    def effort_max(self) -> np.ndarray:
+        """Joint torque limits, shape (n,), N·m (``inf``: none)."""
+        return np.array([j.effort_max for j in self.joints])
+
+    @property
+    def has_actuator_limits(self) -> bool:
+        """Whether any joint has a finite speed or torque limit: then the planning problem gets
+        the constraints g4 (speed) and g5 (torque)."""
+        return bool(np.isfinite(self.velocity_max).any() or np.isfinite(self.effort_max).any())
+
+    @property
     def link_names(self) -> tuple[str, ...]:
         return tuple(c.name for c in self.capsules)
 
@@ -185,20 +212,10 @@ class RobotModel:
     def with_limits(self, q_min: np.ndarray, q_max: np.ndarray) -> RobotModel:
         """A copy with other joint limits (rad), shape (n,) each."""
         joints = tuple(
-            Joint(j.name, j.placement, j.axis, float(lo), float(hi))
+            replace(j, q_min=float(lo), q_max=float(hi))
             for j, lo, hi in zip(self.joints, q_min, q_max, strict=True)
         )
-        return RobotModel(
-            self.name,
-            joints,
-            self.bodies,
-            self.tool,
-            self.nodes,
-            self.capsules,
-            self.spheres,
-            self.gravity,
-            self.description,
-        )
+        return replace(self, joints=joints)
 
 
 def modified_dh(alpha: float, a: float, d: float, offset: float) -> Placement:

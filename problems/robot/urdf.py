@@ -1,0 +1,384 @@
+"""Arms from URDF: a serial chain of a robot description turned into a :class:`RobotModel`.
+
+The file is parsed by `yourdfpy <https://github.com/clemense/yourdfpy>`_ (meshes are never
+loaded); everything after parsing is ours, so the kinematics and dynamics stay the CasADi code
+of :mod:`problems.robot.kinematics` and :mod:`problems.robot.dynamics`, and the tests can check
+them against Pinocchio's own URDF parser on the same file.
+
+What :func:`load_urdf` does with a description (units of the URDF: m, rad, kg, kg m², N·m):
+
+* **Chain.** The joints on the path from ``base_link`` to ``tip_link``. Revolute joints become
+  the model's joints, in order; fixed joints are composed into the next joint's placement (or
+  into the tool frame, after the last one). A prismatic or continuous joint on the chain is
+  refused, unless it is locked (below).
+* **Locked joints.** Every movable joint off the chain (a gripper's fingers) is held at a
+  constant value: ``locked[name]`` if given, else 0 clipped into its limits, which for the
+  Panda's fingers is *closed*. A joint with ``<mimic>`` follows its leader as
+  ``multiplier · value + offset``. A locked joint is a fixed joint at that displacement.
+* **Bodies.** Every link rigidly attached to joint frame ``i`` (through fixed or locked joints)
+  is lumped into body ``i``: masses add, the centre of mass is the mass-weighted mean and the
+  inertias are moved to it by the parallel-axis theorem, all in frame ``i``. Links attached to
+  the base do not move and carry no torque, so they are dropped.
+* **Limits.** ``lower``/``upper`` become q_min/q_max, ``velocity`` the speed limit (rad/s) and
+  ``effort`` the torque limit (N·m); a missing or zero velocity/effort means none.
+* **Collision geometry.** Only primitives are read. A cylinder whose two end-cap centres each
+  coincide with the centre of a sphere of the same radius on the same link, within
+  ``capsule_tolerance`` (m; the published Panda file rounds its angles, which puts them up to
+  ~7e-5 m apart), is a capsule whose segment joins the two sphere centres. A sphere not used by
+  a capsule is a sphere (a zero-length capsule). Any other shape, a bare cylinder, a box or a
+  mesh, is refused with the link's name: the clearance of spec §5 is defined for capsules and
+  spheres, and a mesh would need a bounding-capsule fit this loader does not guess.
+
+Capsules are named after their link (``panda_link5``, ``panda_link5_2`` for a second one) and
+their end nodes ``<capsule>/a`` and ``<capsule>/b``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .model import Body, Capsule, Joint, Node, Placement, RobotModel, _mat3, _snap
+
+#: Default distance (m) within which a cylinder's end-cap centre and a sphere centre coincide.
+CAPSULE_TOLERANCE = 1e-4
+
+
+class URDFError(ValueError):
+    """A URDF that cannot become a :class:`RobotModel`; the message says what to change."""
+
+
+@dataclass(frozen=True)
+class _Attachment:
+    """Where a link sits: joint frame ``frame`` (0 = base) and its pose there (4×4)."""
+
+    frame: int
+    pose: np.ndarray
+
+
+def _parse(path: Path) -> Any:
+    try:
+        import yourdfpy
+    except ImportError:  # pragma: no cover - a core dependency
+        raise URDFError("reading a URDF needs yourdfpy: pip install yourdfpy") from None
+    if not path.is_file():
+        raise URDFError(f"URDF file {str(path)!r} does not exist")
+    try:
+        return yourdfpy.URDF.load(
+            str(path),
+            build_scene_graph=False,
+            build_collision_scene_graph=False,
+            load_meshes=False,
+            load_collision_meshes=False,
+        )
+    except Exception as exc:  # yourdfpy raises several types for malformed XML
+        raise URDFError(f"{path}: not a readable URDF ({type(exc).__name__}: {exc})") from None
+
+
+def _origin(element: Any) -> np.ndarray:
+    origin = getattr(element, "origin", None)
+    return np.eye(4) if origin is None else np.asarray(origin, dtype=float)
+
+
+def _translation(vec: np.ndarray) -> np.ndarray:
+    out = np.eye(4)
+    out[:3, 3] = vec
+    return out
+
+
+def _axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
+    k = axis / np.linalg.norm(axis)
+    skew = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    out = np.eye(4)
+    out[:3, :3] = np.eye(3) + math.sin(angle) * skew + (1 - math.cos(angle)) * skew @ skew
+    return out
+
+
+def _placement(pose: np.ndarray) -> Placement:
+    return Placement(_mat3(pose[:3, :3]), tuple(_snap(float(v)) for v in pose[:3, 3]))  # type: ignore[arg-type]
+
+
+def _limit(value: float | None) -> float:
+    return math.inf if value is None or value <= 0 else float(value)
+
+
+def _locked_values(urdf: Any, chain: set[str], locked: Mapping[str, float]) -> dict[str, float]:
+    """The constant value of every movable joint off the chain (m or rad)."""
+    movable = {j.name: j for j in urdf.robot.joints if j.type != "fixed"}
+    unknown = sorted(set(locked) - set(movable))
+    if unknown:
+        raise URDFError(
+            f"locked={dict(locked)!r}: no movable joint named {', '.join(map(repr, unknown))}; "
+            f"movable joints: {', '.join(sorted(movable))}"
+        )
+    on_chain = sorted(set(locked) & chain)
+    if on_chain:
+        raise URDFError(
+            f"locked joint(s) {', '.join(map(repr, on_chain))} lie on the chain; choose another "
+            "tip_link to exclude them"
+        )
+    values: dict[str, float] = {}
+    for name, joint in movable.items():
+        if name in chain or joint.mimic is not None:
+            continue
+        if name in locked:
+            values[name] = float(locked[name])
+        else:
+            lo = joint.limit.lower if joint.limit is not None else None
+            hi = joint.limit.upper if joint.limit is not None else None
+            values[name] = float(
+                np.clip(0.0, -np.inf if lo is None else lo, np.inf if hi is None else hi)
+            )
+    for name, joint in movable.items():
+        if joint.mimic is None or name in chain:
+            continue
+        leader = joint.mimic.joint
+        if leader in chain:
+            raise URDFError(
+                f"joint {name!r} mimics {leader!r}, a joint of the chain; coupled chain joints "
+                "are not supported"
+            )
+        if leader not in values:
+            raise URDFError(f"joint {name!r} mimics {leader!r}, which is not a movable joint")
+        mult = 1.0 if joint.mimic.multiplier is None else float(joint.mimic.multiplier)
+        off = 0.0 if joint.mimic.offset is None else float(joint.mimic.offset)
+        values[name] = mult * values[leader] + off
+    return values
+
+
+def _joint_motion(joint: Any, value: float) -> np.ndarray:
+    axis = np.asarray(joint.axis if joint.axis is not None else (1.0, 0.0, 0.0), dtype=float)
+    if joint.type == "prismatic":
+        return _translation(axis / np.linalg.norm(axis) * value)
+    return _axis_angle(axis, value)
+
+
+def _chain(urdf: Any, base: str, tip: str) -> list[Any]:
+    parent_joint = {j.child: j for j in urdf.robot.joints}
+    if tip not in urdf.link_map:
+        raise URDFError(
+            f"tip_link={tip!r} is not a link; links: {', '.join(sorted(urdf.link_map))}"
+        )
+    if base not in urdf.link_map:
+        raise URDFError(
+            f"base_link={base!r} is not a link; links: {', '.join(sorted(urdf.link_map))}"
+        )
+    chain: list[Any] = []
+    link = tip
+    while link != base:
+        if link not in parent_joint:
+            raise URDFError(f"tip_link={tip!r} does not descend from base_link={base!r}")
+        joint = parent_joint[link]
+        chain.append(joint)
+        link = joint.parent
+    return chain[::-1]
+
+
+def _root(urdf: Any) -> str:
+    children = {j.child for j in urdf.robot.joints}
+    roots = sorted(set(urdf.link_map) - children)
+    if len(roots) != 1:
+        raise URDFError(f"the URDF has {len(roots)} root links ({roots}); give base_link")
+    return roots[0]
+
+
+def _attachments(
+    urdf: Any, base: str, chain: list[Any], locked: dict[str, float]
+) -> dict[str, _Attachment]:
+    """Frame and pose of every link reachable from ``base`` (chain joints at q = 0)."""
+    index = {j.name: i + 1 for i, j in enumerate(j for j in chain if j.type == "revolute")}
+    children: dict[str, list[Any]] = {}
+    for joint in urdf.robot.joints:
+        children.setdefault(joint.parent, []).append(joint)
+    out = {base: _Attachment(0, np.eye(4))}
+    stack = [base]
+    while stack:
+        link = stack.pop()
+        here = out[link]
+        for joint in children.get(link, []):
+            if joint.name in index:
+                att = _Attachment(index[joint.name], np.eye(4))
+            elif joint.type == "fixed":
+                att = _Attachment(here.frame, here.pose @ _origin(joint))
+            else:
+                motion = _joint_motion(joint, locked[joint.name])
+                att = _Attachment(here.frame, here.pose @ _origin(joint) @ motion)
+            out[joint.child] = att
+            stack.append(joint.child)
+    return out
+
+
+def _body(urdf: Any, links: list[tuple[str, np.ndarray]]) -> Body:
+    """Lump the inertials of ``links`` (name, pose in the joint frame) into one body."""
+    masses, coms, inertias = [], [], []
+    for name, pose in links:
+        inertial = urdf.link_map[name].inertial
+        if inertial is None or not inertial.mass:
+            continue
+        frame = pose @ _origin(inertial)
+        rot = frame[:3, :3]
+        masses.append(float(inertial.mass))
+        coms.append(frame[:3, 3])
+        inertias.append(rot @ np.asarray(inertial.inertia, dtype=float) @ rot.T)
+    if not masses:
+        return Body(0.0, (0.0, 0.0, 0.0), _mat3(np.zeros((3, 3))))
+    mass = sum(masses)
+    com = sum(m * c for m, c in zip(masses, coms, strict=True)) / mass
+    total = np.zeros((3, 3))
+    for m, c, inertia in zip(masses, coms, inertias, strict=True):
+        d = c - com
+        total += inertia + m * (float(d @ d) * np.eye(3) - np.outer(d, d))
+    return Body(mass, tuple(float(v) for v in com), _mat3(total))  # type: ignore[arg-type]
+
+
+def _link_capsules(
+    urdf: Any, name: str, pose: np.ndarray, tolerance: float
+) -> list[tuple[np.ndarray, np.ndarray, float]]:
+    """(end a, end b, radius) in the joint frame for each capsule or sphere of link ``name``."""
+    cylinders, spheres = [], []
+    for k, coll in enumerate(urdf.link_map[name].collisions):
+        geom = coll.geometry
+        frame = pose @ _origin(coll)
+        if geom.cylinder is not None:
+            cylinders.append((k, frame, float(geom.cylinder.radius), float(geom.cylinder.length)))
+        elif geom.sphere is not None:
+            spheres.append((frame[:3, 3], float(geom.sphere.radius)))
+        else:
+            kind = "mesh" if geom.mesh is not None else "box" if geom.box is not None else "shape"
+            raise URDFError(
+                f"link {name!r}: collision element {k} is a {kind}; this loader reads capsules "
+                "(a cylinder plus a sphere of its radius at each end) and spheres only. Use a "
+                "URDF with primitive collision geometry (e.g. example-robot-data's "
+                "panda_collision.urdf) or replace the meshes by capsules"
+            )
+    used: set[int] = set()
+    out = []
+    for k, frame, radius, length in cylinders:
+        ends = [frame[:3, 3] + s * 0.5 * length * frame[:3, 2] for s in (-1.0, 1.0)]
+        match = []
+        for end in ends:
+            best = [
+                i
+                for i, (centre, r) in enumerate(spheres)
+                if i not in used
+                and abs(r - radius) <= tolerance
+                and np.linalg.norm(centre - end) <= tolerance
+            ]
+            if not best:
+                gap = min((float(np.linalg.norm(c - end)) for c, _ in spheres), default=math.inf)
+                raise URDFError(
+                    f"link {name!r}: cylinder (collision element {k}, radius {radius} m) has no "
+                    f"sphere of its radius at its end {end.round(6).tolist()} (nearest sphere "
+                    f"centre {gap:.2e} m away, tolerance {tolerance:g} m); a bare cylinder is "
+                    "not a capsule. Raise capsule_tolerance if the file rounds its angles"
+                )
+            used.add(best[0])
+            match.append(spheres[best[0]][0])
+        out.append((match[0], match[1], radius))
+    for i, (centre, radius) in enumerate(spheres):
+        if i not in used:
+            out.append((centre, centre, radius))
+    return out
+
+
+def load_urdf(
+    path: str | Path,
+    tip_link: str,
+    *,
+    base_link: str | None = None,
+    locked: Mapping[str, float] | None = None,
+    name: str | None = None,
+    capsule_tolerance: float = CAPSULE_TOLERANCE,
+    gravity: tuple[float, float, float] = (0.0, 0.0, -9.81),
+) -> RobotModel:
+    """The serial chain ``base_link`` → ``tip_link`` of the URDF at ``path`` as a RobotModel.
+
+    ``tip_link`` becomes the tool frame; ``base_link`` (default: the URDF's root link) is the
+    world frame. ``locked`` maps movable joints off the chain to their constant value (m or
+    rad; default 0 within limits). Raises :class:`URDFError` (a ``ValueError``) naming the
+    joint, link or collision element that cannot be represented. See the module docstring.
+    """
+    path = Path(path)
+    if not capsule_tolerance >= 0:
+        raise URDFError(f"capsule_tolerance={capsule_tolerance!r} must be >= 0 (m)")
+    urdf = _parse(path)
+    base = _root(urdf) if base_link is None else base_link
+    chain = _chain(urdf, base, tip_link)
+    for joint in chain:
+        if joint.type not in ("revolute", "fixed"):
+            raise URDFError(
+                f"joint {joint.name!r} on the chain {base!r} -> {tip_link!r} is {joint.type}; "
+                "only revolute and fixed joints are supported on the chain"
+            )
+        if joint.mimic is not None:
+            raise URDFError(f"joint {joint.name!r} on the chain mimics {joint.mimic.joint!r}")
+    revolute = [j for j in chain if j.type == "revolute"]
+    if not revolute:
+        raise URDFError(f"the chain {base!r} -> {tip_link!r} has no revolute joint")
+    values = _locked_values(urdf, {j.name for j in chain}, dict(locked or {}))
+    links = _attachments(urdf, base, chain, values)
+
+    joints = []
+    pending = np.eye(4)
+    for joint in chain:
+        if joint.type == "fixed":
+            pending = pending @ _origin(joint)
+            continue
+        limit = joint.limit
+        if limit is None or limit.lower is None or limit.upper is None:
+            raise URDFError(f"revolute joint {joint.name!r} has no position limits")
+        axis = np.asarray(joint.axis, dtype=float)
+        joints.append(
+            Joint(
+                name=joint.name,
+                placement=_placement(pending @ _origin(joint)),
+                axis=tuple(_snap(float(v)) for v in axis / np.linalg.norm(axis)),  # type: ignore[arg-type]
+                q_min=float(limit.lower),
+                q_max=float(limit.upper),
+                velocity_max=_limit(limit.velocity),
+                effort_max=_limit(limit.effort),
+            )
+        )
+        pending = np.eye(4)
+    n = len(joints)
+    tool = _placement(links[tip_link].pose)
+
+    bodies = []
+    for frame in range(1, n + 1):
+        members = [(k, a.pose) for k, a in links.items() if a.frame == frame]
+        bodies.append(_body(urdf, sorted(members, key=lambda m: m[0])))
+
+    nodes: list[Node] = []
+    capsules: list[Capsule] = []
+    for link_name in _link_order(urdf, links):
+        att = links[link_name]
+        pieces = _link_capsules(urdf, link_name, att.pose, capsule_tolerance)
+        for k, (a, b, radius) in enumerate(pieces):
+            cap = link_name if k == 0 else f"{link_name}_{k + 1}"
+            start = Node(f"{cap}/a", att.frame, tuple(_snap(float(v)) for v in a))  # type: ignore[arg-type]
+            nodes.append(start)
+            if np.array_equal(a, b):
+                capsules.append(Capsule(cap, start.name, start.name, radius))
+                continue
+            nodes.append(Node(f"{cap}/b", att.frame, tuple(_snap(float(v)) for v in b)))  # type: ignore[arg-type]
+            capsules.append(Capsule(cap, start.name, f"{cap}/b", radius))
+    return RobotModel(
+        name=name or urdf.robot.name,
+        joints=tuple(joints),
+        bodies=tuple(bodies),
+        tool=tool,
+        nodes=tuple(nodes),
+        capsules=tuple(capsules),
+        gravity=gravity,
+        description=f"{urdf.robot.name} from {path.name}: {base} -> {tip_link}",
+    )
+
+
+def _link_order(urdf: Any, links: dict[str, _Attachment]) -> list[str]:
+    """Links in the URDF's order of declaration, reachable ones only (a stable capsule order)."""
+    return [link.name for link in urdf.robot.links if link.name in links]
