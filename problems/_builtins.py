@@ -7,7 +7,7 @@ from typing import Any
 
 from ._registry import register
 from .planning.problem import TrajectoryProblem, default_options, settings_from_options
-from .robot.arms import paper_arm
+from .scenes import SCENES, Scene
 from .suites import suite_entries
 
 #: options of the compiled evaluator: they change how, never what, is computed
@@ -21,27 +21,23 @@ ROBOT_OBJECTIVES = (
 )
 
 
-def _planning_factory(variant: str) -> Callable[..., TrajectoryProblem]:
+def _planning_factory(scene: Scene) -> Callable[..., TrajectoryProblem]:
     def factory(**options: Any) -> TrajectoryProblem:
         evaluator = {k: options.pop(k) for k in EVALUATOR_OPTIONS if k in options}
-        settings = settings_from_options(options)
-        return TrajectoryProblem(paper_arm(variant), settings, name=variant, **evaluator)
+        settings = settings_from_options(options, scene.settings)
+        return TrajectoryProblem(scene.arm(), settings, name=scene.name, **evaluator)
 
     return factory
 
 
 def register_builtins() -> None:
-    """Register the paper's problems and the ZDT/DTLZ suites."""
-    variants = {
-        "paper": "Liu et al. (2022) 7-DOF trajectory MOP, calibrated arm ψ0 = 213° (61% collision-free)",
-        "paper-tight": "as 'paper' with ψ0 = 210°: the near-straight path collides (33% collision-free)",
-    }
-    for variant, description in variants.items():
+    """Register the robot problems of :mod:`problems.scenes` and the ZDT/DTLZ suites."""
+    for scene in SCENES:
         register(
-            variant,
-            _planning_factory(variant),
-            description=description,
-            options=default_options(),
+            scene.name,
+            _planning_factory(scene),
+            description=scene.description,
+            options=default_options(scene.settings),
             objectives=ROBOT_OBJECTIVES,
             execution_options=EVALUATOR_OPTIONS,
             tags=("robot",),

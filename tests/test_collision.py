@@ -12,9 +12,13 @@ from problems.robot.kinematics import kinematics_function
 def brute_force_clearance(robot, settings, q: np.ndarray, samples: int = 20001) -> np.ndarray:
     """Per link: min over obstacles of (distance to points sampled densely on the segment) − radii,
     with the node spheres of the link included."""
-    _, pos, _ = kinematics_function(robot)(q)
-    frames = np.array(pos)
-    nodes = {n.name: frames[:, n.frame] + np.asarray(n.offset) for n in robot.nodes}
+    rot, pos, _ = kinematics_function(robot)(q)
+    frames, rots = np.array(pos), np.array(rot)
+    # an offset is fixed in its frame, so it turns with it
+    nodes = {
+        n.name: frames[:, n.frame] + rots[:, 3 * n.frame : 3 * n.frame + 3] @ np.asarray(n.offset)
+        for n in robot.nodes
+    }
     s = np.linspace(0.0, 1.0, samples)[:, None]
     out = []
     for cap in robot.capsules:

@@ -57,7 +57,12 @@ def _perf(args: argparse.Namespace) -> int:
 
 
 def _configure_calibrate(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--problem", action="append", help="paper and/or paper-tight (default both)")
+    p.add_argument(
+        "--problem",
+        action="append",
+        help="robot problem, repeatable: paper, paper-tight, panda, panda-shelf "
+        "(default: paper and paper-tight)",
+    )
     p.add_argument("--samples", type=positive_int, default=400, help="random ξ (default 400)")
     p.add_argument(
         "--seed", type=int, default=0, help="seed of numpy.random.default_rng (default 0)"
@@ -255,9 +260,10 @@ COMMANDS = (
     ),
     Command(
         "calibrate",
-        "reproduce the calibration figures of the reconstructed arm (spec §9)",
-        "Feasible fraction, clearance quantiles, joint-limit violations and the reference paths "
-        "of spec §9, measured on uniform random decision vectors.",
+        "measure a scene's calibration figures (spec §9, docs/panda.md)",
+        "Collision-free and feasible fractions, clearance quantiles, joint-limit, speed and "
+        "torque violations, the straight path (and the paper's S2, S3 on its arm) and the rank "
+        "correlations of the objectives, measured on uniform random decision vectors.",
         _configure_calibrate,
         _calibrate,
     ),

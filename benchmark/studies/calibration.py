@@ -1,12 +1,14 @@
-"""Studies that justify the robot problem's defaults: grid convergence (spec §4) and the
-calibration figures of the reconstructed arm (spec §9). Run them with ``bench convergence``
-and ``bench calibrate``; the slow tests check them against the spec."""
+"""Studies that justify the robot problems' defaults: grid convergence (spec §4) and the
+calibration figures of a scene (spec §9 for the paper's arm, docs/panda.md for the Panda).
+Run them with ``bench convergence`` and ``bench calibrate``; the slow tests check them against
+the spec and the docs."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.stats import spearmanr
 
 import problems
 from problems.planning.problem import TrajectoryProblem
@@ -32,6 +34,11 @@ SPEC_CALIBRATION: dict[str, dict[str, object]] = {
         "s3_d_min": -0.042,
     },
 }
+#: docs/panda.md calibration table (400 uniform ξ, seed 0, N = 400), measured by this module.
+PANDA_CALIBRATION: dict[str, dict[str, object]] = {
+    "panda": {"collision_free": 0.328, "joint_limit_violation": 0.018},
+    "panda-shelf": {"collision_free": 0.11, "joint_limit_violation": 0.018},
+}
 QUANTILES = (0.05, 0.25, 0.50, 0.75, 0.95)
 #: The paper's Table 2 decision vectors.
 PAPER_S2 = np.r_[
@@ -41,6 +48,13 @@ PAPER_S3 = np.r_[
     np.array([3.29, 5.12, 6.80, 2.90, 8.05, 6.25]) * 1e3, [-1.39, -0.27, -1.57, 1.51, 0.86, -1.58]
 ]
 STRAIGHT = np.r_[np.full(6, 5e3), np.full(6, -np.pi / 2)]
+
+
+def straight_path(problem: TrajectoryProblem) -> np.ndarray:
+    """The decision vector of the (nearly) straight Cartesian path: every coordinate with the
+    same period 125·t_f (the paper's 5000 s for t_f = 40 s) and phase −π/2, so all six share one
+    time law that is linear to first order in ω·t_f. Shape (12,)."""
+    return np.r_[np.full(6, 125.0 * problem.settings.t_final), np.full(6, -np.pi / 2)]
 
 
 def uniform_sample(problem: TrajectoryProblem, n: int, seed: int) -> np.ndarray:
@@ -65,43 +79,67 @@ class Calibration:
     closest_link_counts: dict[str, int]
     home_clearance: float
     straight_d_min: float
-    s2_d_min: float
-    s3_d_min: float
+    s2_d_min: float | None
+    s3_d_min: float | None
     feasible_ranges: tuple[tuple[float, float], ...]
+    speed_active: float | None = None
+    torque_active: float | None = None
+    rank_correlations: tuple[float, float, float] | None = None
     spec: dict[str, object] = field(default_factory=dict)
 
     def lines(self) -> list[str]:
         s = self.spec
         se = lambda p: np.sqrt(p * (1 - p) / self.n)  # noqa: E731
         q_spec = s.get("d_min_quantiles", ())
+        source = "spec" if self.variant in SPEC_CALIBRATION else "docs"
+
+        def ref(key: str, fmt: str) -> str:
+            return f"{source} {format(s[key], fmt)}" if key in s else ""
+
         rows = [
-            f"variant {self.variant}: {self.n} uniform ξ, seed {self.seed}, measured vs spec §9",
-            f"  collision-free (d_min > 0)   {self.collision_free:6.1%}  spec {s.get('collision_free', float('nan')):6.1%}  (±1 s.e. {se(self.collision_free):.1%})",
-            f"  joint-limit violation        {self.joint_limit_violation:6.1%}  spec {s.get('joint_limit_violation', float('nan')):6.1%}  (±1 s.e. {se(self.joint_limit_violation):.1%})",
+            f"variant {self.variant}: {self.n} uniform ξ, seed {self.seed}, measured vs "
+            + ("spec §9" if self.variant in SPEC_CALIBRATION else "docs/panda.md"),
+            f"  collision-free (d_min > 0)   {self.collision_free:6.1%}  {ref('collision_free', '6.1%')}  (±1 s.e. {se(self.collision_free):.1%})",
+            f"  joint-limit violation        {self.joint_limit_violation:6.1%}  {ref('joint_limit_violation', '6.1%')}  (±1 s.e. {se(self.joint_limit_violation):.1%})",
             f"  feasible (all G <= 0)        {self.feasible:6.1%}   non-finite rollouts: {self.nonfinite}",
         ]
         for k, p in enumerate(QUANTILES):
             lo, hi = self.d_min_quantile_ci[k]
-            spec_q = q_spec[k] if k < len(q_spec) else float("nan")  # type: ignore[arg-type,index]
+            ref_q = f"{source} {q_spec[k]:+.3f}" if k < len(q_spec) else ""  # type: ignore[arg-type,index]
             rows.append(
-                f"  d_min {int(p * 100):2d}% quantile (m)      {self.d_min_quantiles[k]:+.3f}  spec {spec_q:+.3f}  (95% bootstrap CI {lo:+.3f} .. {hi:+.3f})"
+                f"  d_min {int(p * 100):2d}% quantile (m)      {self.d_min_quantiles[k]:+.3f}  {ref_q}  (95% bootstrap CI {lo:+.3f} .. {hi:+.3f})"
             )
         rows += [
             f"  closest link (count)         {self.closest_link_counts}",
             f"  max final position error, within limits: {self.max_final_position_error_within_limits * 1e3:.3f} mm (spec <= 0.35 mm)",
-            f"  home clearance (m)           {self.home_clearance:+.3f}  spec {s.get('home_clearance', float('nan')):+.3f}",
-            f"  straight path d_min (m)      {self.straight_d_min:+.4f} spec {s.get('straight_d_min', float('nan')):+.3f}",
-            f"  paper S2, S3 d_min (m)       {self.s2_d_min:+.4f}, {self.s3_d_min:+.4f}  spec {s.get('s2_d_min', float('nan')):+.3f}, {s.get('s3_d_min', float('nan')):+.3f}",
-            "  feasible f1 / f2 / f3 ranges "
-            + " / ".join(f"{lo:.3g}–{hi:.3g}" for lo, hi in self.feasible_ranges),
+            f"  home clearance (m)           {self.home_clearance:+.3f}  {ref('home_clearance', '+.3f')}",
+            f"  straight path d_min (m)      {self.straight_d_min:+.4f} {ref('straight_d_min', '+.3f')}",
         ]
+        if self.s2_d_min is not None and self.s3_d_min is not None:
+            rows.append(
+                f"  paper S2, S3 d_min (m)       {self.s2_d_min:+.4f}, {self.s3_d_min:+.4f}  {ref('s2_d_min', '+.3f')}, {s.get('s3_d_min', float('nan')):+.3f}"
+            )
+        if self.speed_active is not None and self.torque_active is not None:
+            rows.append(
+                f"  speed limit exceeded (g4 > 0) {self.speed_active:6.1%}   torque limit exceeded (g5 > 0) {self.torque_active:6.1%}"
+            )
+        rows.append(
+            "  feasible f1 / f2 / f3 ranges "
+            + " / ".join(f"{lo:.3g}–{hi:.3g}" for lo, hi in self.feasible_ranges)
+        )
+        if self.rank_correlations is not None:
+            r12, r13, r23 = self.rank_correlations
+            rows.append(
+                f"  Spearman ρ on the feasible ξ  f1-f2 {r12:+.2f}  f1-f3 {r13:+.2f}  f2-f3 {r23:+.2f}"
+            )
         return rows
 
 
 def calibrate(
     variant: str = "paper", n: int = 400, seed: int = 0, n_steps: int = 400
 ) -> Calibration:
-    """Measure the spec §9 calibration figures on ``n`` uniform random ξ."""
+    """Measure the calibration figures of robot problem ``variant`` on ``n`` uniform random ξ
+    (spec §9; the paper's S2 and S3 only on the paper's arm, g4/g5 only with actuator limits)."""
     problem = problems.get_problem(variant, n_steps=n_steps)
     assert isinstance(problem, TrajectoryProblem)
     x = uniform_sample(problem, n, seed)
@@ -122,13 +160,21 @@ def calibrate(
         counts[sim.link_names[int(np.argmin(sim.link_clearance[n_min]))]] += 1
         if sim.G[1] <= 0:
             max_pos_err = max(max_pos_err, float(np.linalg.norm(sim.ee_position[-1] - goal)))
-    home = problem.simulate(STRAIGHT).link_clearance[0].min()
-    special = problem.evaluate(np.vstack([STRAIGHT, PAPER_S2, PAPER_S3]), return_values_of=["G"])
+    straight = straight_path(problem)
+    home = problem.simulate(straight).link_clearance[0].min()
+    paper = variant in SPEC_CALIBRATION
+    rows = [straight, PAPER_S2, PAPER_S3] if paper else [straight]
+    special = problem.evaluate(np.vstack(rows), return_values_of=["G"])
     ranges = (
         tuple((float(f[feasible, k].min()), float(f[feasible, k].max())) for k in range(3))
         if feasible.any()
         else ()
     )
+    actuator = g.shape[1] > 3
+    rho = None
+    if feasible.sum() > 3:
+        corr = spearmanr(f[feasible]).statistic
+        rho = (float(corr[0, 1]), float(corr[0, 2]), float(corr[1, 2]))
     return Calibration(
         variant=variant,
         n=n,
@@ -143,10 +189,13 @@ def calibrate(
         closest_link_counts={k: v for k, v in counts.items() if v},
         home_clearance=float(home),
         straight_d_min=float(-special[0, 0]),
-        s2_d_min=float(-special[1, 0]),
-        s3_d_min=float(-special[2, 0]),
+        s2_d_min=float(-special[1, 0]) if paper else None,
+        s3_d_min=float(-special[2, 0]) if paper else None,
         feasible_ranges=ranges,
-        spec=SPEC_CALIBRATION.get(variant, {}),
+        speed_active=float((g[:, 3] > 0).mean()) if actuator else None,
+        torque_active=float((g[:, 4] > 0).mean()) if actuator else None,
+        rank_correlations=rho,
+        spec={**SPEC_CALIBRATION, **PANDA_CALIBRATION}.get(variant, {}),
     )
 
 
@@ -156,6 +205,7 @@ class ConvergenceRow:
 
     n_steps: int
     n: int
+    t_final: float
     within_f1: float
     within_f2: float
     within_f3: float
@@ -168,7 +218,7 @@ class ConvergenceRow:
     def line(self) -> str:
         m = self.median_rel_err
         return (
-            f"  N = {self.n_steps:5d} (dt = {40.0 / self.n_steps:.3f} s): f1 within 1% {self.within_f1:6.1%}, "
+            f"  N = {self.n_steps:5d} (dt = {self.t_final / self.n_steps:.4g} s): f1 within 1% {self.within_f1:6.1%}, "
             f"f2 within 2% {self.within_f2:6.1%}, f3 within 1% {self.within_f3:6.1%}, all three "
             f"{self.within_all:6.1%} (among the {self.n_regular} ξ within the joint limits: "
             f"{self.within_all_regular:6.1%}); feasibility flips {self.verdict_flips}; median rel. err "
@@ -202,6 +252,7 @@ def convergence(
             ConvergenceRow(
                 n_steps=steps,
                 n=n,
+                t_final=coarse.settings.t_final,
                 within_f1=float(ok1.mean()),
                 within_f2=float(ok2.mean()),
                 within_f3=float(ok3.mean()),

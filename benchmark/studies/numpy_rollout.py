@@ -144,7 +144,12 @@ def link_clearances(
         best: FloatArray | None = None
         for obs in settings.obstacles:
             z = np.asarray(obs.center, dtype=float)
-            lam = np.fmin(np.fmax(np.sum((z - a) * ab, axis=-1) / ab_sq, 0.0), 1.0)
+            # a zero-length capsule is a sphere: λ = 0 instead of 0/0
+            lam = (
+                np.zeros(ab_sq.shape)
+                if cap.start == cap.end
+                else np.fmin(np.fmax(np.sum((z - a) * ab, axis=-1) / ab_sq, 0.0), 1.0)
+            )
             foot = a + lam[..., None] * ab
             candidates = [np.linalg.norm(z - foot, axis=-1) - cap.radius - obs.radius]
             candidates += [
@@ -400,6 +405,15 @@ def _inverse_dynamics_chunked(
     return tau
 
 
+def _excess(values: FloatArray, limits: np.ndarray) -> FloatArray:
+    """max over time and the limited joints of |v| / limit − 1, from (N + 1, P, n) -> (P,)."""
+    limited = np.isfinite(limits)
+    if not limited.any():
+        return np.full(values.shape[1], -1.0)
+    ratio = np.abs(values[..., limited]) / limits[limited]
+    return np.fmax.reduce(ratio, axis=(0, 2)) - 1.0
+
+
 # --- the rollout ----------------------------------------------------------------------------------
 def numpy_rollout(
     model: RobotModel,
@@ -408,10 +422,11 @@ def numpy_rollout(
     *,
     phase: PhaseScheme = "recurrence",
 ) -> tuple[np.ndarray, np.ndarray]:
-    """X (P, 12) = [T_1..T_6 (s), φ_1..φ_6 (rad)] -> F (P, 3), G (P, 3)
+    """X (P, 12) = [T_1..T_6 (s), φ_1..φ_6 (rad)] -> F (P, 3), G (P, m)
 
-    F = [f1 (rad/s), f2 (rad/s³), f3 (W² s)] and G = [g1 (m), g2 (rad), g3 (m)] exactly as
-    documented in :mod:`problems.planning.rollout` (G ≤ 0 is feasible). Diverged individuals
+    F = [f1 (rad/s), f2 (rad/s³), f3 (W² s)] and G = [g1 (m), g2 (rad), g3 (m)], plus g4 (speed)
+    and g5 (torque) for a robot with actuator limits (m = 5), exactly as documented in
+    :mod:`problems.planning.rollout` (G ≤ 0 is feasible). Diverged individuals
     come out non-finite or huge rather than raising; no floating-point warnings are emitted.
     ``phase="direct"`` evaluates cos θ_j(t_n) afresh instead of by the CasADi rollout's rotation
     recurrence (ill-conditioned rows then differ by up to ~1e-8 relative).
@@ -445,6 +460,9 @@ def numpy_rollout(
             pos_err - settings.tol_position,
             (settings.tol_position / tol_ang) * (ang_err - tol_ang),
         )
+        columns = [-d_min, g2, g3]
+        if model.has_actuator_limits:
+            columns += [_excess(qd, model.velocity_max), _excess(tau, model.effort_max)]
     F = np.stack([f1, f2, f3], axis=1)
-    G = np.stack([-d_min, g2, g3], axis=1)
+    G = np.stack(columns, axis=1)
     return F, G

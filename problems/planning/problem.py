@@ -258,8 +258,11 @@ def _check_start_pose(robot: RobotModel, settings: PlanningSettings) -> None:
         )
 
 
-def settings_from_options(options: dict[str, Any]) -> PlanningSettings:
-    """Build :class:`PlanningSettings` from user options, converting obstacle and tuple inputs."""
+def settings_from_options(
+    options: dict[str, Any], base: PlanningSettings | None = None
+) -> PlanningSettings:
+    """:class:`PlanningSettings` from user options over ``base`` (default: the settings'
+    defaults, i.e. the paper's task), converting obstacle and tuple inputs."""
     opts = dict(options)
     if "obstacles" in opts:
         opts["obstacles"] = tuple(_sphere(i, obs) for i, obs in enumerate(opts["obstacles"]))
@@ -279,7 +282,7 @@ def settings_from_options(options: dict[str, Any]) -> PlanningSettings:
         if name in opts and isinstance(opts[name], float) and opts[name].is_integer():
             opts[name] = int(opts[name])
     try:
-        return replace(PlanningSettings(), **opts)
+        return replace(PlanningSettings() if base is None else base, **opts)
     except TypeError as exc:  # e.g. a string where a number belongs
         raise ValueError(f"invalid problem option: {exc}") from None
 
@@ -303,9 +306,10 @@ def _sphere(i: int, obs: Any) -> Any:
         ) from None
 
 
-def default_options() -> dict[str, Any]:
-    """Problem options with their defaults (settings fields plus evaluator options)."""
-    defaults = PlanningSettings()
+def default_options(base: PlanningSettings | None = None) -> dict[str, Any]:
+    """Problem options with their defaults (the fields of ``base``, default the paper's
+    settings, plus the evaluator options)."""
+    defaults = PlanningSettings() if base is None else base
     opts: dict[str, Any] = {f.name: getattr(defaults, f.name) for f in fields(PlanningSettings)}
     opts.update(backend="auto", threads=None, cache_dir=None, lanes=None)
     return opts

@@ -186,7 +186,8 @@ def _clearances(model: RobotModel, settings: PlanningSettings, nodes: dict[str, 
     """Clearance d_i of every link to the nearest obstacle (n_links×1, m); ≤ 0 is a collision.
 
     Capsule: ‖Z − P_v‖ − r_i − r_s with P_v the foot of Z on segment P_a P_b (Eqs. 14–15);
-    a node sphere is reported with the link it belongs to.
+    a zero-length capsule (``start == end``) is a sphere; a node sphere is reported with the
+    link it belongs to.
     """
     out = []
     for cap in model.capsules:
@@ -196,6 +197,9 @@ def _clearances(model: RobotModel, settings: PlanningSettings, nodes: dict[str, 
         values = []
         for obs in settings.obstacles:
             z = ca.SX(np.asarray(obs.center, dtype=float))
+            if cap.start == cap.end:  # a sphere: the foot is the node (no 0/0)
+                values.append(ca.norm_2(z - a) - cap.radius - obs.radius)
+                continue
             lam = ca.fmin(ca.fmax(ca.dot(z - a, ab) / ca.dot(ab, ab), 0), 1)
             values.append(ca.norm_2(z - a - lam * ab) - cap.radius - obs.radius)
             for sph in spheres:

@@ -122,22 +122,26 @@ PANDA_URDF = "robots/panda_description/urdf/panda_collision.urdf"
 PANDA_TIP, PANDA_BASE = "panda_hand_tcp", "panda_link0"
 
 
+class RobotDataMissing(ValueError):
+    """The robot description files are not installed; the message says what to install."""
+
+
 def example_robot_data_file(relative: str) -> Path:
     """A file of the ``example-robot-data`` distribution (it has no Python locator since 4.4).
 
-    Raises ``ModuleNotFoundError`` saying what to install when the package is missing.
+    Raises :class:`RobotDataMissing` saying what to install when the package is missing.
     """
     try:
         dist = importlib.metadata.distribution("example-robot-data")
     except importlib.metadata.PackageNotFoundError:
-        raise ModuleNotFoundError(
+        raise RobotDataMissing(
             "the Panda problems need the robot descriptions of example-robot-data (~430 MB): "
             "pip install 'trajbench[robots]' (or pip install example-robot-data)"
         ) from None
     for entry in dist.files or ():
         if str(entry).endswith(relative):
             return Path(str(dist.locate_file(entry)))
-    raise ModuleNotFoundError(
+    raise RobotDataMissing(
         f"example-robot-data {dist.version} has no {relative}; reinstall it "
         "(pip install --force-reinstall example-robot-data)"
     )
