@@ -17,12 +17,19 @@ from benchmark.store import RunStore
 ARGS = ["--problem", "zdt1", "--algo", "nsga2", "--seeds", "6", "--budget", "6000", "--pop", "20"]
 
 
+def _default_sigint() -> None:
+    # A shell without job control starts background jobs with SIGINT ignored, and Python then
+    # keeps ignoring it: the child must not inherit how pytest itself was launched.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def bench(*args: str, **kwargs) -> subprocess.Popen:
     return subprocess.Popen(
         [sys.executable, "-m", "benchmark.cli", *args],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        preexec_fn=_default_sigint,
         **kwargs,
     )
 

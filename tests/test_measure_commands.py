@@ -82,3 +82,13 @@ def test_perf_reports_every_path_and_their_bitwise_agreement(tmp_path: Path, cap
     printed = capsys.readouterr().out
     assert printed.count("bit-identical") == len(expected)
     assert re.search(r"default path: \w+", printed)
+
+
+def test_perf_on_the_panda_says_where_the_time_goes(capsys) -> None:
+    args = ["perf", "--problem", "panda", "--steps", "24", "--pop", "16", "--repeats", "1"]
+    assert main([*args, "--numpy-pop", "8"]) == 0
+    printed = capsys.readouterr().out
+    assert "problem panda" in printed
+    shares = dict(re.findall(r"(clearance|RNEA and costs|forward kinematics) (\d+)%", printed))
+    assert set(shares) == {"clearance", "RNEA and costs", "forward kinematics"}
+    assert all(0 < int(v) < 100 for v in shares.values())

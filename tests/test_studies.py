@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from benchmark.studies.calibration import SPEC_CALIBRATION, calibrate, convergence
+from benchmark.studies.calibration import PANDA_CALIBRATION, SPEC_CALIBRATION, calibrate, convergence
 
 
 @pytest.mark.slow
@@ -36,3 +36,27 @@ def test_default_grid_is_justified_by_the_convergence_study() -> None:
     assert default.within_f1 >= 0.95 and default.within_f3 >= 0.95
     assert default.verdict_flips <= 0.01 * default.n
     assert rows[200].within_all_regular < 0.95  # a coarser grid is not good enough
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("variant", ["panda", "panda-shelf"])
+def test_panda_calibration_reproduces_the_documented_figures(variant: str) -> None:
+    """docs/panda.md's figures (seed 0, 400 ξ) and the issue's calibration targets."""
+    cal = calibrate(variant, n=400, seed=0)
+    documented = PANDA_CALIBRATION[variant]
+    for key in ("collision_free", "joint_limit_violation", "speed_active", "torque_active"):
+        assert getattr(cal, key) == pytest.approx(documented[key], abs=0.5 / cal.n), key
+    assert cal.straight_d_min == pytest.approx(documented["straight_d_min"], abs=5e-5)
+    assert cal.straight_d_min < 0  # the straight path collides
+    low, high = (0.30, 0.70) if variant == "panda" else (0.10, 0.30)
+    assert low <= cal.collision_free <= high
+    assert cal.joint_limit_violation <= 0.15
+    assert 0 < cal.speed_active < 0.5  # type: ignore[operator]
+    assert cal.s2_d_min is None and cal.rank_correlations is not None
+
+
+@pytest.mark.slow
+def test_panda_grid_is_justified_by_the_convergence_study() -> None:
+    rows = {r.n_steps: r for r in convergence("panda", grids=(400,), n=300, seed=0)}
+    assert rows[400].within_all_regular >= 0.95
+    assert rows[400].verdict_flips <= 0.01 * rows[400].n

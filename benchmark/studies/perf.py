@@ -13,7 +13,10 @@ trajectory problem it measures:
 4. rollouts per second of the plain NumPy implementation vectorised over the population
    (:mod:`benchmark.studies.numpy_rollout`), on a subset if ``numpy_pop`` is smaller;
 5. whether each path's F and G are bit-identical to the scalar C path's (rows compared; NaN
-   equals NaN), the NumPy implementation's agreement, the default path and peak memory.
+   equals NaN), the NumPy implementation's agreement, the default path and peak memory;
+6. where one time step's arithmetic goes (SX instruction counts of kinematics, Jacobian,
+   clearance, IK solve, RNEA: :func:`problems.planning.rollout.step_operations`), which is
+   what separates two arms on the same code path (the Panda's 13 capsules against 4).
 """
 
 from __future__ import annotations
@@ -35,7 +38,7 @@ import problems
 from problems.planning import simd
 from problems.planning.compiled import BatchEvaluator
 from problems.planning.problem import TrajectoryProblem
-from problems.planning.rollout import build_rollout
+from problems.planning.rollout import build_rollout, step_operations
 
 from .numpy_rollout import numpy_rollout
 
@@ -67,6 +70,7 @@ class PerfReport:
     max_rel_diff_numpy: float
     rows_left_out_numpy: int
     peak_rss_mb: float
+    step_operations: dict[str, int]
 
     def figures(self, path: str) -> PathFigures:
         return next(p for p in self.paths if p.path == path)
@@ -99,6 +103,12 @@ class PerfReport:
             f"({r.rows_left_out_numpy} diverged/chaotic rows left out)",
             f"  peak resident memory {r.peak_rss_mb:.0f} MB",
         ]
+        total = sum(r.step_operations.values())
+        out.append(
+            f"  one time step: {total:,} SX instructions ("
+            + ", ".join(f"{k} {v / total:.0%}" for k, v in r.step_operations.items())
+            + ")"
+        )
         return out
 
 
@@ -237,6 +247,7 @@ def measure(
         max_rel_diff_numpy=diff_np,
         rows_left_out_numpy=left_out,
         peak_rss_mb=peak_mb,
+        step_operations=step_operations(robot, settings),
     )
 
 

@@ -552,3 +552,28 @@ def build_rollout(model: RobotModel, settings: PlanningSettings, trace: bool = F
         outs += [q_all, qd_all, qdd_all, qddd_all, tau_all, *pose_all, clear_all]
         names += list(TRACE_OUTPUTS)
     return Rollout(ca.Function("rollout", [xi], outs, ["xi"], names), trace)
+
+
+def step_operations(model: RobotModel, settings: PlanningSettings) -> dict[str, int]:
+    """Where one time step's arithmetic goes: CasADi SX instruction counts of the IK at a grid
+    point split into forward kinematics, Jacobian, the damped least-squares solve with the
+    null-space term (the rest of the IK) and the collision clearance, and of the per-sample
+    costs (the RNEA and the sums). For ``bench perf``; counts, not timings."""
+    sincos = sincos_for(settings.numerics)
+    q = ca.SX.sym("q", model.n_joints)
+    frames = chain_frames(model, local_rotations(model, *sincos(q)))
+    pose = ca.vertcat(ca.vec(frames.tool_rotation), frames.tool_position)
+    fk = ca.Function("fk", [q], [pose]).n_instructions()
+    jac = ca.Function("fkj", [q], [pose, geometric_jacobian(model, frames)]).n_instructions()
+    clear = ca.Function(
+        "fkc", [q], [pose, _clearances(model, settings, node_positions(model, frames))]
+    ).n_instructions()
+    ik = _ik_point(model, settings, trace=False).n_instructions()
+    costs = _sample_costs(model, trace=False).n_instructions()
+    return {
+        "forward kinematics": fk,
+        "Jacobian": jac - fk,
+        "clearance": clear - fk,
+        "IK solve and target": ik - jac - (clear - fk),
+        "RNEA and costs": costs,
+    }
