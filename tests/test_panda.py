@@ -110,3 +110,14 @@ def test_missing_robot_data_says_what_to_install(monkeypatch: pytest.MonkeyPatch
         monkeypatch.undo()
         arms.panda_arm.cache_clear()
     assert problems.get_problem("panda", n_steps=N_STEPS).n_ieq_constr == 5
+
+
+def test_bench_list_shows_the_panda_problems_with_their_options(capsys) -> None:
+    from benchmark.cli import main
+
+    assert main(["list", "-v"]) == 0
+    out = capsys.readouterr().out
+    block = out[out.index("  panda ") :]
+    block = block[: block.index("  panda-shelf ")]
+    assert "t_final = 1.2" in block and "joint_limits_deg = None" in block
+    assert "period_bounds = (30.0, 300.0)" in block

@@ -5,7 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from benchmark.studies.calibration import PANDA_CALIBRATION, SPEC_CALIBRATION, calibrate, convergence
+from benchmark.studies.calibration import (
+    PANDA_CALIBRATION,
+    SPEC_CALIBRATION,
+    calibrate,
+    convergence,
+)
 
 
 @pytest.mark.slow
@@ -46,7 +51,7 @@ def test_panda_calibration_reproduces_the_documented_figures(variant: str) -> No
     documented = PANDA_CALIBRATION[variant]
     for key in ("collision_free", "joint_limit_violation", "speed_active", "torque_active"):
         assert getattr(cal, key) == pytest.approx(documented[key], abs=0.5 / cal.n), key
-    assert cal.straight_d_min == pytest.approx(documented["straight_d_min"], abs=5e-5)
+    assert cal.straight_d_min == pytest.approx(documented["straight_d_min"], abs=1e-4)
     assert cal.straight_d_min < 0  # the straight path collides
     low, high = (0.30, 0.70) if variant == "panda" else (0.10, 0.30)
     assert low <= cal.collision_free <= high

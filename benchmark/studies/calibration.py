@@ -36,8 +36,20 @@ SPEC_CALIBRATION: dict[str, dict[str, object]] = {
 }
 #: docs/panda.md calibration table (400 uniform ξ, seed 0, N = 400), measured by this module.
 PANDA_CALIBRATION: dict[str, dict[str, object]] = {
-    "panda": {"collision_free": 0.328, "joint_limit_violation": 0.018},
-    "panda-shelf": {"collision_free": 0.11, "joint_limit_violation": 0.018},
+    "panda": {
+        "collision_free": 0.3275,
+        "joint_limit_violation": 0.0175,
+        "speed_active": 0.1375,
+        "torque_active": 0.0175,
+        "straight_d_min": -0.0045,
+    },
+    "panda-shelf": {
+        "collision_free": 0.1125,
+        "joint_limit_violation": 0.0175,
+        "speed_active": 0.1375,
+        "torque_active": 0.0175,
+        "straight_d_min": -0.0179,
+    },
 }
 QUANTILES = (0.05, 0.25, 0.50, 0.75, 0.95)
 #: The paper's Table 2 decision vectors.
