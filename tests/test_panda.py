@@ -121,3 +121,14 @@ def test_bench_list_shows_the_panda_problems_with_their_options(capsys) -> None:
     block = block[: block.index("  panda-shelf ")]
     assert "t_final = 1.2" in block and "joint_limits_deg = None" in block
     assert "period_bounds = (30.0, 300.0)" in block
+
+
+def test_run_keys_pin_the_urdf_and_leave_the_paper_keys_alone() -> None:
+    from benchmark.experiments.campaign import resolve_cell
+    from benchmark.experiments.config import Component, Experiment
+
+    exp = Experiment(problems=("panda", "paper"))
+    panda = resolve_cell(exp, Component.of("panda"), Component.of("nsga2"), 0)
+    assert panda.problem.resolved["robot_source"].startswith("panda_collision.urdf sha256:")
+    paper = resolve_cell(exp, Component.of("paper"), Component.of("nsga2"), 0)
+    assert "robot_source" not in paper.problem.resolved

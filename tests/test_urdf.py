@@ -229,3 +229,12 @@ def test_bad_chain_requests_are_refused_with_the_valid_choices(tmp_path: Path) -
         load_urdf(prismatic, "slide")
     # off the chain the same joint is locked (at 0, within its limits) and the model loads
     assert load_urdf(prismatic, "tip").n_joints == 1
+
+
+def test_the_robots_identity_follows_its_file(tmp_path: Path) -> None:
+    """A changed URDF must not pass for the same problem: its hash is in the run key."""
+    path = _urdf(tmp_path, _sphere("0.2 0 0", 0.05))
+    first = load_urdf(path, "tip").source
+    assert first.startswith("toy.urdf sha256:") and first == load_urdf(path, "tip").source
+    path.write_text(path.read_text().replace('radius="0.05"', 'radius="0.06"'))
+    assert load_urdf(path, "tip").source != first

@@ -134,6 +134,16 @@ class TrajectoryProblem(Problem):
         self._evaluator: BatchEvaluator | None = None
         self._trace: ca.Function | None = None
 
+    @property
+    def configuration(self) -> dict[str, Any]:
+        """What defines this instance, as plain data: every settings field, plus the robot's
+        ``source`` (its description file's name and SHA-256) for an arm read from a file, so
+        a changed URDF never passes for the same problem. Benchmarks hash this into run keys."""
+        out = self.settings.as_dict()
+        if self.robot.source:
+            out["robot_source"] = self.robot.source
+        return out
+
     # --- pymoo ---------------------------------------------------------------------------------
     @property
     def n_steps(self) -> int:

@@ -130,6 +130,9 @@ class RobotModel:
     spheres: tuple[NodeSphere, ...] = ()
     gravity: Vec3 = (0.0, 0.0, -9.81)
     description: str = field(default="", compare=False)
+    #: Where the data came from when it was read from a file (``"<name> sha256:<hex>"``), so
+    #: a changed description file changes a problem's identity; empty for arms defined in code.
+    source: str = ""
 
     def __post_init__(self) -> None:
         n = len(self.joints)

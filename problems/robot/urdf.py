@@ -35,6 +35,7 @@ their end nodes ``<capsule>/a`` and ``<capsule>/b``.
 
 from __future__ import annotations
 
+import hashlib
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -376,6 +377,7 @@ def load_urdf(
         capsules=tuple(capsules),
         gravity=gravity,
         description=f"{urdf.robot.name} from {path.name}: {base} -> {tip_link}",
+        source=f"{path.name} sha256:{hashlib.sha256(path.read_bytes()).hexdigest()}",
     )
 
 
