@@ -132,3 +132,4 @@ def test_run_keys_pin_the_urdf_and_leave_the_paper_keys_alone() -> None:
     assert panda.problem.resolved["robot_source"].startswith("panda_collision.urdf sha256:")
     paper = resolve_cell(exp, Component.of("paper"), Component.of("nsga2"), 0)
     assert "robot_source" not in paper.problem.resolved
+    assert panda.problem.label == "panda"  # the hash identifies, the label stays readable

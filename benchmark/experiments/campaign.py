@@ -65,7 +65,10 @@ def _component_config(
     kind: str, comp: Component, resolved: dict[str, Any], user: dict[str, Any], entry: Any
 ) -> ComponentConfig:
     defaults = {k: v for k, v in entry.options.items() if k not in entry.execution_options}
-    skip = ("pop_size",) if kind == "algorithms" else ()
+    # a problem's derived identity (e.g. its URDF's hash) is in the key, not in the label
+    skip = (
+        ("pop_size",) if kind == "algorithms" else tuple(k for k in resolved if k not in defaults)
+    )
     facts = None
     if kind == "problems":
         facts = {"analytic_front": entry.analytic_front, "objectives": list(entry.objectives)}
