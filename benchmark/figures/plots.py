@@ -497,8 +497,18 @@ def trajectory_figure(
             for limit in (lo, hi):
                 ax.axhline(np.rad2deg(limit), color=line.get_color(), ls=":", lw=0.9)
     ax.legend(joints, [f"q{i + 1}" for i in range(sim.q.shape[1])], fontsize=7, ncol=2)
-    axes[0, 1].plot(t, np.rad2deg(sim.qd))
-    axes[0, 1].set_ylabel("joint rate (deg/s)")
+    rates = axes[0, 1].plot(t, np.rad2deg(sim.qd))
+    v_max = problem.robot.velocity_max
+    if np.isfinite(v_max).any():  # the speed limits of g4, in each joint's colour
+        for line, limit in zip(rates, v_max, strict=True):
+            if np.isfinite(limit):
+                for sign in (-1, 1):
+                    axes[0, 1].axhline(
+                        sign * np.rad2deg(limit), color=line.get_color(), ls=":", lw=0.9
+                    )
+        axes[0, 1].set_ylabel("joint rate (deg/s); dotted: limits")
+    else:
+        axes[0, 1].set_ylabel("joint rate (deg/s)")
     axes[0, 2].plot(t, sim.qddd)
     axes[0, 2].set_ylabel("joint jerk (rad/s³)")
     for k, name in enumerate("xyz"):
@@ -506,8 +516,11 @@ def trajectory_figure(
         axes[1, 0].plot(t, sim.target_position[:, k], ls="--", lw=0.8, color=line.get_color())
     axes[1, 0].set_ylabel("end-effector position (m); dashed: target")
     axes[1, 0].legend(fontsize=7)
+    # roll-pitch-yaw of the achieved pose on the target's branch: near ±180° the two can sit
+    # 360° apart while the poses agree
+    achieved = sim.target_rpy + (sim.ee_rpy - sim.target_rpy + np.pi) % (2 * np.pi) - np.pi
     for k, name in enumerate("αβγ"):
-        line = axes[1, 1].plot(t, np.rad2deg(sim.ee_rpy[:, k]), label=name)[0]
+        line = axes[1, 1].plot(t, np.rad2deg(achieved[:, k]), label=name)[0]
         axes[1, 1].plot(
             t, np.rad2deg(sim.target_rpy[:, k]), ls="--", lw=0.8, color=line.get_color()
         )
@@ -590,7 +603,7 @@ def arm_figure(
                 *zip(a, b, strict=True),
                 color=c,
                 lw=3,
-                label=f"t = {sim.t[n]:.0f} s" if cap is robot.capsules[0] else None,
+                label=f"t = {sim.t[n]:.3g} s" if cap is robot.capsules[0] else None,
             )
     ax.plot(*sim.ee_position.T, color="k", lw=1, ls="--", label="tool path")
     u, v = np.mgrid[0 : 2 * np.pi : 24j, 0 : np.pi : 12j]
