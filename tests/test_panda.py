@@ -133,3 +133,18 @@ def test_run_keys_pin_the_urdf_and_leave_the_paper_keys_alone() -> None:
     paper = resolve_cell(exp, Component.of("paper"), Component.of("nsga2"), 0)
     assert "robot_source" not in paper.problem.resolved
     assert panda.problem.label == "panda"  # the hash identifies, the label stays readable
+
+
+def test_trajectory_figure_draws_speed_limits_and_roll_on_the_targets_branch(
+    panda: TrajectoryProblem,
+) -> None:
+    from benchmark.figures.plots import trajectory_figure
+
+    x = random_x(panda, 1, seed=15)[0]
+    fig = trajectory_figure(panda, x, "t")
+    rate_ax, rpy_ax = fig.axes[1], fig.axes[4]
+    limits = sorted({round(abs(ln.get_ydata()[0]), 6) for ln in rate_ax.lines[7:]})
+    assert limits == pytest.approx(np.rad2deg([2.175, 2.61]), abs=1e-4)
+    roll, roll_target = rpy_ax.lines[0].get_ydata(), rpy_ax.lines[1].get_ydata()
+    # the tool points down (roll ±180°): achieved and commanded roll are drawn on one branch
+    assert np.abs(np.asarray(roll) - np.asarray(roll_target)).max() < 1.0
