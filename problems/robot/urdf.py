@@ -24,7 +24,7 @@ What :func:`load_urdf` does with a description (units of the URDF: m, rad, kg, k
 * **Collision geometry.** Only primitives are read. A cylinder whose two end-cap centres each
   coincide with the centre of a sphere of the same radius on the same link, within
   ``capsule_tolerance`` (m; the published Panda file rounds its angles, which puts them up to
-  ~7e-5 m apart), is a capsule whose segment joins the two sphere centres. A sphere not used by
+  6.0e-5 m apart), is a capsule whose segment joins the two sphere centres. A sphere not used by
   a capsule is a sphere (a zero-length capsule). Any other shape, a bare cylinder, a box or a
   mesh, is refused with the link's name: the clearance of spec §5 is defined for capsules and
   spheres, and a mesh would need a bounding-capsule fit this loader does not guess.
