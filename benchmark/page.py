@@ -113,12 +113,13 @@ def _figures(results: Results, max_trajectories: int) -> list[str]:
         add(f"{label}: hypervolume against evaluations", results.plot_anytime, label)
         add(f"{label}: minimum objectives in the archive", results.plot_min_objectives, label)
         add(f"{label}: indicators over seeds", results.plot_boxes, label)
-        eaf = getattr(results, "plot_eaf", None)
-        if eaf is not None:
-            add(f"{label}: empirical attainment surfaces (best, median, worst)", eaf, label)
-        eaf_diff = getattr(results, "plot_eaf_diff", None)
-        if eaf_diff is not None and n_algorithms >= 2:
-            add(f"{label}: EAF difference of the first two algorithms", eaf_diff, label)
+        add(
+            f"{label}: empirical attainment surfaces (best, median, worst)", results.plot_eaf, label
+        )
+        if n_algorithms >= 2:
+            add(
+                f"{label}: EAF difference of the first two algorithms", results.plot_eaf_diff, label
+            )
         best = results.best_median_runs(label)
         ranked = [a for a in results.ranked_algorithms(label) if a in best]
         for alg in ranked[:max_trajectories]:

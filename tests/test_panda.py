@@ -15,6 +15,7 @@ from problems.planning.problem import TrajectoryProblem
 from problems.robot import arms
 from problems.scenes import PANDA_SETTINGS, PANDA_T_FINAL
 from tests.test_collision import brute_force_clearance
+from tests.test_problem import random_x
 
 N_STEPS = 120
 
@@ -24,10 +25,6 @@ def panda() -> TrajectoryProblem:
     problem = problems.get_problem("panda", n_steps=N_STEPS)
     assert isinstance(problem, TrajectoryProblem)
     return problem
-
-
-def random_x(problem: TrajectoryProblem, n: int, seed: int) -> np.ndarray:
-    return np.random.default_rng(seed).uniform(problem.xl, problem.xu, (n, problem.n_var))
 
 
 @pytest.mark.parametrize("name", ["panda", "panda-shelf"])

@@ -64,11 +64,6 @@ class AttainmentSurface:
     n_runs: int
     points: np.ndarray
 
-    @property
-    def share(self) -> float:
-        """``level / n_runs``: the EAF value just above the surface."""
-        return self.level / self.n_runs
-
 
 @dataclass(frozen=True)
 class EAFDifference:

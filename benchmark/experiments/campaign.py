@@ -45,12 +45,9 @@ def _label(
 def _resolved_problem(problem: Component, entry: Any) -> dict[str, Any]:
     """Every setting of the built problem (defaults included, derived ones as built)."""
     built = problems.get_problem(problem.name, **problem.options_dict)
-    configuration = getattr(built, "configuration", None)
+    configuration = getattr(built, "configuration", None)  # a robot problem's whole identity
     if isinstance(configuration, dict):
         return dict(jsonable(configuration))
-    settings = getattr(built, "settings", None)
-    if settings is not None and hasattr(settings, "as_dict"):
-        return dict(jsonable(settings.as_dict()))
     execution = entry.execution_options
     defaults = {k: v for k, v in entry.options.items() if k not in execution}
     user = {k: v for k, v in problem.options_dict.items() if k not in execution}

@@ -151,8 +151,8 @@ def execute(
             last_batch=wrapped.last,
             counts=counts,
             details={
-                "evaluator_backend": _backend_of(inner),
-                "evaluator_path": getattr(getattr(inner, "_evaluator", None), "path", None),
+                "evaluator_backend": getattr(_evaluator_of(inner), "backend", None),
+                "evaluator_path": getattr(_evaluator_of(inner), "path", None),
                 # what the algorithm actually used (MOEA/D and NSGA-III derive it from weights)
                 "effective_pop_size": getattr(res.algorithm, "pop_size", None),
                 "effective_archive_size": getattr(
@@ -196,7 +196,7 @@ def _check_same_code(kind: str, name: str, planned: Mapping[str, Any] | None) ->
             )
 
 
-def _backend_of(problem: Problem) -> str | None:
-    """Which evaluator a robot problem used ("compiled" or "vm"); None for other problems."""
-    evaluator = getattr(problem, "_evaluator", None)
-    return getattr(evaluator, "backend", None)
+def _evaluator_of(problem: Problem) -> Any:
+    """The batch evaluator a robot problem used (its backend and path are recorded); None for
+    other problems."""
+    return getattr(problem, "_evaluator", None)

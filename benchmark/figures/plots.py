@@ -43,7 +43,7 @@ from matplotlib.transforms import Bbox
 import problems
 from problems.planning.problem import Simulation, TrajectoryProblem
 from problems.planning.settings import PlanningSettings
-from problems.robot.kinematics import chain_frames, local_rotations, node_positions
+from problems.robot.kinematics import forward_kinematics, node_positions
 from problems.robot.model import RobotModel
 from problems.robot.trig import sincos_for
 
@@ -543,11 +543,10 @@ def trajectory_figure(
 def _node_function(robot: RobotModel, numerics: int) -> ca.Function:
     """``q (n) -> P (3 × n_nodes)``: the collision nodes (base frame, m) in ``robot.nodes``
     order, built by the rollout's own code (:func:`problems.planning.rollout._ik_point`: the
-    numerics' sin/cos, :func:`local_rotations`, :func:`chain_frames`, :func:`node_positions`),
+    numerics' sin/cos, :func:`forward_kinematics`, :func:`node_positions`),
     so the figure draws the links exactly where the clearance is measured."""
     q = ca.SX.sym("q", robot.n_joints)
-    cos_q, sin_q = sincos_for(numerics)(q)
-    nodes = node_positions(robot, chain_frames(robot, local_rotations(robot, cos_q, sin_q)))
+    nodes = node_positions(robot, forward_kinematics(robot, q, sincos_for(numerics)))
     return ca.Function("arm_nodes", [q], [ca.horzcat(*(nodes[nd.name] for nd in robot.nodes))])
 
 

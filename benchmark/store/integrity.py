@@ -114,7 +114,8 @@ def check_run(folder: Path, key: str | None = None) -> RunCheck:
     out = RunCheck(key, "ok")
     path = folder / "record.json"
     try:
-        record = json.loads(path.read_text(encoding="utf-8"))
+        raw = path.read_bytes()  # parsed and hashed from one read
+        record = json.loads(raw.decode("utf-8"))
         if not isinstance(record, dict):
             raise ValueError("not a JSON object")
     except (OSError, ValueError, UnicodeDecodeError) as exc:
@@ -140,7 +141,7 @@ def check_run(folder: Path, key: str | None = None) -> RunCheck:
             expected = None
         if expected is None:
             out.problems.append(f"{RECORD_DIGEST}: missing or unreadable")
-        elif expected != hashlib.sha256(path.read_bytes()).hexdigest():
+        elif expected != hashlib.sha256(raw).hexdigest():
             out.problems.append(f"record.json: its bytes do not match {RECORD_DIGEST}")
     if sealed:  # a record of this format must carry both; losing either is damage
         if record_digest(record) != record.get("record_sha256"):

@@ -59,7 +59,6 @@ PAPER_S2 = np.r_[
 PAPER_S3 = np.r_[
     np.array([3.29, 5.12, 6.80, 2.90, 8.05, 6.25]) * 1e3, [-1.39, -0.27, -1.57, 1.51, 0.86, -1.58]
 ]
-STRAIGHT = np.r_[np.full(6, 5e3), np.full(6, -np.pi / 2)]
 
 
 def straight_path(problem: TrajectoryProblem) -> np.ndarray:
@@ -129,7 +128,7 @@ class Calibration:
         ]
         if self.s2_d_min is not None and self.s3_d_min is not None:
             rows.append(
-                f"  paper S2, S3 d_min (m)       {self.s2_d_min:+.4f}, {self.s3_d_min:+.4f}  {ref('s2_d_min', '+.3f')}, {s.get('s3_d_min', float('nan')):+.3f}"
+                f"  paper S2, S3 d_min (m)       {self.s2_d_min:+.4f}, {self.s3_d_min:+.4f}  {ref('s2_d_min', '+.3f')}, {ref('s3_d_min', '+.3f')}"
             )
         if self.speed_active is not None and self.torque_active is not None:
             rows.append(
@@ -182,7 +181,7 @@ def calibrate(
         if feasible.any()
         else ()
     )
-    actuator = g.shape[1] > 3
+    actuator = problem.robot.has_actuator_limits
     rho = None
     if feasible.sum() > 3:
         corr = spearmanr(f[feasible]).statistic

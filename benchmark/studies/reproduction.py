@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import datetime as dt
 import os
-import subprocess
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -45,6 +44,7 @@ from ..figures import paper as paper_figures
 from ..figures import plots
 from ..results import Results
 from ..store import StoredRun
+from ..store.runs import environment
 from .perf import cpu_model
 
 #: The paper's reported values (Table 2 and the text of Sect. 6).
@@ -469,23 +469,14 @@ def _figures(
         "fig12_joint_velocities": paper_figures.joint_velocities(sims),
     }
     for name, sel in rep.selected.items():
-        figs[f"fig9_arm_{name}"] = plots.arm_figure(problem, sel.x, f"{name}")
+        figs[f"fig9_arm_{name}"] = plots.arm_figure(problem, sel.x, f"{name}", sim=sel.sim)
     figs["anytime_hv"] = rep.results.plot_anytime()
     return figs
 
 
 def _git_commit() -> str:
-    try:
-        out = subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"],
-            capture_output=True,
-            text=True,
-            timeout=10,
-            cwd=Path(__file__).resolve().parent,
-        )
-        return out.stdout.strip() or "unknown"
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
+    commit = environment()["git_commit"]  # the one the records carry
+    return commit[:7] if commit else "unknown"
 
 
 def _vec(values: Any, scale: float = 1.0, digits: int = 2) -> str:

@@ -49,6 +49,7 @@ the constraints of a robot in order.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Any
 
@@ -73,7 +74,6 @@ from .settings import PlanningSettings
 N_VAR = 12
 N_OBJ = 3
 #: The paper's constraints g1–g3; :func:`constraint_names` adds g4, g5 for actuator limits.
-N_CONSTR = 3
 CONSTRAINTS = (
     "g1: collision, −d_min (m)",
     "g2: joint-limit excursion (rad)",
@@ -198,10 +198,11 @@ def _clearances(model: RobotModel, settings: PlanningSettings, nodes: dict[str, 
         for obs in settings.obstacles:
             z = ca.SX(np.asarray(obs.center, dtype=float))
             if cap.start == cap.end:  # a sphere: the foot is the node (no 0/0)
-                values.append(ca.norm_2(z - a) - cap.radius - obs.radius)
-                continue
-            lam = ca.fmin(ca.fmax(ca.dot(z - a, ab) / ca.dot(ab, ab), 0), 1)
-            values.append(ca.norm_2(z - a - lam * ab) - cap.radius - obs.radius)
+                offset = z - a
+            else:
+                lam = ca.fmin(ca.fmax(ca.dot(z - a, ab) / ca.dot(ab, ab), 0), 1)
+                offset = z - a - lam * ab
+            values.append(ca.norm_2(offset) - cap.radius - obs.radius)
             for sph in spheres:
                 values.append(ca.norm_2(z - nodes[sph.node]) - sph.radius - obs.radius)
         d = values[0]
@@ -310,14 +311,10 @@ def _sample_costs(model: RobotModel, trace: bool) -> ca.Function:
 
 def _ratio_excess(values: ca.SX, limits: np.ndarray) -> ca.SX:
     """max_i |v_i| / limit_i − 1 over the joints with a finite limit (−1 if none has one)."""
-    out: ca.SX = ca.SX(-1.0)
-    first = True
-    for i, limit in enumerate(limits):
-        if np.isfinite(limit):
-            ratio = ca.fabs(values[i]) / float(limit) - 1
-            out = ratio if first else ca.fmax(out, ratio)
-            first = False
-    return out
+    ratios = [
+        ca.fabs(values[i]) / float(lim) - 1 for i, lim in enumerate(limits) if np.isfinite(lim)
+    ]
+    return functools.reduce(ca.fmax, ratios) if ratios else ca.SX(-1.0)
 
 
 def _final_pose_error(model: RobotModel, settings: PlanningSettings) -> ca.Function:
@@ -348,7 +345,7 @@ def _one_sided(qd0: Any, qd1: Any, qd2: Any, qd3: Any, dt: float, sign: float) -
 class _State:
     """Layout of the fold's state vector (all SX/MX columns)."""
 
-    def __init__(self, n: int, n_links: int, actuator: bool = False) -> None:
+    def __init__(self, n: int, actuator: bool = False) -> None:
         sizes = [
             ("q", n),  # q_m
             ("cos_theta", 6),  # phase angles at t_m
@@ -452,7 +449,7 @@ def build_rollout(model: RobotModel, settings: PlanningSettings, trace: bool = F
     t_f stencil and the final-pose error. Only running sums cross the loop, so the compiled
     rollout needs a few hundred bytes of state whatever N is.
     """
-    n, n_links = model.n_joints, len(model.capsules)
+    n = model.n_joints
     n_steps, dt = settings.n_steps, settings.dt
     xi_sx = ca.SX.sym("xi", N_VAR)
     consts_fn = ca.Function(
@@ -462,7 +459,7 @@ def build_rollout(model: RobotModel, settings: PlanningSettings, trace: bool = F
     costs = _sample_costs(model, trace)
     final = _final_pose_error(model, settings)
     actuator = model.has_actuator_limits
-    layout = _State(n, n_links, actuator)
+    layout = _State(n, actuator)
     body = _fold_body(model, settings, layout, ik, costs, trace)
 
     xi = ca.MX.sym("xi", N_VAR)
@@ -559,9 +556,8 @@ def step_operations(model: RobotModel, settings: PlanningSettings) -> dict[str, 
     point split into forward kinematics, Jacobian, the damped least-squares solve with the
     null-space term (the rest of the IK) and the collision clearance, and of the per-sample
     costs (the RNEA and the sums). For ``bench perf``; counts, not timings."""
-    sincos = sincos_for(settings.numerics)
     q = ca.SX.sym("q", model.n_joints)
-    frames = chain_frames(model, local_rotations(model, *sincos(q)))
+    frames = forward_kinematics(model, q, sincos_for(settings.numerics))
     pose = ca.vertcat(ca.vec(frames.tool_rotation), frames.tool_position)
     fk = ca.Function("fk", [q], [pose]).n_instructions()
     jac = ca.Function("fkj", [q], [pose, geometric_jacobian(model, frames)]).n_instructions()

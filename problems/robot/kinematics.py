@@ -13,7 +13,7 @@ import casadi as ca
 import numpy as np
 
 from .model import RobotModel
-from .trig import SinCos
+from .trig import SinCos, libm_sincos
 
 #: Symbolic (SX) in the graphs, numeric (DM) for checks outside them: same code for both.
 CasadiMatrix = TypeVar("CasadiMatrix", ca.SX, ca.DM)
@@ -73,12 +73,11 @@ def chain_frames(model: RobotModel, rotations: list[ca.SX]) -> Frames:
     return Frames(tuple(rots), tuple(positions))
 
 
-def forward_kinematics(model: RobotModel, q: ca.SX, sincos: SinCos | None = None) -> Frames:
+def forward_kinematics(model: RobotModel, q: ca.SX, sincos: SinCos = libm_sincos) -> Frames:
     """Poses of all frames for joint angles ``q`` (n×1 SX, rad). ``sincos`` maps q to
     ``(cos q, sin q)``, e.g. ``problems.robot.trig.sincos_for(settings.numerics)``; default
     ``ca.cos``/``ca.sin``."""
-    cos_q, sin_q = (ca.cos(q), ca.sin(q)) if sincos is None else sincos(q)
-    return chain_frames(model, local_rotations(model, cos_q, sin_q))
+    return chain_frames(model, local_rotations(model, *sincos(q)))
 
 
 def node_positions(model: RobotModel, frames: Frames) -> dict[str, ca.SX]:

@@ -44,9 +44,13 @@ def _snap(value: float) -> float:
     return value
 
 
+def _vec3(v: np.ndarray) -> Vec3:
+    x, y, z = (_snap(float(c)) for c in v)
+    return (x, y, z)
+
+
 def _mat3(m: np.ndarray) -> Mat3:
-    rows = [tuple(_snap(float(v)) for v in row) for row in m]
-    return (rows[0], rows[1], rows[2])  # type: ignore[return-value]
+    return (_vec3(m[0]), _vec3(m[1]), _vec3(m[2]))
 
 
 @dataclass(frozen=True)
@@ -233,4 +237,4 @@ def modified_dh(alpha: float, a: float, d: float, offset: float) -> Placement:
     rot_z = np.array([[co, -so, 0], [so, co, 0], [0, 0, 1]])
     rotation = rot_x @ rot_z
     translation = np.array([a, 0.0, 0.0]) + rot_x @ np.array([0.0, 0.0, d])
-    return Placement(_mat3(rotation), tuple(_snap(float(v)) for v in translation))  # type: ignore[arg-type]
+    return Placement(_mat3(rotation), _vec3(translation))

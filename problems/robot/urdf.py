@@ -43,8 +43,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import yourdfpy
 
-from .model import Body, Capsule, Joint, Node, Placement, RobotModel, _mat3, _snap
+from .model import Body, Capsule, Joint, Node, Placement, RobotModel, _mat3, _vec3
 
 #: Default distance (m) within which a cylinder's end-cap centre and a sphere centre coincide.
 CAPSULE_TOLERANCE = 1e-4
@@ -63,10 +64,6 @@ class _Attachment:
 
 
 def _parse(path: Path) -> Any:
-    try:
-        import yourdfpy
-    except ImportError:  # pragma: no cover - a core dependency
-        raise URDFError("reading a URDF needs yourdfpy: pip install yourdfpy") from None
     if not path.is_file():
         raise URDFError(f"URDF file {str(path)!r} does not exist")
     try:
@@ -101,7 +98,7 @@ def _axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
 
 
 def _placement(pose: np.ndarray) -> Placement:
-    return Placement(_mat3(pose[:3, :3]), tuple(_snap(float(v)) for v in pose[:3, 3]))  # type: ignore[arg-type]
+    return Placement(_mat3(pose[:3, :3]), _vec3(pose[:3, 3]))
 
 
 def _limit(value: float | None) -> float:
@@ -234,7 +231,8 @@ def _body(urdf: Any, links: list[tuple[str, np.ndarray]]) -> Body:
     for m, c, inertia in zip(masses, coms, inertias, strict=True):
         d = c - com
         total += inertia + m * (float(d @ d) * np.eye(3) - np.outer(d, d))
-    return Body(mass, tuple(float(v) for v in com), _mat3(total))  # type: ignore[arg-type]
+    cx, cy, cz = (float(v) for v in com)  # not snapped: a lumped centre of mass is data
+    return Body(mass, (cx, cy, cz), _mat3(total))
 
 
 def _link_capsules(
@@ -338,7 +336,7 @@ def load_urdf(
             Joint(
                 name=joint.name,
                 placement=_placement(pending @ _origin(joint)),
-                axis=tuple(_snap(float(v)) for v in axis / np.linalg.norm(axis)),  # type: ignore[arg-type]
+                axis=_vec3(axis / np.linalg.norm(axis)),
                 q_min=float(limit.lower),
                 q_max=float(limit.upper),
                 velocity_max=_limit(limit.velocity),
@@ -361,12 +359,12 @@ def load_urdf(
         pieces = _link_capsules(urdf, link_name, att.pose, capsule_tolerance)
         for k, (a, b, radius) in enumerate(pieces):
             cap = link_name if k == 0 else f"{link_name}_{k + 1}"
-            start = Node(f"{cap}/a", att.frame, tuple(_snap(float(v)) for v in a))  # type: ignore[arg-type]
+            start = Node(f"{cap}/a", att.frame, _vec3(a))
             nodes.append(start)
             if np.array_equal(a, b):
                 capsules.append(Capsule(cap, start.name, start.name, radius))
                 continue
-            nodes.append(Node(f"{cap}/b", att.frame, tuple(_snap(float(v)) for v in b)))  # type: ignore[arg-type]
+            nodes.append(Node(f"{cap}/b", att.frame, _vec3(b)))
             capsules.append(Capsule(cap, start.name, f"{cap}/b", radius))
     return RobotModel(
         name=name or urdf.robot.name,
