@@ -6,7 +6,8 @@ from pathlib import Path
 from typing import Any
 
 from .experiments.campaign import run_campaign
-from .experiments.config import Experiment, default_results_dir
+from .experiments.config import Experiment
+from .paths import results_dir
 from .results import Results
 
 
@@ -40,5 +41,5 @@ def open_results(
     Raises ``ValueError`` when nothing is stored there and :class:`~benchmark.store.StoreError`
     naming each damaged run unless ``skip_damaged`` (then they are left out:
     ``Results.damaged`` lists them)."""
-    folder = (Path(out) if out is not None else default_results_dir()) / name
+    folder = (Path(out) if out is not None else results_dir()) / name
     return Results(folder, skip_damaged=skip_damaged).require_runs()

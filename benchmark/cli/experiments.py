@@ -258,10 +258,10 @@ def _configure_verify(p: argparse.ArgumentParser) -> None:
 
 
 def _verify(args: argparse.Namespace) -> int:
-    from ..experiments.config import default_results_dir
+    from ..paths import results_dir
     from ..store import RunStore
 
-    root = (Path(args.out) if args.out else default_results_dir()) / args.name
+    root = (Path(args.out) if args.out else results_dir()) / args.name
     store = RunStore(root)
     if not store.runs.is_dir():
         raise UsageError(f"no run store under {str(root)!r}; check --out/--name")

@@ -188,8 +188,8 @@ def _configure_reproduce(p: argparse.ArgumentParser) -> None:
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    from ..experiments.config import default_results_dir
-    from ..studies.reproduction import ReproductionConfig, default_docs_dir, reproduce, write
+    from ..paths import docs_dir, results_dir
+    from ..studies.reproduction import ReproductionConfig, reproduce, write
 
     try:
         pops = tuple(int(v) for v in args.nsga2_pop.split(",") if v.strip())
@@ -198,7 +198,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     if any(p < 1 for p in pops):
         raise UsageError(f"--nsga2-pop {args.nsga2_pop!r}: populations must be >= 1")
     with usage_errors():
-        docs = Path(args.docs) if args.docs is not None else default_docs_dir()
+        docs = Path(args.docs) if args.docs is not None else docs_dir()
     try:
         docs.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -211,7 +211,7 @@ def _reproduce(args: argparse.Namespace) -> int:
         archive=args.archive,
         nsga2_pops=pops,
         n_steps=args.steps,
-        out=Path(args.out) if args.out else default_results_dir(),
+        out=Path(args.out) if args.out else results_dir(),
         name=args.name,
         docs=docs,
         jobs=args.jobs,

@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import functools
 import json
-import os
 import re
 import tomllib
 from collections.abc import Callable, Mapping, Sequence
@@ -40,19 +39,8 @@ import algorithms
 import problems
 
 from .. import plugins
+from ..paths import results_dir
 from ..store import as_tuples, format_label, jsonable
-
-
-def default_results_dir() -> Path:
-    """Where outputs go unless the user says otherwise: ``$TRAJBENCH_RESULTS``, else the
-    project's own ``results/`` folder when running from a checkout, else ``./results``."""
-    env = os.environ.get("TRAJBENCH_RESULTS")
-    if env:
-        return Path(env)
-    checkout = Path(__file__).resolve().parent.parent
-    if (checkout / "results").is_dir() and (checkout / "pyproject.toml").is_file():
-        return checkout / "results"
-    return Path("results")
 
 
 class ConfigError(ValueError):
@@ -157,7 +145,7 @@ class Experiment:
             raise ConfigError(
                 f"name={self.name!r} is not allowed; use 1-64 letters, digits, '.', '_' or '-'"
             )
-        put("out", default_results_dir() if self.out is None else Path(self.out))
+        put("out", results_dir() if self.out is None else Path(self.out))
         for kind in ("problems", "algorithms"):
             raw = getattr(self, kind)
             if isinstance(raw, str | Mapping | Component) or (

@@ -45,6 +45,7 @@ from typing import IO, Any
 import numpy as np
 import pandas as pd
 
+from ..paths import project_root
 from .encoding import RunConfig, RunResult
 from .integrity import (
     RECORD_DIGEST,
@@ -69,9 +70,11 @@ def environment() -> dict[str, Any]:
             packages[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
             packages[name] = None
-    root = Path(__file__).resolve().parent.parent
+    root = project_root()
     commit, dirty = None, None
     try:
+        if root is None:  # installed from a wheel: no checkout, no commit
+            raise FileNotFoundError
         commit = subprocess.run(
             ["git", "-C", str(root), "rev-parse", "HEAD"],
             capture_output=True,

@@ -42,6 +42,7 @@ from ..api import run_experiment
 from ..experiments.config import Experiment
 from ..figures import paper as paper_figures
 from ..figures import plots
+from ..paths import docs_dir
 from ..results import Results
 from ..store import StoredRun
 from ..store.runs import environment
@@ -80,7 +81,7 @@ class ReproductionConfig:
     n_steps: int = 400
     out: Path | None = None
     name: str = "reproduction"
-    docs: Path | None = None  # None: the checkout's docs/ (see default_docs_dir)
+    docs: Path | None = None  # None: the checkout's docs/ (see benchmark.paths.docs_dir)
     jobs: int = 1
 
     def experiment(self) -> Experiment:
@@ -615,18 +616,9 @@ def markdown(rep: Reproduction, command: str, image_dir: str) -> str:
     return "\n".join(lines)
 
 
-def default_docs_dir() -> Path:
-    """The project's ``docs/`` when running from a checkout; elsewhere there is no sensible
-    default (``ValueError``): the page must not land in the current folder by surprise."""
-    checkout = Path(__file__).resolve().parents[2]
-    if (checkout / "pyproject.toml").is_file() and (checkout / "benchmark").is_dir():
-        return checkout / "docs"
-    raise ValueError("not running from a checkout: say where the page goes (--docs DIR, docs=)")
-
-
 def write(rep: Reproduction, command: str) -> Path:
     """Write ``<docs>/reproduction.md`` and its PNGs (each atomically); returns the page."""
-    docs = Path(rep.config.docs) if rep.config.docs is not None else default_docs_dir()
+    docs = Path(rep.config.docs) if rep.config.docs is not None else docs_dir()
     images = docs / "reproduction"
     images.mkdir(parents=True, exist_ok=True)
     for stem, fig in rep.figures.items():
