@@ -18,7 +18,6 @@ import datetime as dt
 import html
 import io
 import json
-import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -27,6 +26,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from . import atomic
 from .figures.plots import draws_trajectories
 from .results import Results
 
@@ -204,10 +204,6 @@ def render(results: Results, max_trajectories: int = 3) -> str:
 
 def write_page(results: Results, max_trajectories: int = 3) -> Path:
     """Write ``<experiment>/report/report.html`` atomically and return its path."""
-    folder = results.directory / "report"
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / "report.html"
-    tmp = folder / f".report.{os.getpid()}.tmp"
-    tmp.write_text(render(results, max_trajectories), encoding="utf-8")
-    tmp.replace(path)
-    return path
+    return atomic.write_text(
+        results.directory / "report" / "report.html", render(results, max_trajectories)
+    )

@@ -16,8 +16,6 @@ from __future__ import annotations
 import collections
 import json
 import math
-import os
-import tempfile
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -30,7 +28,7 @@ from moocore import is_nondominated
 
 import problems
 
-from .. import indicators, plugins
+from .. import atomic, indicators, plugins
 from ..store import RunConfig, StoredRun, StoreError, as_tuples
 from .statistics import COLUMNS, summary_table
 
@@ -215,21 +213,12 @@ def write_report(
             "keys": list(skipped_damaged),
             "note": "damaged runs left out of every table and of the union reference sets",
         }
-    _atomic_text(out / "reference.json", json.dumps(meta, indent=2))
+    atomic.write_text(out / "reference.json", json.dumps(meta, indent=2))
     return out
 
 
 def _atomic_csv(frame: pd.DataFrame, path: Path) -> None:
-    _atomic_text(path, frame.to_csv(index=False))
-
-
-def _atomic_text(path: Path, text: str) -> None:
-    """Write via a uniquely named temporary file and rename (concurrent reports don't mix)."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    with os.fdopen(fd, "w") as fh:
-        fh.write(text)
-    os.chmod(tmp, 0o644)
-    os.replace(tmp, path)
+    atomic.write_text(path, frame.to_csv(index=False))
 
 
 def render(summary: pd.DataFrame, fmt: str) -> str:

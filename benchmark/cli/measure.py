@@ -7,6 +7,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from .. import atomic
 from ._common import (
     EXIT_OK,
     Command,
@@ -52,7 +53,7 @@ def _perf(args: argparse.Namespace) -> int:
         )
     print("\n".join(report.lines()))
     if args.json:
-        Path(args.json).write_text(to_json(report))
+        atomic.write_text(args.json, to_json(report))
     return EXIT_OK
 
 
@@ -157,7 +158,7 @@ def _validate(args: argparse.Namespace) -> int:
     table = markdown_table(results, probs)
     print(table)
     if args.markdown:
-        Path(args.markdown).write_text(table + "\n")
+        atomic.write_text(args.markdown, table + "\n")
     return EXIT_OK
 
 

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import functools
 import json
-import os
 import threading
 from collections import OrderedDict
 from collections.abc import Mapping, Sequence
@@ -47,7 +46,7 @@ from problems.robot.kinematics import forward_kinematics, node_positions
 from problems.robot.model import RobotModel
 from problems.robot.trig import sincos_for
 
-from .. import indicators, plugins
+from .. import atomic, indicators, plugins
 from ..analysis.report import algorithm_label, problem_label
 from ..indicators import REF_POINT, normalised_hypervolume, normalize
 from ..store import StoredRun, as_tuples
@@ -82,9 +81,14 @@ def save_figure(fig: Figure, folder: Path, stem: str) -> list[Path]:
     absorbs): two passes, the same pictures. Only a drawing that itself reaches past the
     canvas (e.g. rotated tick labels below it) costs a second PNG pass.
     """
-    folder.mkdir(parents=True, exist_ok=True)
     png, pdf = folder / f"{stem}.png", folder / f"{stem}.pdf"
-    tmp = {ext: folder / f".{stem}.{os.getpid()}.tmp.{ext}" for ext in ("png", "pdf")}
+    with atomic.atomic_path(png) as tmp_png, atomic.atomic_path(pdf) as tmp_pdf:
+        _draw_cropped(fig, tmp_png, tmp_pdf)
+    return [png, pdf]
+
+
+def _draw_cropped(fig: Figure, png: Path, pdf: Path) -> None:
+    """The two passes of :func:`save_figure`: ``png`` from Agg's buffer, ``pdf`` with its box."""
     saved_dpi = fig.dpi
     try:
         fig.dpi = PNG_DPI
@@ -96,15 +100,12 @@ def save_figure(fig: Figure, folder: Path, stem: str) -> list[Path]:
         w_in, h_in = fig.get_size_inches()
         if tight.x0 >= 0 and tight.y0 >= 0 and tight.x1 <= w_in and tight.y1 <= h_in:
             pixels = _crop(np.asarray(renderer.buffer_rgba()), box, fig.get_facecolor())
-            matplotlib.image.imsave(tmp["png"], pixels, format="png", dpi=PNG_DPI)
+            matplotlib.image.imsave(png, pixels, format="png", dpi=PNG_DPI)
         else:  # part of the drawing lies off the canvas: let savefig enlarge it
-            fig.savefig(tmp["png"], dpi=PNG_DPI, bbox_inches=box)
+            fig.savefig(png, dpi=PNG_DPI, bbox_inches=box)
     finally:
         fig.dpi = saved_dpi
-    fig.savefig(tmp["pdf"], dpi=PNG_DPI, bbox_inches=Bbox(box.get_points()))
-    tmp["png"].replace(png)
-    tmp["pdf"].replace(pdf)
-    return [png, pdf]
+    fig.savefig(pdf, dpi=PNG_DPI, bbox_inches=Bbox(box.get_points()))
 
 
 def _crop(buffer: np.ndarray, box: Bbox, facecolor: Any) -> np.ndarray:

@@ -45,6 +45,7 @@ from typing import IO, Any
 import numpy as np
 import pandas as pd
 
+from .. import atomic
 from ..paths import project_root
 from .encoding import RunConfig, RunResult
 from .integrity import (
@@ -159,7 +160,7 @@ class RunStore:
             shutil.rmtree(tmp, ignore_errors=True)
 
     def write_experiment(self, data: dict[str, Any]) -> None:
-        _atomic_write_text(self.root / "experiment.json", json.dumps(data, indent=2, default=str))
+        atomic.write_text(self.root / "experiment.json", json.dumps(data, indent=2, default=str))
 
     # --- queries -------------------------------------------------------------------------------
     def done(self, key: str) -> bool:
@@ -268,7 +269,7 @@ class RunStore:
         }
         if result.status != "ok":
             record["error"] = result.error
-            _atomic_write_text(
+            atomic.write_text(
                 self.runs / f"{result.key}.error.json", json.dumps(record, indent=2, default=str)
             )
             return
@@ -331,21 +332,6 @@ def _checkpoint_frame(result: RunResult) -> pd.DataFrame:
             {"checkpoint": pd.Series(dtype="int64"), "n_eval": pd.Series(dtype="int64")}
         )
     return pd.concat(parts, ignore_index=True)
-
-
-def _atomic_write_text(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def _fsync_file(path: Path) -> None:

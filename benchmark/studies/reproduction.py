@@ -37,6 +37,7 @@ from scipy import stats
 
 from problems.planning.problem import Simulation, TrajectoryProblem
 
+from .. import atomic
 from ..analysis.report import algorithm_label
 from ..api import run_experiment
 from ..experiments.config import Experiment
@@ -620,13 +621,9 @@ def write(rep: Reproduction, command: str) -> Path:
     """Write ``<docs>/reproduction.md`` and its PNGs (each atomically); returns the page."""
     docs = Path(rep.config.docs) if rep.config.docs is not None else docs_dir()
     images = docs / "reproduction"
-    images.mkdir(parents=True, exist_ok=True)
     for stem, fig in rep.figures.items():
-        tmp = images / f".{stem}.{os.getpid()}.tmp.png"
-        fig.savefig(tmp, dpi=80, bbox_inches="tight")
-        tmp.replace(images / f"{stem}.png")
-    page = docs / "reproduction.md"
-    tmp = docs / f".reproduction.{os.getpid()}.tmp"
-    tmp.write_text(markdown(rep, command, "reproduction") + "\n")
-    tmp.replace(page)
-    return page
+        with atomic.atomic_path(images / f"{stem}.png") as tmp:
+            fig.savefig(tmp, dpi=80, bbox_inches="tight")
+    return atomic.write_text(
+        docs / "reproduction.md", markdown(rep, command, "reproduction") + "\n"
+    )
