@@ -1,0 +1,56 @@
+# The trajbench documentation site: `mkdocs build --strict` (offline; CI builds it in .ci/run).
+site_name: trajbench
+site_description: >-
+  Multi-objective optimisers benchmarked on obstacle-avoiding trajectory planning for a
+  7-DOF arm, and on ZDT/DTLZ
+docs_dir: docs
+site_dir: site
+strict: true
+use_directory_urls: false
+
+theme:
+  name: readthedocs      # MkDocs' own theme: no extra dependency, nothing fetched
+  highlightjs: false     # (its highlight.js would come from a CDN)
+  navigation_depth: 3
+  prev_next_buttons_location: both
+
+plugins:
+  - search
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: [.]
+          options:
+            docstring_style: numpy
+            show_submodules: false
+            show_source: false
+            show_root_heading: true
+            show_root_full_path: true
+            members_order: source
+            heading_level: 2
+            filters: ["!^_"]
+            show_if_no_docstring: false
+
+markdown_extensions:
+  - admonition
+  - attr_list
+  - footnotes
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.superfences
+  - pymdownx.highlight
+  - pymdownx.details
+
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
+
+nav:
+  - Home: index.md
+  - panda.md
+  - reproduction.md
+  - API reference: api.md
