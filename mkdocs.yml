@@ -28,7 +28,7 @@ plugins:
             show_root_heading: true
             show_root_full_path: true
             members_order: source
-            heading_level: 2
+            heading_level: 3
             filters: ["!^_"]
             show_if_no_docstring: false
 
@@ -51,6 +51,30 @@ validation:
 
 nav:
   - Home: index.md
-  - panda.md
-  - reproduction.md
-  - API reference: api.md
+  - Getting started:
+      - Installation: install.md
+      - Experiments: experiments.md
+  - The problem:
+      - Specification: spec.md
+      - The robot problems: robot-problem.md
+      - The Panda problems: panda.md
+      - Deviations: deviations.md
+  - Results:
+      - Optimisers: optimisers.md
+      - Indicators and statistics: indicators.md
+      - Measurements: measurements.md
+      - The paper's study: reproduction.md
+      - Reference values: reference-values.md
+  - Extending:
+      - Overview: extending/index.md
+      - Algorithms: extending/algorithms.md
+      - Problems: extending/problems.md
+      - Indicators: extending/indicators.md
+      - Figures: extending/figures.md
+      - Commands: extending/commands.md
+  - Reference:
+      - The run store: store.md
+      - Layout of the code: architecture.md
+      - Tests: testing.md
+      - API reference: api.md
+      - Changelog: changelog.md
