@@ -209,7 +209,7 @@ def register_builtins() -> None:
     register(
         "mopso",
         mopso,
-        description="the paper's MOPSO (spec §7): constriction, adaptive-grid repository, roulette leaders",
+        description="the paper's MOPSO (docs/spec.md §7): constriction, adaptive-grid repository, roulette leaders",
         constraints=_MOPSO_CONSTRAINTS,
     )
     register(

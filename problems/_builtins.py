@@ -13,7 +13,7 @@ from .suites import suite_entries
 #: options of the compiled evaluator: they change how, never what, is computed
 EVALUATOR_OPTIONS = ("backend", "threads", "cache_dir", "lanes")
 
-#: the paper's objectives (spec §5), minimised
+#: the paper's objectives (docs/spec.md §6), minimised
 ROBOT_OBJECTIVES = (
     "f1: mean Σ|q̇| + obstacle term (rad/s)",
     "f2: mean Σ|q⃛| (rad/s³)",

@@ -3,7 +3,7 @@
 A :class:`Scene` names an arm (built on demand, so the registry never needs the arm's data
 files) and the :class:`~problems.planning.settings.PlanningSettings` that are the problem's
 defaults; user options override single fields. The paper's scenes keep the settings' own
-defaults (spec §9). The Panda scenes are ours; every choice and its calibration is in
+defaults (docs/spec.md §9). The Panda scenes are ours; every choice and its calibration is in
 ``docs/panda.md``.
 """
 

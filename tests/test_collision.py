@@ -1,4 +1,4 @@
-"""The capsule clearance equals a brute-force sampling of every capsule (spec §5)."""
+"""The capsule clearance equals a brute-force sampling of every capsule (docs/spec.md §5)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The MOPSO's parts against hand-computed cases (spec §7)."""
+"""The MOPSO's parts against hand-computed cases (docs/spec.md §7)."""
 
 from __future__ import annotations
 

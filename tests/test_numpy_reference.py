@@ -30,9 +30,10 @@ RTOL = 1e-9
 #: Absolute floor for G (m, rad): g2 is exactly 0 inside the limits and g3 = ‖Δp‖ − 1e-3 m
 #: cancels to ~1e-6 m, where rounding alone is ~1e-15 m.
 G_ATOL = 1e-12
-#: f3 (W² s) beyond this marks an IK that ran away (near-singular cosine denominator, spec §9).
+#: f3 (W² s) beyond this marks an IK that ran away (near-singular cosine denominator,
+#: docs/spec.md §9).
 DIVERGED_F3 = 1e12
-#: Row 1 diverges by construction; of the random rows ~3.5 % are expected to (spec §9).
+#: Row 1 diverges by construction; of the random rows ~3.5 % are expected to (docs/spec.md §9).
 MAX_EXCLUDED = 1 + N_RANDOM // 10
 
 

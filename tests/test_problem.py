@@ -63,7 +63,7 @@ def test_evaluate_is_vectorised_and_shaped(paper: TrajectoryProblem) -> None:
     assert f.shape == (64, 3) and g.shape == (64, 3)
     assert np.isfinite(f).all() and np.isfinite(g).all()
     collision_free = g[:, 0] < 0
-    assert 0.2 < collision_free.mean() < 0.95  # the landscape is not degenerate (spec §9)
+    assert 0.2 < collision_free.mean() < 0.95  # the landscape is not degenerate (docs/spec.md §9)
     # obt: −λ1·d_min when clear, λ2 when colliding (Eq. 16)
     assert (f[~collision_free, 0] > 10.0).all()
     assert (f[collision_free, 0] < 10.0).all()

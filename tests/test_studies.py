@@ -34,7 +34,7 @@ def test_calibration_matches_the_spec_within_sampling_error(variant: str) -> Non
 def test_default_grid_is_justified_by_the_convergence_study() -> None:
     rows = {r.n_steps: r for r in convergence("paper", grids=(200, 400), n=300, seed=0)}
     default = rows[400]
-    # spec §4: f1, f3 within 1 % and f2 within 2 % of a 10x finer grid for >= 95 % of ξ; the
+    # docs/spec.md §4: f1, f3 within 1 % and f2 within 2 % of a 10x finer grid for >= 95 % of ξ; the
     # diverged IK paths (outside the joint limits on either grid) never converge and are
     # infeasible on both grids, so the criterion is applied to the others.
     assert default.within_all_regular >= 0.95

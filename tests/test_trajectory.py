@@ -1,4 +1,4 @@
-"""The cosine-polynomial end-effector path meets its boundary conditions (spec §3)."""
+"""The cosine-polynomial end-effector path meets its boundary conditions (docs/spec.md §3)."""
 
 from __future__ import annotations
 

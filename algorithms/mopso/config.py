@@ -1,4 +1,5 @@
-"""Configuration of the MOPSO (spec §7), as validated frozen data, and the paper's preset."""
+"""Configuration of the MOPSO (docs/spec.md §7), as validated frozen data, and the paper's
+preset."""
 
 from __future__ import annotations
 
@@ -43,7 +44,7 @@ class MOPSOConfig:
         ``"reverse"`` (the 2004 paper's rule, × −1). With the constriction factor and no
         velocity limit, ``"reverse"`` makes the swarm explode: the reversed velocity and the
         pull back from the far bound add up, so particles ping-pong between the bounds
-        (measured: ZDT1 hypervolume 0.009 against 0.867 with ``"keep"``; see the README).
+        (measured: ZDT1 hypervolume 0.009 against 0.867 with ``"keep"``; see docs/deviations.md).
     truncation:
         How a full repository is trimmed. ``"crowding"`` (default): from the most crowded
         hypercube, the member with the smallest crowding distance leaves (extremes are never

@@ -1,4 +1,4 @@
-"""Quality indicators for sets of minimised objective vectors (spec §8).
+"""Quality indicators for sets of minimised objective vectors (docs/spec.md §8).
 
 Every function takes ``F`` an (n, m) array of objective vectors (minimised) and, where a
 reference is needed, ``reference`` an (r, m) array (e.g. a Pareto front). None of them

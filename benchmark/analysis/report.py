@@ -1,4 +1,4 @@
-"""``bench report``: indicators and statistics computed from the stored fronts (spec §8).
+"""``bench report``: indicators and statistics computed from the stored fronts (docs/spec.md §8).
 
 Per problem configuration of an experiment:
 

@@ -1,4 +1,4 @@
-"""Summary statistics of indicator values over seeds (spec §8).
+"""Summary statistics of indicator values over seeds (docs/spec.md §8).
 
 One rule holds in every statistic: an *undefined* value (NaN, e.g. the generalised spread of a
 front with fewer than two points) counts as the worst possible value, −inf for an indicator

@@ -1,5 +1,5 @@
 """``bench perf``, ``calibrate``, ``convergence``, ``overhead`` and ``validate``: the
-measurement commands behind the README's figures."""
+measurement commands behind docs/measurements.md."""
 
 from __future__ import annotations
 
@@ -261,7 +261,7 @@ COMMANDS = (
     ),
     Command(
         "calibrate",
-        "measure a scene's calibration figures (spec §9, docs/panda.md)",
+        "measure a scene's calibration figures (docs/spec.md §9, docs/panda.md)",
         "Collision-free and feasible fractions, clearance quantiles, joint-limit, speed and "
         "torque violations, the straight path (and the paper's S2, S3 on its arm) and the rank "
         "correlations of the objectives, measured on uniform random decision vectors.",
@@ -270,7 +270,7 @@ COMMANDS = (
     ),
     Command(
         "convergence",
-        "grid-convergence study that justifies the default number of steps (spec §4)",
+        "grid-convergence study that justifies the default number of steps (docs/spec.md §4)",
         "For each grid N, the share of random ξ whose f1, f3 are within 1%% and f2 within 2%% of "
         "the grid 10x finer, and how many feasibility verdicts change.",
         _configure_convergence,
@@ -288,7 +288,7 @@ COMMANDS = (
         "validate",
         "hypervolume of every optimiser on ZDT/DTLZ (median, IQR over seeds)",
         "Run optimisers on test problems with analytic fronts under the reference protocol of "
-        "shared/reference/algorithms.md (25,000 evaluations, population 100, pymoo seeds 1..10, "
+        "docs/reference-values.md (25,000 evaluations, population 100, pymoo seeds 1..10, "
         "hypervolume of the reported front at 1.1 in the objectives' own scale) and print a "
         "markdown table of median (IQR). This protocol differs from `bench run` on purpose "
         "(raw pymoo seeds, reported front instead of the run's archive) so that its figures "

@@ -1,5 +1,5 @@
-"""Studies that justify the robot problems' defaults: grid convergence (spec §4) and the
-calibration figures of a scene (spec §9 for the paper's arm, docs/panda.md for the Panda).
+"""Studies that justify the robot problems' defaults: grid convergence (docs/spec.md §4) and the
+calibration figures of a scene (docs/spec.md §9 for the paper's arm, docs/panda.md for the Panda).
 Run them with ``bench convergence`` and ``bench calibrate``; the slow tests check them against
 the spec and the docs."""
 
@@ -13,7 +13,7 @@ from scipy.stats import spearmanr
 import problems
 from problems.planning.problem import TrajectoryProblem
 
-#: spec §9 calibration table (400 uniform ξ, seed 0, dt = 0.1 s, numpy reference).
+#: docs/spec.md §9 calibration table (400 uniform ξ, seed 0, dt = 0.1 s, numpy reference).
 SPEC_CALIBRATION: dict[str, dict[str, object]] = {
     "paper": {
         "collision_free": 0.615,
@@ -109,7 +109,7 @@ class Calibration:
 
         rows = [
             f"variant {self.variant}: {self.n} uniform ξ, seed {self.seed}, measured vs "
-            + ("spec §9" if self.variant in SPEC_CALIBRATION else "docs/panda.md"),
+            + ("docs/spec.md §9" if self.variant in SPEC_CALIBRATION else "docs/panda.md"),
             f"  collision-free (d_min > 0)   {self.collision_free:6.1%}  {ref('collision_free', '6.1%')}  (±1 s.e. {se(self.collision_free):.1%})",
             f"  joint-limit violation        {self.joint_limit_violation:6.1%}  {ref('joint_limit_violation', '6.1%')}  (±1 s.e. {se(self.joint_limit_violation):.1%})",
             f"  feasible (all G <= 0)        {self.feasible:6.1%}   non-finite rollouts: {self.nonfinite}",
@@ -150,7 +150,8 @@ def calibrate(
     variant: str = "paper", n: int = 400, seed: int = 0, n_steps: int = 400
 ) -> Calibration:
     """Measure the calibration figures of robot problem ``variant`` on ``n`` uniform random ξ
-    (spec §9; the paper's S2 and S3 only on the paper's arm, g4/g5 only with actuator limits)."""
+    (docs/spec.md §9; the paper's S2 and S3 only on the paper's arm, g4/g5 only with actuator
+    limits)."""
     problem = problems.get_problem(variant, n_steps=n_steps)
     assert isinstance(problem, TrajectoryProblem)
     x = uniform_sample(problem, n, seed)
@@ -244,7 +245,7 @@ def convergence(
     n: int = 300,
     seed: int = 0,
 ) -> list[ConvergenceRow]:
-    """The spec §4 study: for each grid N, the share of ξ whose f1, f3 are within 1 % and f2
+    """The docs/spec.md §4 study: for each grid N, the share of ξ whose f1, f3 are within 1 % and f2
     within 2 % of the grid ``refine``·N, and how many feasibility verdicts change."""
     base = problems.get_problem(variant, n_steps=grids[0])
     assert isinstance(base, TrajectoryProblem)

@@ -2,7 +2,7 @@
 
 This is the baseline of the performance benchmark and an independent cross-check of the CasADi
 product path :mod:`problems.planning.rollout`, whose module docstring fixes every numerical
-convention reproduced here (spec §3–§6). It reads the robot only as data
+convention reproduced here (docs/spec.md §3–§6). It reads the robot only as data
 (:class:`~problems.robot.model.RobotModel`) and shares no code with ``problems.robot`` or
 ``problems.planning`` beyond the two data classes; nothing in ``problems/`` may import it.
 
@@ -132,7 +132,7 @@ def link_clearances(
     """Clearance (m) of every capsule link to the nearest obstacle, (..., n_links); ≤ 0 collides.
 
     Per link: the minimum over obstacles of the capsule's point-to-segment distance minus both
-    radii, and of the distances of the node spheres reported with that link (spec §5).
+    radii, and of the distances of the node spheres reported with that link (docs/spec.md §5).
     """
     nodes = node_positions(model, rot, pos)
     out = []
@@ -208,7 +208,8 @@ def rotation_angle(rot_des: FloatArray, rot: FloatArray) -> FloatArray:
 
 # --- trajectory and IK ----------------------------------------------------------------------------
 class _CosinePolynomial:
-    """The six cosine polynomials of a population (spec §3), walked along the grid t_n = n·dt.
+    """The six cosine polynomials of a population (docs/spec.md §3), walked along the grid
+    t_n = n·dt.
 
     X (P, 12) = [T (s), φ (rad)]. With ``phase="recurrence"`` the phase angles θ_j = ω_j t + φ_j
     advance by the exact rotation (cos ω dt, sin ω dt) per step, the scheme of the CasADi

@@ -16,7 +16,7 @@ populations 100 (its default) and 1000, 10 seeds each, on ``paper``. From it:
 
 written as ``<docs>/reproduction.md`` with its figures as small PNGs in
 ``<docs>/reproduction/``. Absolute values differ from the paper's because the arm's geometry
-is reconstructed (``shared/spec/problem.md`` §9); the document says so.
+is reconstructed (docs/spec.md §9); the document says so.
 """
 
 from __future__ import annotations
@@ -514,7 +514,7 @@ def markdown(rep: Reproduction, command: str, image_dir: str) -> str:
         "its figures; finished runs are reused from the store.",
         "",
         "**Absolute values differ from the paper's.** Section 2 and Fig. 5 of the paper (the "
-        "arm's geometry) are lost; the arm is reconstructed (`shared/spec/problem.md` §9) so "
+        "arm's geometry) are lost; the arm is reconstructed (docs/spec.md §9) so "
         "that the paper's start pose and obstacle make sense, but its link lengths, masses and "
         "inertias are not the paper's. What can be compared is the shape of the results and "
         "the paper's qualitative claims.",

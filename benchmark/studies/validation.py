@@ -2,7 +2,7 @@
 
 The runs go through the experiments' machinery (cells, the per-run executor, local worker
 processes) under the named :data:`REFERENCE_PROTOCOL` (that of
-``shared/reference/algorithms.md``): ``budget`` evaluations, ``pop_size`` individuals (and
+docs/reference-values.md): ``budget`` evaluations, ``pop_size`` individuals (and
 archive), pymoo seeds 1..``seeds``, hypervolume (moocore, exact) of the reported front in the
 objectives' own scale against the reference point (1.1, …, 1.1), points that do not dominate
 it counted as nothing. Reported per algorithm and problem: median and IQR. Nothing is stored.
@@ -44,7 +44,7 @@ def front_hypervolume(f: np.ndarray | None, ref: float = 1.1) -> float:
 
 @dataclass(frozen=True)
 class Protocol:
-    """The reference protocol of ``shared/reference/algorithms.md``: ``budget`` evaluations,
+    """The reference protocol of docs/reference-values.md: ``budget`` evaluations,
     ``pop_size`` individuals (and archive), pymoo seeds 1..``seeds`` (the raw integers, not
     the experiments' seed sequence, so that figures compare with the published ones), the
     hypervolume of the front the algorithm *reports* (not the run's archive) in the

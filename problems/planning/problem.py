@@ -1,4 +1,4 @@
-"""The trajectory-planning MOP as a pymoo ``Problem`` (spec §1–§6), and its decoder.
+"""The trajectory-planning MOP as a pymoo ``Problem`` (docs/spec.md §1–§6), and its decoder.
 
 Decision vector ξ (12) = [T_1..T_6 (s), φ_1..φ_6 (rad)], one (period, phase) pair per pose
 coordinate (x, y, z, α, β, γ). Three minimised objectives and three inequality constraints
@@ -251,7 +251,8 @@ class TrajectoryProblem(Problem):
 
 
 def _check_start_pose(robot: RobotModel, settings: PlanningSettings) -> None:
-    """The trajectory starts at X_ini, which must be where the arm is at q_init (spec §2)."""
+    """The trajectory starts at X_ini, which must be where the arm is at q_init
+    (docs/spec.md §2)."""
     rot, pos, _ = kinematics_function(robot)(settings.q_init)
     p = np.array(pos)[:, -1]
     r = np.array(rot)[:, -3:]

@@ -1,6 +1,6 @@
 """The rollout of one decision vector as CasADi graphs: trajectory → IK → clearance → costs.
 
-Layout of the computation (spec §3–§6), with N = ``settings.n_steps`` and grid t_n = n·dt:
+Layout of the computation (docs/spec.md §3–§6), with N = ``settings.n_steps`` and grid t_n = n·dt:
 
 1. ``trajectory_constants`` (per rollout, SX): ω_j = 2π/T_j, φ_j, cos φ_j, the guarded
    reciprocal of the cosine polynomial's denominator and the per-step rotation (cos ω dt,
@@ -26,7 +26,7 @@ final orientation error; with ``orientation_error="rotvec"`` one per IK step) fr
 evaluation path (VM, scalar C, SIMD) consist of IEEE basic operations only and are the same
 bits on every machine. Only the trace outputs' roll-pitch-yaw (plots) still call libm's atan2.
 
-Objectives (minimised) and constraints (G ≤ 0 feasible), spec §6:
+Objectives (minimised) and constraints (G ≤ 0 feasible), docs/spec.md §6:
 
 * f1 = mean_n Σ_i |q̇_i| + obt, obt = −λ1·d_min if d_min > 0 else λ2 (rad/s)
 * f2 = mean_n Σ_i |q⃛_i| (rad/s³)
@@ -213,7 +213,7 @@ def _clearances(model: RobotModel, settings: PlanningSettings, nodes: dict[str, 
 
 
 def orientation_error_vee(rot_des: ca.SX, rot: ca.SX, atan2: Atan2 | None = None) -> ca.SX:
-    """½·vee(R_d Rᵀ − R R_dᵀ): the small-angle rotation error (3×1, rad), spec §4 (``atan2``
+    """½·vee(R_d Rᵀ − R R_dᵀ): the small-angle rotation error (3×1, rad), docs/spec.md §4 (``atan2``
     is accepted for the common signature and unused)."""
     m = rot_des @ rot.T
     return 0.5 * ca.vertcat(m[2, 1] - m[1, 2], m[0, 2] - m[2, 0], m[1, 0] - m[0, 1])
@@ -245,7 +245,7 @@ def _ik_point(model: RobotModel, settings: PlanningSettings, trace: bool) -> ca.
     (n, n, n, n_links), plus the achieved and commanded tool pose with ``trace``.
 
     q̇ = J⁺(ẋ_d + K_p e) + k(I − J⁺J)∇H = Jᵀ y + k∇H with (JJᵀ + λ²I) y = ẋ_d + K_p e − J k∇H,
-    one 6×6 SPD solve and no explicit inverse (spec §4).
+    one 6×6 SPD solve and no explicit inverse (docs/spec.md §4).
     """
     n = model.n_joints
     q = ca.SX.sym("q", n)

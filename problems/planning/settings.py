@@ -1,6 +1,6 @@
 """Configuration of the trajectory-planning problem, as validated frozen data.
 
-Every RECONSTRUCTED choice of ``shared/spec/problem.md`` is a named field here, with the spec's
+Every RECONSTRUCTED choice of docs/spec.md is a named field here, with the spec's
 value as its default, so a user who has the original paper's details can swap it.
 Units: m, rad, s — except fields whose name ends in ``_deg``, which are degrees.
 """
@@ -43,17 +43,17 @@ class PlanningSettings:
     n_steps:
         Number N of explicit-Euler steps of the IK ODE over ``[0, t_final]``; the grid has N + 1
         samples. Default 400 (dt = 0.1 s), justified by the convergence study in
-        README.md ("Grid convergence").
+        docs/measurements.md ("Grid convergence").
     t_final:
         Motion time t_f (s), paper: 40.
     kp:
-        Closed-loop IK gain K_p (1/s) on the pose error, spec §9: 3.
+        Closed-loop IK gain K_p (1/s) on the pose error, docs/spec.md §9: 3.
     damping:
         Damping λ of the pseudo-inverse Jᵀ(JJᵀ + λ²I)⁻¹ (dimensionless on the Jacobian's scale,
-        spec §9: 1e-3).
+        docs/spec.md §9: 1e-3).
     k_null:
         Gain k of the null-space term k(I − J⁺J)∇H; negative descends H, i.e. *avoids* the joint
-        limits (spec §4: −0.1).
+        limits (docs/spec.md §4: −0.1).
     obstacles:
         Spherical obstacles; the clearance is the minimum over all of them.
     start_position, start_rpy_deg:
@@ -72,7 +72,7 @@ class PlanningSettings:
     denominator_eps:
         ε guarding the cosine polynomial's denominator cos(2πt_f/T + φ) − cos φ: a value with
         |den| < ε is replaced by ±ε (its sign, + for 0). The path is then far off the segment and
-        the constraints judge it (spec §3).
+        the constraints judge it (docs/spec.md §3).
     orientation_error:
         Rotation error e_R of the closed-loop IK: ``"vee"`` = ½ vee(R_d Rᵀ − R R_dᵀ) (the spec's
         calibration) or ``"rotvec"`` = the rotation vector of R_d Rᵀ.

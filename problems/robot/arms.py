@@ -1,8 +1,8 @@
-"""The built-in arms: the paper's 7-DOF S-R-S arm (spec §9) in its two calibrated variants,
+"""The built-in arms: the paper's 7-DOF S-R-S arm (docs/spec.md §9) in its two calibrated variants,
 and the Franka Emika Panda read from its published URDF (docs/panda.md).
 
 Fig. 5 of Liu et al. (2022) is lost; the geometry below is the RECONSTRUCTED instance of
-``shared/spec/problem.md`` §9 (modified DH, 1.1 m pedestal, 2.20 m and 1.15 m booms, 0.30 m
+docs/spec.md §9 (modified DH, 1.1 m pedestal, 2.20 m and 1.15 m booms, 0.30 m
 tool). The masses, centres of mass and inertias are the paper's Table 1, each expressed in its
 DH link frame. The two variants differ only in the joint offsets, which set the elbow's swivel
 ψ0 at the home pose: ``paper`` (ψ0 = 213°) and ``paper-tight`` (ψ0 = 210°).
@@ -20,7 +20,7 @@ from .urdf import load_urdf
 
 _DEG = math.pi / 180.0
 
-#: (α_{i-1} deg, a_{i-1} m, d_i m) per joint, spec §9.
+#: (α_{i-1} deg, a_{i-1} m, d_i m) per joint, docs/spec.md §9.
 _DH_ROWS: tuple[tuple[float, float, float], ...] = (
     (0.0, 0.0, 1.10),
     (-90.0, 0.0, 0.0),
@@ -31,7 +31,7 @@ _DH_ROWS: tuple[tuple[float, float, float], ...] = (
     (90.0, 0.0, 0.0),
 )
 
-#: Joint offsets (rad) per variant, spec §9.
+#: Joint offsets (rad) per variant, docs/spec.md §9.
 OFFSETS: dict[str, tuple[float, ...]] = {
     "paper": (
         -0.994837673636766,
@@ -72,7 +72,7 @@ TOOL_LENGTH = 0.30
 
 
 def paper_arm(variant: str = "paper") -> RobotModel:
-    """The calibrated arm of spec §9; ``variant`` is ``"paper"`` or ``"paper-tight"``."""
+    """The calibrated arm of docs/spec.md §9; ``variant`` is ``"paper"`` or ``"paper-tight"``."""
     if variant not in OFFSETS:
         raise ValueError(f"unknown arm variant {variant!r}; valid: {sorted(OFFSETS)}")
     joints = tuple(
@@ -112,7 +112,7 @@ def paper_arm(variant: str = "paper") -> RobotModel:
         nodes=nodes,
         capsules=capsules,
         spheres=spheres,
-        description=f"S-R-S 7-DOF arm of spec §9, variant {variant!r}",
+        description=f"S-R-S 7-DOF arm of docs/spec.md §9, variant {variant!r}",
     )
 
 

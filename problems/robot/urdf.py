@@ -26,8 +26,8 @@ What :func:`load_urdf` does with a description (units of the URDF: m, rad, kg, k
   ``capsule_tolerance`` (m; the published Panda file rounds its angles, which puts them up to
   6.0e-5 m apart), is a capsule whose segment joins the two sphere centres. A sphere not used by
   a capsule is a sphere (a zero-length capsule). Any other shape, a bare cylinder, a box or a
-  mesh, is refused with the link's name: the clearance of spec §5 is defined for capsules and
-  spheres, and a mesh would need a bounding-capsule fit this loader does not guess.
+  mesh, is refused with the link's name: the clearance of docs/spec.md §5 is defined for capsules
+  and spheres, and a mesh would need a bounding-capsule fit this loader does not guess.
 
 Capsules are named after their link (``panda_link5``, ``panda_link5_2`` for a second one) and
 their end nodes ``<capsule>/a`` and ``<capsule>/b``.
