@@ -14,13 +14,35 @@ Plug-ins: :func:`algorithms.register`, :func:`problems.register`,
 :func:`benchmark.indicators.register`, entry points (``trajbench.algorithms``,
 ``trajbench.problems``, ``trajbench.indicators``) or ``module:callable`` names; see
 :mod:`benchmark.plugins`.
+
+The names below are loaded on first use (PEP 562), so ``import benchmark`` and the ``bench``
+command's parser stay light: ``bench --help`` imports neither the optimisers nor CasADi,
+pandas or matplotlib.
 """
 
-from .api import open_results, run_experiment
-from .experiments.config import ConfigError, Experiment
-from .plugins import PluginError
-from .results import Results
-from .store import StoreError
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from .api import open_results, run_experiment
+    from .experiments.config import Experiment
+    from .experiments.options import ConfigError
+    from .plugins import PluginError
+    from .results import Results
+    from .store import StoreError
+
+#: public name -> the module that defines it (imported on first access)
+_LAZY = {
+    "ConfigError": ".experiments.options",
+    "Experiment": ".experiments.config",
+    "PluginError": ".plugins",
+    "Results": ".results",
+    "StoreError": ".store",
+    "open_results": ".api",
+    "run_experiment": ".api",
+}
 
 __all__ = [
     "ConfigError",
@@ -31,3 +53,15 @@ __all__ = [
     "open_results",
     "run_experiment",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _LAZY:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(_LAZY[name], __name__), name)
+    globals()[name] = value  # later look-ups skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
+import sys
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -15,6 +16,29 @@ EXIT_OK, EXIT_RUN_ERRORS, EXIT_USAGE = 0, 1, 2
 
 class UsageError(Exception):
     """Bad input: ``main`` prints ``bench: error: <message>`` on one line and exits 2."""
+
+
+#: the errors that mean bad input besides :class:`UsageError`: (module, class name). They are
+#: looked up only in modules already imported (a module not imported cannot have raised its
+#: error), so catching them costs no import.
+INPUT_ERRORS = (
+    ("benchmark.experiments.options", "ConfigError"),
+    ("benchmark.plugins", "PluginError"),
+    ("benchmark.store", "StoreError"),
+)
+
+
+def is_input_error(exc: BaseException) -> bool:
+    """Whether ``exc`` is bad input (``main`` prints it on one line and exits 2) rather than
+    a bug (which keeps its traceback)."""
+    if isinstance(exc, UsageError):
+        return True
+    for module_name, class_name in INPUT_ERRORS:
+        module = sys.modules.get(module_name)
+        error = getattr(module, class_name, None) if module is not None else None
+        if isinstance(error, type) and isinstance(exc, error):
+            return True
+    return False
 
 
 @contextlib.contextmanager

@@ -2,7 +2,12 @@
 (:mod:`.experiments`: run, report, plot, list; :mod:`.measure`: reproduce, perf,
 calibrate, convergence, overhead, validate). Every handler raises :class:`UsageError` (or the
 configuration, plug-in and store errors) for bad input; :func:`main` prints it on one line
-and exits 2."""
+and exits 2.
+
+The command line answers at once: this module and the command tables import only the standard
+library and the light option declarations, each handler imports what its command needs when it
+runs, and :func:`main` adds the arguments of the one command being run (``bench --help`` and
+``bench list`` never build the other commands' parsers)."""
 
 from __future__ import annotations
 
@@ -12,11 +17,8 @@ import sys
 import warnings
 from collections.abc import Sequence
 
-from ..experiments.config import ConfigError
-from ..plugins import PluginError
-from ..store import StoreError
 from . import experiments, measure
-from ._common import EXIT_USAGE, UsageError
+from ._common import EXIT_USAGE, is_input_error
 
 COMMANDS = experiments.COMMANDS + measure.COMMANDS
 
@@ -45,7 +47,9 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_USAGE, f"bench: error: {message}\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The ``bench`` parser; with ``only``, the other commands are listed (for ``--help`` and
+    the "invalid choice" error) but their arguments are not added."""
     parser = _Parser(
         prog="bench",
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -58,7 +62,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for cmd in COMMANDS:
         p = sub.add_parser(cmd.name, help=cmd.help, description=cmd.description)
-        cmd.configure(p)
+        if only is None or cmd.name == only:
+            cmd.configure(p)
         p.set_defaults(handler=cmd.handler)
     return parser
 
@@ -69,8 +74,15 @@ def _one_line_warning(
     return f"bench: warning: {message}\n"
 
 
+def _command_name(argv: Sequence[str]) -> str:
+    """The command word of ``argv`` (the top-level parser has no option taking a value, so it
+    is the first word that is not an option); ``""`` when there is none."""
+    return next((word for word in argv if not word.startswith("-")), "")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(only=_command_name(argv))
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help()
@@ -78,12 +90,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     formatter, warnings.formatwarning = warnings.formatwarning, _one_line_warning
     try:
         return int(args.handler(args))
-    except (UsageError, ConfigError, PluginError, StoreError) as exc:
-        print(f"bench: error: {exc}", file=sys.stderr)
-        return EXIT_USAGE
     except BrokenPipeError:  # `bench list | head`: the reader is gone, which is not an error
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+    except Exception as exc:
+        if not is_input_error(exc):
+            raise
+        print(f"bench: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
     finally:
         warnings.formatwarning = formatter
 

@@ -41,10 +41,7 @@ import problems
 from .. import plugins
 from ..paths import results_dir
 from ..store import as_tuples, format_label, jsonable
-
-
-class ConfigError(ValueError):
-    """Invalid experiment configuration (the message names the value and the fix)."""
+from .options import ConfigError
 
 
 @dataclass(frozen=True)
