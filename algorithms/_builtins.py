@@ -28,19 +28,12 @@ from ._adapters import (
 from ._registry import register
 from .moead import ConstrainedParallelMOEAD
 from .mopso import MOPSO, MOPSOConfig
+from .population import check_pop_size
 from .random_search import RandomSearch
 
 
 def _pop(pop_size: Any) -> int:
-    if (
-        isinstance(pop_size, bool)
-        or not isinstance(pop_size, int)
-        or not 2 <= pop_size <= 1_000_000
-    ):
-        raise ValueError(
-            f"pop_size={pop_size!r} is not allowed; it must be an integer in [2, 1000000]"
-        )
-    return pop_size
+    return check_pop_size(pop_size)
 
 
 def _mopso(options: dict[str, Any]) -> MOPSO:

@@ -26,7 +26,7 @@ def test_constriction_factor_values() -> None:
 def test_config_rejects_bad_values_with_the_rule() -> None:
     with pytest.raises(ValueError, match=r"c1 \+ c2 = 4 must exceed 4"):
         MOPSOConfig(c1=2.0, c2=2.0)
-    with pytest.raises(ValueError, match=r"pop_size=0 .*integer in \[1, "):
+    with pytest.raises(ValueError, match=r"pop_size=0 .*integer in \[2, "):
         MOPSOConfig(pop_size=0)
     with pytest.raises(ValueError, match="bound_velocity='bounce'"):
         MOPSOConfig(bound_velocity="bounce")

@@ -79,11 +79,31 @@ def test_every_flight_is_checkpointed_and_the_last_swarm_stored(study) -> None:
         np.testing.assert_array_equal(f, swarm[["f0", "f1", "f2"]].to_numpy()[:5])
 
 
-def test_a_second_call_reuses_the_stored_runs(study, capsys) -> None:
+def test_a_second_call_reuses_the_stored_runs(study, capsys, monkeypatch) -> None:
+    """No run is executed the second time (the campaign ran none) and every stored file is
+    the one written by the first call (same inode, same modification time)."""
     out, docs, _ = study
+    store_dir = out / "reproduction" / "runs"
+    before = {
+        p: (p.stat().st_ino, p.stat().st_mtime_ns) for p in store_dir.rglob("*") if p.is_file()
+    }
+    summaries = []
+
+    def run_and_record(*args, **kwargs):
+        results = real_run_experiment(*args, **kwargs)
+        summaries.append(results.campaign)
+        return results
+
+    real_run_experiment = reproduction.run_experiment
+    monkeypatch.setattr(reproduction, "run_experiment", run_and_record)
     assert main(["reproduce", *SMALL, "--out", str(out), "--docs", str(docs)]) == 0
-    store = RunStore(out / "reproduction")
-    assert len(store.keys()) == 6  # 3 seeds x (mopso, nsga2): nothing new
+    (summary,) = summaries
+    assert summary.ran == 0 and summary.skipped_done == 6  # 3 seeds x (mopso, nsga2)
+    after = {
+        p: (p.stat().st_ino, p.stat().st_mtime_ns) for p in store_dir.rglob("*") if p.is_file()
+    }
+    assert after == before
+    assert len(RunStore(out / "reproduction").keys()) == 6
     assert "holds" in capsys.readouterr().out
 
 

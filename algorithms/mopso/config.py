@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from typing import Any
+
+from ..core.options import check, document
+from ..population import POP_SIZE
 
 
 def constriction_factor(c1: float, c2: float) -> float:
@@ -13,105 +16,120 @@ def constriction_factor(c1: float, c2: float) -> float:
     return 2.0 / abs(2.0 - phi - math.sqrt(phi * (phi - 4.0)))
 
 
+@document
 @dataclass(frozen=True)
 class MOPSOConfig:
-    """Settings of :class:`~algorithms.mopso.algorithm.MOPSO`.
+    """Settings of :class:`~algorithms.mopso.algorithm.MOPSO`, each declared once with its rule
+    and help (:mod:`algorithms.core.options`); invalid values raise ``ValueError``."""
 
-    Attributes
-    ----------
-    pop_size:
-        Swarm size n_P (particles evaluated per iteration).
-    archive_size:
-        Repository capacity n_R.
-    c1, c2:
-        Learning factors; their sum φ must exceed 4 for the constriction factor to exist.
-    divisions:
-        Adaptive-grid divisions per objective (Coello et al. 2004: 30).
-    grid_update:
-        ``"outside"`` recomputes the grid bounds only when a repository member falls outside
-        them (the 2004 rule); ``"always"`` recomputes them on every repository update.
-    mutation:
-        Apply the 2004 mutation operator (on by default).
-    mutation_rate:
-        r in the mutation probability (1 − g/G)^(5/r) (2004: 0.5).
-    leader_fitness:
-        Numerator x of the roulette fitness x / (members of the cube) (2004: 10; only ratios
-        matter, kept for fidelity).
-    bound_velocity:
-        What happens to the velocity component of a coordinate that left its range (the
-        coordinate itself is set to the bound): ``"keep"`` (default), ``"zero"`` or
-        ``"reverse"`` (the 2004 paper's rule, × −1). With the constriction factor and no
-        velocity limit, ``"reverse"`` makes the swarm explode: the reversed velocity and the
-        pull back from the far bound add up, so particles ping-pong between the bounds
-        (measured: ZDT1 hypervolume 0.009 against 0.867 with ``"keep"``; see the README).
-    truncation:
-        How a full repository is trimmed. ``"crowding"`` (default): from the most crowded
-        hypercube, the member with the smallest crowding distance leaves (extremes are never
-        removed); ``"random"``: a uniform member of that cube (the 2004 rule read literally);
-        ``"hypervolume"``: the member with the smallest hypervolume contribution leaves, as in
-        SMS-EMOA and SMPSOhv (Nebro et al., CEC 2013). In three or more objectives the 30-division
-        grid holds one member per cube, so the grid rules exert no pressure towards the front
-        (DTLZ2: 0.576 against 0.748 with ``"hypervolume"`` and ``leaders="hypervolume"``).
-    leaders:
-        ``"grid"`` (default): roulette over occupied hypercubes with fitness 10/members (2004);
-        ``"hypervolume"``: roulette over members with fitness = hypervolume contribution.
-    max_iterations:
-        G of the mutation schedule. ``None`` derives it from an ``("n_eval", B)`` termination as
-        ⌈B / pop_size⌉ − 1 flights after the initial swarm.
-    """
-
-    pop_size: int = 100
-    archive_size: int = 100
-    c1: float = 2.05
-    c2: float = 2.05
-    divisions: int = 30
-    grid_update: str = "outside"
-    mutation: bool = True
-    mutation_rate: float = 0.5
-    leader_fitness: float = 10.0
-    max_iterations: int | None = None
-    bound_velocity: str = "keep"
-    truncation: str = "crowding"
-    leaders: str = "grid"
+    pop_size: int = field(
+        default=100,
+        metadata=POP_SIZE | {"help": "swarm size n_P (particles evaluated per iteration)"},
+    )
+    archive_size: int = field(
+        default=100, metadata={"help": "repository capacity n_R", "int": (1, 10_000_000)}
+    )
+    c1: float = field(
+        default=2.05,
+        metadata={
+            "help": "cognitive learning factor; c1 + c2 = φ must exceed 4 for the constriction "
+            "factor to exist",
+            "above": 0.0,
+            "remedy": "the paper uses c1 = c2 = 2.05",
+        },
+    )
+    c2: float = field(
+        default=2.05,
+        metadata={
+            "help": "social learning factor (see c1)",
+            "above": 0.0,
+            "remedy": "the paper uses c1 = c2 = 2.05",
+        },
+    )
+    divisions: int = field(
+        default=30,
+        metadata={
+            "help": "adaptive-grid divisions per objective (Coello et al. 2004: 30)",
+            "int": (1, 1_000),
+        },
+    )
+    grid_update: str = field(
+        default="outside",
+        metadata={
+            "help": "'outside' recomputes the grid bounds only when a repository member falls "
+            "outside them (the 2004 rule); 'always' recomputes them on every repository update",
+            "choices": ("outside", "always"),
+        },
+    )
+    mutation: bool = field(
+        default=True, metadata={"help": "apply the 2004 mutation operator", "bool": True}
+    )
+    mutation_rate: float = field(
+        default=0.5,
+        metadata={
+            "help": "r in the mutation probability (1 − g/G)^(5/r) (2004: 0.5)",
+            "above": 0.0,
+        },
+    )
+    leader_fitness: float = field(
+        default=10.0,
+        metadata={
+            "help": "numerator x of the roulette fitness x / (members of the cube) (2004: 10; "
+            "only ratios matter, kept for fidelity)",
+            "above": 0.0,
+        },
+    )
+    max_iterations: int | None = field(
+        default=None,
+        metadata={
+            "help": "G of the mutation schedule; None derives it from an ('n_eval', B) "
+            "termination as ⌈B / pop_size⌉ − 1 flights after the initial swarm",
+            "int": (1, 10_000_000),
+            "none": True,
+        },
+    )
+    bound_velocity: str = field(
+        default="keep",
+        metadata={
+            "help": "what happens to the velocity component of a coordinate that left its range "
+            "(the coordinate itself is set to the bound): 'keep', 'zero' or 'reverse' (the 2004 "
+            "paper's rule, × −1). With the constriction factor and no velocity limit, 'reverse' "
+            "makes the swarm explode: the reversed velocity and the pull back from the far bound "
+            "add up, so particles ping-pong between the bounds (measured: ZDT1 hypervolume 0.009 "
+            "against 0.867 with 'keep')",
+            "choices": ("keep", "zero", "reverse"),
+        },
+    )
+    truncation: str = field(
+        default="crowding",
+        metadata={
+            "help": "how a full repository is trimmed. 'crowding': from the most crowded "
+            "hypercube, the member with the smallest crowding distance leaves (extremes are "
+            "never removed); 'random': a uniform member of that cube (the 2004 rule read "
+            "literally); 'hypervolume': the member with the smallest hypervolume contribution "
+            "leaves, as in SMS-EMOA and SMPSOhv (Nebro et al., CEC 2013). In three or more "
+            "objectives the 30-division grid holds one member per cube, so the grid rules exert "
+            "no pressure towards the front (DTLZ2: 0.576 against 0.748 with 'hypervolume' and "
+            "leaders='hypervolume')",
+            "choices": ("crowding", "random", "hypervolume"),
+        },
+    )
+    leaders: str = field(
+        default="grid",
+        metadata={
+            "help": "'grid': roulette over occupied hypercubes with fitness 10/members (2004); "
+            "'hypervolume': roulette over members with fitness = hypervolume contribution",
+            "choices": ("grid", "hypervolume"),
+        },
+    )
 
     def __post_init__(self) -> None:
-        _int(self, "pop_size", 1, 10_000_000)
-        _int(self, "archive_size", 1, 10_000_000)
-        _int(self, "divisions", 1, 1_000)
-        for name in ("c1", "c2", "mutation_rate", "leader_fitness"):
-            value = getattr(self, name)
-            if (
-                isinstance(value, bool)
-                or not isinstance(value, int | float)
-                or not math.isfinite(value)
-                or value <= 0
-            ):
-                raise ValueError(f"{name}={value!r} is not allowed; it must be a finite number > 0")
+        check(self)
         if self.c1 + self.c2 <= 4.0:
             raise ValueError(
                 f"c1 + c2 = {self.c1 + self.c2:g} must exceed 4 for the constriction factor "
                 "χ = 2/|2 − φ − √(φ(φ−4))| to be real (the paper uses c1 = c2 = 2.05)"
             )
-        if self.grid_update not in ("outside", "always"):
-            raise ValueError(
-                f"grid_update={self.grid_update!r} is not allowed; use 'outside' or 'always'"
-            )
-        if self.bound_velocity not in ("keep", "zero", "reverse"):
-            raise ValueError(
-                f"bound_velocity={self.bound_velocity!r} is not allowed; use 'keep', 'zero' or 'reverse'"
-            )
-        if self.truncation not in ("crowding", "random", "hypervolume"):
-            raise ValueError(
-                f"truncation={self.truncation!r} is not allowed; use 'crowding', 'random' or 'hypervolume'"
-            )
-        if self.leaders not in ("grid", "hypervolume"):
-            raise ValueError(
-                f"leaders={self.leaders!r} is not allowed; use 'grid' or 'hypervolume'"
-            )
-        if not isinstance(self.mutation, bool):
-            raise ValueError(f"mutation={self.mutation!r} must be True or False")
-        if self.max_iterations is not None:
-            _int(self, "max_iterations", 1, 10_000_000)
 
     @property
     def chi(self) -> float:
@@ -120,12 +138,6 @@ class MOPSOConfig:
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)
-
-
-def _int(obj: object, name: str, lo: int, hi: int) -> None:
-    value = getattr(obj, name)
-    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-        raise ValueError(f"{name}={value!r} is not allowed; it must be an integer in [{lo}, {hi}]")
 
 
 #: Liu et al. (2022): n_P = 1000 particles, n_R = 1500 repository, C1 = C2 = 2.05.

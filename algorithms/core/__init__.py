@@ -1,0 +1,1 @@
+"""Project-wide building blocks with no domain knowledge, which problems/ and benchmark/ build on."""
