@@ -6,9 +6,12 @@ import argparse
 import contextlib
 import os
 import sys
-from collections.abc import Callable, Iterator
-from dataclasses import dataclass
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import MISSING, Field, dataclass, fields
 from pathlib import Path
+from typing import Any
+
+from ..experiments.options import ExperimentOptions
 
 #: exit statuses: success, some runs raised (they are recorded), bad input (nothing written)
 EXIT_OK, EXIT_RUN_ERRORS, EXIT_USAGE = 0, 1, 2
@@ -72,20 +75,69 @@ def positive_int(text: str) -> int:
     return value
 
 
+def declared_flag(f: Field[Any]) -> str:
+    """The command-line flag of a declared option: its ``flag``, else ``--name-with-dashes``."""
+    return str(f.metadata.get("flag", "--" + f.name.replace("_", "-")))
+
+
+def shown_default(f: Field[Any]) -> str:
+    """The default of a declared option as ``--help`` shows it."""
+    if "default_text" in f.metadata:
+        return str(f.metadata["default_text"])
+    if f.default is MISSING:
+        return "none"
+    return repr(f.default) if isinstance(f.default, str) else str(f.default)
+
+
+def add_declared_options(
+    parser: argparse.ArgumentParser,
+    cls: type,
+    *,
+    only: Sequence[str] | None = None,
+    with_defaults: bool = False,
+    **overrides: dict[str, Any],
+) -> None:
+    """One flag per declared option of the dataclass ``cls`` (those named in ``only``, in
+    their declared order): its flag, metavar and help with the default, all read from the
+    declaration (:mod:`algorithms.core.options`). The value is parsed as the annotation's
+    ``int`` or ``float`` (else kept as text) and checked by the class that takes it, so a bad
+    value gets the same message from a flag and from a file. ``with_defaults`` puts the
+    declared default in the namespace, else ``None`` (= not given, the file or the class
+    decides); ``overrides[name]`` replaces any ``add_argument`` keyword of one option."""
+    for f in fields(cls):
+        meta = f.metadata
+        if "help" not in meta or not meta.get("cli", True) or (only and f.name not in only):
+            continue
+        kwargs: dict[str, Any] = {
+            "help": f"{meta['help']} (default {shown_default(f)})",
+            "metavar": meta.get("metavar"),
+            "default": f.default if with_defaults and f.default is not MISSING else None,
+        }
+        if meta.get("repeat"):
+            kwargs["action"] = "append"
+        else:
+            kwargs["type"] = _annotated_type(f)
+        kwargs |= overrides.get(f.name, {})
+        parser.add_argument(declared_flag(f), **kwargs)
+
+
+def _annotated_type(f: Field[Any]) -> Callable[[str], Any]:
+    """``int`` or ``float`` when the field's annotation says so (``int | None`` too)."""
+    words = str(f.type).replace(" ", "").split("|")
+    return int if "int" in words else float if "float" in words else str
+
+
 def add_store_options(parser: argparse.ArgumentParser, name_default: str | None) -> None:
-    """``--out DIR`` (a folder, as everywhere) and ``--name EXPERIMENT``."""
-    parser.add_argument(
-        "--out",
-        default=None,
-        metavar="DIR",
-        help="results folder (default: the project's results/, or $TRAJBENCH_RESULTS)",
-    )
-    parser.add_argument(
-        "--name",
-        default=name_default,
-        metavar="EXPERIMENT",
-        help="experiment name = subfolder of --out (default 'default')",
-    )
+    """``--out DIR`` (a folder, as everywhere) and ``--name EXPERIMENT``, as an experiment
+    declares them (:class:`~benchmark.experiments.options.ExperimentOptions`)."""
+    name: dict[str, Any] = {}
+    if name_default is not None:  # this command's own default
+        declared = next(f for f in fields(ExperimentOptions) if f.name == "name")
+        name = {
+            "default": name_default,
+            "help": f"{declared.metadata['help']} (default {name_default!r})",
+        }
+    add_declared_options(parser, ExperimentOptions, only=("out", "name"), name=name)
 
 
 def check_writable_file(path: str | None, flag: str) -> None:

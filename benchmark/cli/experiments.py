@@ -8,11 +8,13 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from ..experiments.options import ExperimentOptions
 from ._common import (
     EXIT_OK,
     EXIT_RUN_ERRORS,
     Command,
     UsageError,
+    add_declared_options,
     add_store_options,
     positive_int,
     usage_errors,
@@ -23,33 +25,8 @@ EXIT_SIGINT = 130
 
 
 def _configure_run(p: argparse.ArgumentParser) -> None:
-    names = "name, module:callable, repeatable or a comma list"
-    p.add_argument(
-        "--problem", action="append", metavar="NAME", help=f"problem ({names}; default paper)"
-    )
-    p.add_argument(
-        "--algo", action="append", metavar="NAME", help=f"algorithm ({names}; default mopso)"
-    )
-    p.add_argument("--seeds", type=int, metavar="N", help="seed indices 0..N-1 (default 10)")
-    p.add_argument("--seed-list", metavar="I,J,..", help="explicit seed indices, e.g. 0,3,7")
-    p.add_argument("--master-seed", type=int, help="master seed of the SeedSequence (default 0)")
-    p.add_argument(
-        "--budget", type=int, metavar="EVALS", help="evaluations per run (default 20000)"
-    )
-    p.add_argument(
-        "--pop",
-        type=int,
-        metavar="SIZE",
-        help="pop_size of every algorithm (default: each algorithm's own, 100 for all but mopso-paper)",
-    )
-    p.add_argument(
-        "--checkpoints", type=int, help="archive snapshots per run for anytime curves (default 20)"
-    )
-    p.add_argument(
-        "--preset",
-        help="'paper': the paper's scale (pop 1000, repository 1500, 101000 evaluations)",
-    )
-    add_store_options(p, None)
+    # every option of the experiment, as declared in benchmark/experiments/options.py
+    add_declared_options(p, ExperimentOptions)
     p.add_argument(
         "--jobs",
         type=positive_int,

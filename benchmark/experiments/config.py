@@ -24,12 +24,13 @@ TOML layout::
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import json
 import re
 import tomllib
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -37,11 +38,20 @@ import numpy as np
 
 import algorithms
 import problems
+from algorithms.core.options import check_value
+from algorithms.population import check_pop_size
 
 from .. import plugins
 from ..paths import results_dir
 from ..store import as_tuples, format_label, jsonable
-from .options import ConfigError
+from .options import (
+    DEFAULT_BUDGET,
+    DEFAULT_SEEDS,
+    PRESETS,
+    TOML_KEYS,
+    ConfigError,
+    ExperimentOptions,
+)
 
 
 @dataclass(frozen=True)
@@ -70,41 +80,19 @@ class Component:
         return format_label(self.name, self.options)
 
 
-#: ``--preset paper``: the paper's scale (n_P = 1000, n_R = 1500); the paper gives no iteration
-#: count, 100 flights of the swarm are our choice.
-PRESETS: dict[str, dict[str, Any]] = {
-    "paper": {
-        "pop": 1000,
-        "budget": 101_000,
-        "algorithm_options": {
-            name: {"archive_size": 1500} for name in ("mopso", "mopso-hv", "mopso-cd")
-        },
-    },
-}
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
-#: the keys of an experiment file: exactly the fields of :class:`Experiment`
-TOML_KEYS = (
-    "name",
-    "out",
-    "budget",
-    "pop",
-    "seeds",
-    "seed_list",
-    "master_seed",
-    "checkpoints",
-    "preset",
-    "problems",
-    "algorithms",
-)
+
+_DECLARED = {f.name: f for f in dataclasses.fields(ExperimentOptions)}
 
 ComponentSpec = str | tuple[str, Mapping[str, Any]] | Mapping[str, Any] | Component
 
 
 @dataclass(frozen=True)
-class Experiment:
+class Experiment(ExperimentOptions):
     """Everything that defines a campaign, validated at construction.
 
-    The fields are the experiment file's keys (see the module docstring). A problem or an
+    The fields are declared once in :class:`~.options.ExperimentOptions` (type, rule, default,
+    help): they are the experiment file's keys and the flags of ``bench run``. A problem or an
     algorithm is a registry name, a ``(name, {options})`` pair, a ``{"name": ..., "options":
     ...}`` table or a ``module:callable`` import path. ``seeds`` is a count (indices
     0..seeds−1 of the master seed sequence) or ``seed_list`` gives the indices; ``budget``
@@ -116,19 +104,6 @@ class Experiment:
     ``ValueError``) with the message the command line prints.
     """
 
-    name: str = "default"
-    out: Path | str | None = None
-    budget: int | None = None
-    pop: int | None = None
-    seeds: int | None = None
-    seed_list: Sequence[int] | str | None = None
-    master_seed: int = 0
-    checkpoints: int = 20
-    preset: str | None = None
-    problems: Sequence[ComponentSpec] = ("paper",)
-    algorithms: Sequence[ComponentSpec] = ("mopso",)
-    source: str = field(default="Python", compare=False)
-
     def __post_init__(self) -> None:
         put = functools.partial(object.__setattr__, self)
         if self.preset is not None and (
@@ -136,12 +111,10 @@ class Experiment:
         ):
             raise ConfigError(
                 f"preset={self.preset!r} is unknown; valid presets: {', '.join(PRESETS)}"
-            )
+            )  # a sharper message than the declared rule's
         pre = PRESETS.get(self.preset or "", {})
         if not isinstance(self.name, str) or not _NAME.match(self.name):
-            raise ConfigError(
-                f"name={self.name!r} is not allowed; use 1-64 letters, digits, '.', '_' or '-'"
-            )
+            raise ConfigError(f"name={self.name!r} is not allowed; {_meta('name')['remedy']}")
         put("out", results_dir() if self.out is None else Path(self.out))
         for kind in ("problems", "algorithms"):
             raw = getattr(self, kind)
@@ -175,11 +148,11 @@ class Experiment:
             put("seed_list", indices)
         else:
             put("seeds", len(indices))
-        put("master_seed", _int(self.master_seed, "master_seed", 0, 2**63 - 1))
-        budget = self.budget if self.budget is not None else pre.get("budget", 20_000)
-        put("budget", _int(budget, "budget", 1, 10**12))
+        put("master_seed", _checked("master_seed", self.master_seed))
+        budget = self.budget if self.budget is not None else pre.get("budget", DEFAULT_BUDGET)
+        put("budget", _checked("budget", budget))
         put("pop", _optional_pop(self.pop if self.pop is not None else pre.get("pop")))
-        put("checkpoints", _int(self.checkpoints, "checkpoints", 1, 10_000))
+        put("checkpoints", _checked("checkpoints", self.checkpoints))
         _check_buildable(self)
 
     @property
@@ -240,7 +213,7 @@ def _seed_indices(seeds: Any, seed_list: Any) -> tuple[int, ...]:
                 "set the other one to None)"
             )
         return idx
-    return tuple(range(_int(10 if seeds is None else seeds, "seeds", 1, 100_000)))
+    return tuple(range(_checked("seeds", DEFAULT_SEEDS if seeds is None else seeds)))
 
 
 def _check_buildable(exp: Experiment) -> None:
@@ -262,14 +235,17 @@ def _check_buildable(exp: Experiment) -> None:
             )
 
 
-def _int(value: Any, what: str, lo: int, hi: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int | np.integer):
-        raise ConfigError(
-            f"{what}={value!r} is not an integer; give a whole number in [{lo}, {hi}]"
-        )
-    if not lo <= int(value) <= hi:
-        raise ConfigError(f"{what}={value!r} is out of range; allowed: {lo}..{hi}")
-    return int(value)
+def _meta(name: str) -> Mapping[str, Any]:
+    """The declaration of option ``name`` (:class:`~.options.ExperimentOptions`)."""
+    return _DECLARED[name].metadata
+
+
+def _checked(name: str, value: Any) -> Any:
+    """``value`` checked against the declared rule of option ``name``."""
+    try:
+        return check_value(name, value, _meta(name))
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
 
 
 def _component(kind: str, raw: Any) -> Component:
@@ -406,7 +382,11 @@ def _try_build(kind: str, comp: Component, build: Callable[[], object]) -> None:
 
 
 def _optional_pop(value: Any) -> int | None:
-    return None if value is None else _int(value, "pop", 2, 10_000_000)
+    """``pop``: ``None`` (each algorithm's own) or a population size (:data:`POP_SIZE`)."""
+    try:
+        return None if value is None else check_pop_size(value, "pop")
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
 
 
 def run_seed(master_seed: int, index: int) -> int:

@@ -7,6 +7,143 @@ CasADi or pandas; :mod:`.config` validates against the registries.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from .config import ComponentSpec
+
 
 class ConfigError(ValueError):
     """Invalid experiment configuration (the message names the value and the fix)."""
+
+
+#: ``--preset paper``: the paper's scale (n_P = 1000, n_R = 1500); the paper gives no iteration
+#: count, 100 flights of the swarm are our choice.
+PRESETS: dict[str, dict[str, Any]] = {
+    "paper": {
+        "pop": 1000,
+        "budget": 101_000,
+        "algorithm_options": {
+            name: {"archive_size": 1500} for name in ("mopso", "mopso-hv", "mopso-cd")
+        },
+    },
+}
+
+#: what ``budget`` and ``seeds`` are when neither the file, the flags nor the preset say
+DEFAULT_BUDGET, DEFAULT_SEEDS = 20_000, 10
+
+_NAMES = "name, module:callable, repeatable or a comma list"
+
+
+@dataclass(frozen=True)
+class ExperimentOptions:
+    """The options of an experiment, each declared once (:mod:`algorithms.core.options`):
+    the fields of :class:`~benchmark.experiments.config.Experiment`, which validates them, the
+    keys of an experiment file and the flags of ``bench run``. Build an ``Experiment``, not
+    this class, which checks nothing."""
+
+    name: str = field(
+        default="default",
+        metadata={
+            "help": "experiment name = subfolder of --out",
+            "metavar": "EXPERIMENT",
+            "remedy": "use 1-64 letters, digits, '.', '_' or '-'",
+        },
+    )
+    out: Path | str | None = field(
+        default=None,
+        metadata={
+            "help": "results folder; relative paths are taken from the current folder",
+            "default_text": "the project's results/, or $TRAJBENCH_RESULTS",
+            "metavar": "DIR",
+        },
+    )
+    budget: int | None = field(
+        default=None,
+        metadata={
+            "help": "evaluations per run, the same for every algorithm",
+            "int": (1, 10**12),
+            "none": True,
+            "default_text": f"{DEFAULT_BUDGET}, or the preset's",
+            "metavar": "EVALS",
+        },
+    )
+    pop: int | None = field(
+        default=None,
+        metadata={
+            "help": "pop_size of every algorithm",
+            "default_text": "each algorithm's own, 100 for all but mopso-paper",
+            "metavar": "SIZE",
+        },
+    )
+    seeds: int | None = field(
+        default=None,
+        metadata={
+            "help": "seed indices 0..N-1",
+            "int": (1, 100_000),
+            "none": True,
+            "default_text": str(DEFAULT_SEEDS),
+            "metavar": "N",
+        },
+    )
+    seed_list: Sequence[int] | str | None = field(
+        default=None,
+        metadata={
+            "help": "explicit seed indices, e.g. 0,3,7 (instead of seeds)",
+            "default_text": "none",
+            "flag": "--seed-list",
+            "metavar": "I,J,..",
+        },
+    )
+    master_seed: int = field(
+        default=0,
+        metadata={"help": "master seed of the SeedSequence", "int": (0, 2**63 - 1)},
+    )
+    checkpoints: int = field(
+        default=20,
+        metadata={
+            "help": "archive snapshots per run for anytime curves",
+            "int": (1, 10_000),
+        },
+    )
+    preset: str | None = field(
+        default=None,
+        metadata={
+            "help": "'paper': the paper's scale (pop 1000, repository 1500, 101000 evaluations)",
+            "choices": tuple(PRESETS),
+            "none": True,
+            "default_text": "none",
+        },
+    )
+    problems: Sequence[ComponentSpec] = field(
+        default=("paper",),
+        metadata={
+            "help": f"problem ({_NAMES})",
+            "default_text": "paper",
+            "flag": "--problem",
+            "metavar": "NAME",
+            "repeat": True,
+        },
+    )
+    algorithms: Sequence[ComponentSpec] = field(
+        default=("mopso",),
+        metadata={
+            "help": f"algorithm ({_NAMES})",
+            "default_text": "mopso",
+            "flag": "--algo",
+            "metavar": "NAME",
+            "repeat": True,
+        },
+    )
+    source: str = field(
+        default="Python",
+        compare=False,
+        metadata={"help": "where the configuration came from", "cli": False, "file": False},
+    )
+
+
+#: the keys of an experiment file: the declared options but ``source``
+TOML_KEYS = tuple(f.name for f in fields(ExperimentOptions) if f.metadata.get("file", True))
