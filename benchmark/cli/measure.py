@@ -4,16 +4,20 @@ measurement commands behind the README's figures."""
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from pathlib import Path
 
 from .. import atomic
+from ..studies.reproduction_config import ReproductionConfig
 from ._common import (
     EXIT_OK,
     Command,
     UsageError,
+    add_declared_options,
     add_store_options,
     check_writable_file,
+    declared_flag,
     positive_int,
     usage_errors,
 )
@@ -162,76 +166,63 @@ def _validate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _int_list(text: str) -> tuple[int, ...]:
+    """``"100,1000"`` -> ``(100, 1000)``."""
+    try:
+        return tuple(int(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: give integers like 100,1000") from None
+
+
 def _configure_reproduce(p: argparse.ArgumentParser) -> None:
     add_store_options(p, "reproduction")
-    p.add_argument("--seeds", type=positive_int, default=10, help="seeds (default 10)")
-    p.add_argument(
-        "--budget", type=positive_int, default=101_000, help="evaluations per run (default 101000)"
-    )
-    p.add_argument("--pop", type=positive_int, default=1000, help="MOPSO swarm n_P (default 1000)")
-    p.add_argument(
-        "--archive", type=positive_int, default=1500, help="MOPSO repository n_R (default 1500)"
-    )
-    p.add_argument(
-        "--nsga2-pop",
-        default="100,1000",
-        metavar="P[,P...]",
-        help="NSGA-II populations to compare at the same budget (default 100,1000)",
-    )
-    p.add_argument("--steps", type=positive_int, default=400, help="time steps N (default 400)")
+    # the study's options, as declared in benchmark/studies/reproduction_config.py
+    add_declared_options(p, ReproductionConfig, with_defaults=True, nsga2_pops={"type": _int_list})
     p.add_argument(
         "--docs",
         metavar="DIR",
         help="where reproduction.md and its figures go (default: the project's docs/)",
     )
-    p.add_argument("--jobs", type=positive_int, default=1, help="worker processes (default 1)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
+
+
+def _command_line(config: ReproductionConfig) -> str:
+    """``bench reproduce`` with the flags whose values differ from the declared defaults."""
+    words = ["bench reproduce"]
+    for f in dataclasses.fields(config):
+        value = getattr(config, f.name)
+        if f.metadata.get("cli", True) and f.name != "jobs" and value != f.default:
+            text = ",".join(map(str, value)) if isinstance(value, tuple) else str(value)
+            words.append(f"{declared_flag(f)} {text}")
+    return " ".join(words)
 
 
 def _reproduce(args: argparse.Namespace) -> int:
     from ..paths import docs_dir, results_dir
-    from ..studies.reproduction import ReproductionConfig, reproduce, write
+    from ..studies.reproduction import reproduce, write
 
-    try:
-        pops = tuple(int(v) for v in args.nsga2_pop.split(",") if v.strip())
-    except ValueError:
-        raise UsageError(f"--nsga2-pop {args.nsga2_pop!r}: give integers like 100,1000") from None
-    if any(p < 1 for p in pops):
-        raise UsageError(f"--nsga2-pop {args.nsga2_pop!r}: populations must be >= 1")
     with usage_errors():
+        config = ReproductionConfig(
+            seeds=args.seeds,
+            budget=args.budget,
+            pop=args.pop,
+            archive=args.archive,
+            nsga2_pops=args.nsga2_pop,
+            n_steps=args.steps,
+            out=Path(args.out) if args.out else results_dir(),
+            name=args.name,
+            jobs=args.jobs,
+        )
         docs = Path(args.docs) if args.docs is not None else docs_dir()
     try:
         docs.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise UsageError(f"--docs {str(docs)!r} cannot be created ({exc.strerror})") from None
     check_writable_file(str(docs / "reproduction.md"), "--docs")
-    config = ReproductionConfig(
-        seeds=args.seeds,
-        budget=args.budget,
-        pop=args.pop,
-        archive=args.archive,
-        nsga2_pops=pops,
-        n_steps=args.steps,
-        out=Path(args.out) if args.out else results_dir(),
-        name=args.name,
-        docs=docs,
-        jobs=args.jobs,
-    )
-    command = "bench reproduce" + "".join(
-        f" --{flag} {value}"
-        for flag, value, default in (
-            ("seeds", args.seeds, 10),
-            ("budget", args.budget, 101_000),
-            ("pop", args.pop, 1000),
-            ("archive", args.archive, 1500),
-            ("nsga2-pop", args.nsga2_pop, "100,1000"),
-            ("steps", args.steps, 400),
-        )
-        if value != default
-    )
+    config = dataclasses.replace(config, docs=docs)
     with usage_errors():
         rep = reproduce(config, None if args.quiet else _progress)
-    page = write(rep, command)
+    page = write(rep, _command_line(config))
     for claim in rep.claims:
         print(f"{claim.verdict:>22s}  {claim.claim}")
     print(f"\n{page} written in {rep.seconds:.0f} s (figures in {page.parent / 'reproduction'})")

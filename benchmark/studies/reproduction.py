@@ -40,7 +40,6 @@ from problems.planning.problem import Simulation, TrajectoryProblem
 from .. import atomic
 from ..analysis.report import algorithm_label
 from ..api import run_experiment
-from ..experiments.config import Experiment
 from ..figures import paper as paper_figures
 from ..figures import plots
 from ..paths import docs_dir
@@ -48,6 +47,7 @@ from ..results import Results
 from ..store import StoredRun
 from ..store.runs import environment
 from .perf import cpu_model
+from .reproduction_config import ReproductionConfig
 
 #: The paper's reported values (Table 2 and the text of Sect. 6).
 PAPER_TABLE2 = {
@@ -68,37 +68,6 @@ PAPER_TABLE2 = {
 PAPER_RATIOS = {"f2": 0.05 / 76.22, "f3": 2.79e4 / 2.08e5}
 #: a joint "approaches" its limit when it comes this close (deg)
 NEAR_LIMIT_DEG = 5.0
-
-
-@dataclass(frozen=True)
-class ReproductionConfig:
-    """What ``bench reproduce`` runs; the defaults are the paper's study."""
-
-    seeds: int = 10
-    budget: int = 101_000
-    pop: int = 1000
-    archive: int = 1500
-    nsga2_pops: tuple[int, ...] = (100, 1000)
-    n_steps: int = 400
-    out: Path | None = None
-    name: str = "reproduction"
-    docs: Path | None = None  # None: the checkout's docs/ (see benchmark.paths.docs_dir)
-    jobs: int = 1
-
-    def experiment(self) -> Experiment:
-        problem = "paper" if self.n_steps == 400 else ("paper", {"n_steps": self.n_steps})
-        algs: list = [("mopso", {"archive_size": self.archive, "c1": 2.05, "c2": 2.05})]
-        algs += [("nsga2", {"pop_size": p}) for p in self.nsga2_pops]
-        return Experiment(
-            name=self.name,
-            out=self.out,
-            problems=[problem],
-            algorithms=algs,
-            seeds=self.seeds,
-            budget=self.budget,
-            pop=self.pop,
-            checkpoints=max(2, self.budget // self.pop),
-        )
 
 
 @dataclass(frozen=True)
