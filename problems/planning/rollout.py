@@ -438,6 +438,195 @@ class Rollout:
     trace: bool
 
 
+@dataclass(frozen=True)
+class _StepFunctions:
+    """The SX functions a rollout calls, built once per (model, settings, trace).
+
+    ``constants``: ξ (12) → consts (5×6), initial phase state (12); ``ik``: see
+    :func:`_ik_point`; ``costs``: see :func:`_sample_costs`; ``final``: q (n) → position error
+    (m), angle error (rad); ``body``: one step of the time loop over the state ``layout``.
+    """
+
+    constants: ca.Function
+    ik: ca.Function
+    costs: ca.Function
+    final: ca.Function
+    layout: _State
+    body: ca.Function
+
+
+def _step_functions(model: RobotModel, settings: PlanningSettings, trace: bool) -> _StepFunctions:
+    """Build the SX stages of the rollout (the order of construction is the graph's: keep it)."""
+    xi = ca.SX.sym("xi", N_VAR)
+    constants = ca.Function("trajectory_constants", [xi], list(_trajectory_constants(settings, xi)))
+    ik = _ik_point(model, settings, trace)
+    costs = _sample_costs(model, trace)
+    final = _final_pose_error(model, settings)
+    layout = _State(model.n_joints, model.has_actuator_limits)
+    body = _fold_body(model, settings, layout, ik, costs, trace)
+    return _StepFunctions(constants, ik, costs, final, layout, body)
+
+
+def _advance_phase(cos_t: Any, sin_t: Any, c_step: Any, s_step: Any) -> tuple[Any, Any]:
+    """cos, sin of θ + ω·dt from those of θ (each 6×1) by the exact per-step rotation."""
+    return cos_t * c_step - sin_t * s_step, sin_t * c_step + cos_t * s_step
+
+
+@dataclass(frozen=True)
+class _Prologue:
+    """The IK at grid points t_0..t_3 (MX), listed by grid point.
+
+    ``q``, ``qd``, ``cos_q``, ``sin_q``: n×1 each (rad, rad/s); ``clearance``: n_links×1 (m);
+    ``poses``: the four trace poses of :func:`_ik_point` (empty without ``trace``);
+    ``cos_theta2``, ``sin_theta2``: the phase state at t_2 (6×1 each), where the fold starts.
+    """
+
+    q: list[Any]
+    qd: list[Any]
+    cos_q: list[Any]
+    sin_q: list[Any]
+    clearance: list[Any]
+    poses: list[Any]
+    cos_theta2: Any
+    sin_theta2: Any
+
+
+def _prologue(ik: ca.Function, settings: PlanningSettings, consts: Any, phase0: Any) -> _Prologue:
+    """Grid points 0..3 by the same IK function (calls, not copies, in the C code): the t_0
+    stencil needs q̇_0..q̇_3, and the fold takes over at t_2 with q_1, q̇_0, q̇_1 behind it."""
+    dt = settings.dt
+    c_step, s_step = consts[0, :].T, consts[1, :].T
+    q_pts, qd_pts, cq_pts, sq_pts, clears, poses = [], [], [], [], [], []
+    q = ca.MX(ca.DM(settings.q_init))
+    cos_t, sin_t = phase0[:6], phase0[6:]
+    for m in range(4):
+        out = ik(q, cos_t, sin_t, consts)
+        q_pts.append(q)
+        qd_pts.append(out[0])
+        cq_pts.append(out[1])
+        sq_pts.append(out[2])
+        clears.append(out[3])
+        poses.append(out[4:8])
+        if m == 1:
+            # the same value as the loop's next phase, but a node of its own: sharing it would
+            # change the generated C source and with it every compiled cache key
+            cos2, sin2 = _advance_phase(cos_t, sin_t, c_step, s_step)
+        q = q + dt * out[0]
+        cos_t, sin_t = _advance_phase(cos_t, sin_t, c_step, s_step)
+    return _Prologue(q_pts, qd_pts, cq_pts, sq_pts, clears, poses, cos2, sin2)
+
+
+@dataclass(frozen=True)
+class _EndSample:
+    """An end sample's one-sided derivatives q̈ (n×1, rad/s²), q⃛ (n×1, rad/s³) and the outputs
+    of ``costs`` there (sums, excursion[, actuator excesses][, τ])."""
+
+    qdd: Any
+    qddd: Any
+    cost: Any
+
+
+def _start_sample(costs: ca.Function, pro: _Prologue, dt: float) -> _EndSample:
+    """Sample 0 with the t_0 stencil on q̇_0..q̇_3."""
+    qdd, qddd = _one_sided(pro.qd[0], pro.qd[1], pro.qd[2], pro.qd[3], dt, sign=1.0)
+    return _EndSample(qdd, qddd, costs(pro.q[0], pro.cos_q[0], pro.sin_q[0], pro.qd[0], qdd, qddd))
+
+
+def _final_sample(costs: ca.Function, s: dict[str, Any], dt: float) -> _EndSample:
+    """Sample N with the t_f stencil (neighbours earlier in time) on the fold's last state."""
+    qdd, qddd = _one_sided(s["qd1"], s["qd2"], s["qd3"], s["qd4"], dt, sign=-1.0)
+    cost = costs(s["q_prev"], s["cos_prev"], s["sin_prev"], s["qd1"], qdd, qddd)
+    return _EndSample(qdd, qddd, cost)
+
+
+def _initial_state(layout: _State, pro: _Prologue, start: _EndSample, consts: Any) -> Any:
+    """The fold's state at m = 2 (``layout.size``×1 MX): sample 0's costs already summed, and
+    the clearances of t_0 and t_1 in the minimum."""
+    zeros = ca.MX.zeros(pro.qd[0].shape[0], 1)
+    cost = start.cost
+    parts = {
+        "q": pro.q[2],
+        "cos_theta": pro.cos_theta2,
+        "sin_theta": pro.sin_theta2,
+        "q_prev": pro.q[1],
+        "cos_prev": pro.cos_q[1],
+        "sin_prev": pro.sin_q[1],
+        "qd1": pro.qd[1],
+        "qd2": pro.qd[0],
+        "qd3": zeros,  # q̇_{-1}, q̇_{-2} do not exist; only the t_f stencil reads these slots
+        "qd4": zeros,
+        "sums": ca.vertcat(cost[0], cost[1], cost[2]),
+        "d_min": ca.fmin(ca.mmin(pro.clearance[0]), ca.mmin(pro.clearance[1])),
+        "excursion": cost[3],
+        "consts": ca.vec(consts),
+    }
+    if "actuator" in layout.slices:
+        parts["actuator"] = ca.vertcat(cost[4], cost[5])
+    return layout.join(parts)
+
+
+def _time_loop(body: ca.Function, init: Any, n_iter: int, trace: bool) -> tuple[Any, list[Any]]:
+    """Run ``body`` for ``n_iter`` steps from ``init``: the last state, and with ``trace`` the
+    per-step outputs of ``mapaccum`` (each k × n_iter; empty without)."""
+    if trace:
+        loop = body.mapaccum("time_loop", n_iter)(init)
+        return loop[0][:, n_iter - 1], loop
+    return body.fold(n_iter)(init), []
+
+
+def _objectives(settings: PlanningSettings, s: dict[str, Any], start: Any, end: Any) -> Any:
+    """F (3×1 MX): f1 (rad/s), f2 (rad/s³), f3 (W² s) from the last state ``s`` and the costs
+    of samples 0 (``start``) and N (``end``); the trapezoid halves the two end weights of f3."""
+    n_pts = settings.n_steps + 1
+    sums = s["sums"] + ca.vertcat(end[0], end[1], end[2])
+    d_min = s["d_min"]
+    obt = ca.if_else(d_min > 0, -settings.penalty_scale_clear * d_min, settings.penalty_collision)
+    f1 = sums[0] / n_pts + obt
+    f2 = sums[1] / n_pts
+    f3 = settings.dt * (sums[2] - 0.5 * (start[2] + end[2]))
+    return ca.vertcat(f1, f2, f3)
+
+
+def _final_pose_constraint(settings: PlanningSettings, final: ca.Function, q_final: Any) -> Any:
+    """g3 (m): the position error beyond tol_p, or the orientation error beyond tol_θ scaled to
+    metres, whichever is larger, at the joint angles ``q_final`` (n×1) of t_f."""
+    pos_err, ang_err = final(q_final)
+    tol_ang = np.deg2rad(settings.tol_orientation_deg)
+    return ca.fmax(
+        pos_err - settings.tol_position,
+        (settings.tol_position / tol_ang) * (ang_err - tol_ang),
+    )
+
+
+def _constraints(s: dict[str, Any], end: Any, g3: Any, actuator: bool) -> Any:
+    """G (m×1 MX) in the order of :func:`constraint_names`, from the last state ``s`` and the
+    costs ``end`` of sample N."""
+    g = ca.vertcat(-s["d_min"], ca.fmax(s["excursion"], end[3]), g3)
+    if actuator:
+        g = ca.vertcat(g, ca.fmax(s["actuator"], ca.vertcat(end[4], end[5])))
+    return g
+
+
+def _trace_histories(
+    body: ca.Function, loop: list[Any], pro: _Prologue, start: _EndSample, end: _EndSample
+) -> list[Any]:
+    """The arrays of :data:`TRACE_OUTPUTS`, each k × (N+1): t_0 and t_1 from the prologue, the
+    rest from the fold (which reports the derivatives and torque of sample m − 1), and the
+    samples 0 and N of the derivatives and torques from the end stencils."""
+    per = dict(zip(body.name_out(), loop, strict=True))
+    q_all = ca.horzcat(pro.q[0], pro.q[1], per["q"])
+    qd_all = ca.horzcat(pro.qd[0], pro.qd[1], per["qd"])
+    qdd_all = ca.horzcat(start.qdd, per["qdd_prev"], end.qdd)
+    qddd_all = ca.horzcat(start.qddd, per["qddd_prev"], end.qddd)
+    tau_all = ca.horzcat(start.cost[-1], per["tau_prev"], end.cost[-1])
+    pose_all = [
+        ca.horzcat(pro.poses[0][k], pro.poses[1][k], per[key])
+        for k, key in enumerate(("ee_position", "ee_rpy", "target_position", "target_rpy"))
+    ]
+    clear_all = ca.horzcat(pro.clearance[0], pro.clearance[1], per["clearance"])
+    return [q_all, qd_all, qdd_all, qddd_all, tau_all, *pose_all, clear_all]
+
+
 def build_rollout(model: RobotModel, settings: PlanningSettings, trace: bool = False) -> Rollout:
     """The whole rollout of one decision vector ξ = [T_1..T_6 (s), φ_1..φ_6 (rad)] as an MX
     Function. With ``trace`` it also returns the arrays of :data:`TRACE_OUTPUTS`, each
@@ -449,104 +638,21 @@ def build_rollout(model: RobotModel, settings: PlanningSettings, trace: bool = F
     t_f stencil and the final-pose error. Only running sums cross the loop, so the compiled
     rollout needs a few hundred bytes of state whatever N is.
     """
-    n = model.n_joints
-    n_steps, dt = settings.n_steps, settings.dt
-    xi_sx = ca.SX.sym("xi", N_VAR)
-    consts_fn = ca.Function(
-        "trajectory_constants", [xi_sx], list(_trajectory_constants(settings, xi_sx))
-    )
-    ik = _ik_point(model, settings, trace)
-    costs = _sample_costs(model, trace)
-    final = _final_pose_error(model, settings)
-    actuator = model.has_actuator_limits
-    layout = _State(n, actuator)
-    body = _fold_body(model, settings, layout, ik, costs, trace)
-
+    fns = _step_functions(model, settings, trace)
     xi = ca.MX.sym("xi", N_VAR)
-    consts, phase0 = consts_fn(xi)
-    c_step, s_step = consts[0, :].T, consts[1, :].T
-
-    # prologue: grid points 0..3 by the same IK function (calls, not copies, in the C code)
-    q_pts, qd_pts, cq_pts, sq_pts, clears, extras = [], [], [], [], [], []
-    q = ca.MX(ca.DM(settings.q_init))
-    cos_t, sin_t = phase0[:6], phase0[6:]
-    for m in range(4):
-        out = ik(q, cos_t, sin_t, consts)
-        q_pts.append(q)
-        qd_pts.append(out[0])
-        cq_pts.append(out[1])
-        sq_pts.append(out[2])
-        clears.append(out[3])
-        extras.append(out[4:8])
-        if m == 1:
-            cos2, sin2 = cos_t * c_step - sin_t * s_step, sin_t * c_step + cos_t * s_step
-        q = q + dt * out[0]
-        cos_t, sin_t = cos_t * c_step - sin_t * s_step, sin_t * c_step + cos_t * s_step
-    qdd0, qddd0 = _one_sided(qd_pts[0], qd_pts[1], qd_pts[2], qd_pts[3], dt, sign=1.0)
-    cost0 = costs(q_pts[0], cq_pts[0], sq_pts[0], qd_pts[0], qdd0, qddd0)
-    zeros = ca.MX.zeros(n, 1)
-    init = layout.join(
-        {
-            "q": q_pts[2],
-            "cos_theta": cos2,
-            "sin_theta": sin2,
-            "q_prev": q_pts[1],
-            "cos_prev": cq_pts[1],
-            "sin_prev": sq_pts[1],
-            "qd1": qd_pts[1],
-            "qd2": qd_pts[0],
-            "qd3": zeros,
-            "qd4": zeros,
-            "sums": ca.vertcat(cost0[0], cost0[1], cost0[2]),
-            "d_min": ca.fmin(ca.mmin(clears[0]), ca.mmin(clears[1])),
-            "excursion": cost0[3],
-            "consts": ca.vec(consts),
-            **({"actuator": ca.vertcat(cost0[4], cost0[5])} if actuator else {}),
-        }
-    )
-    n_iter = n_steps - 1  # m = 2..N
+    consts, phase0 = fns.constants(xi)
+    pro = _prologue(fns.ik, settings, consts, phase0)
+    start = _start_sample(fns.costs, pro, settings.dt)
+    init = _initial_state(fns.layout, pro, start, consts)
+    last, loop = _time_loop(fns.body, init, settings.n_steps - 1, trace)  # m = 2..N
+    s = fns.layout.split(last)
+    end = _final_sample(fns.costs, s, settings.dt)
+    f = _objectives(settings, s, start.cost, end.cost)
+    g3 = _final_pose_constraint(settings, fns.final, s["q_prev"])
+    g = _constraints(s, end.cost, g3, model.has_actuator_limits)
+    outs, names = [f, g], ["F", "G"]
     if trace:
-        loop = body.mapaccum("time_loop", n_iter)(init)
-        last = loop[0][:, n_iter - 1]
-    else:
-        last = body.fold(n_iter)(init)
-    s = layout.split(last)
-
-    # epilogue: sample N with the t_f stencil (neighbours earlier in time)
-    qdd_n, qddd_n = _one_sided(s["qd1"], s["qd2"], s["qd3"], s["qd4"], dt, sign=-1.0)
-    cost_n = costs(s["q_prev"], s["cos_prev"], s["sin_prev"], s["qd1"], qdd_n, qddd_n)
-    sums = s["sums"] + ca.vertcat(cost_n[0], cost_n[1], cost_n[2])
-    n_pts = n_steps + 1
-    d_min = s["d_min"]
-    obt = ca.if_else(d_min > 0, -settings.penalty_scale_clear * d_min, settings.penalty_collision)
-    f1 = sums[0] / n_pts + obt
-    f2 = sums[1] / n_pts
-    f3 = dt * (sums[2] - 0.5 * (cost0[2] + cost_n[2]))
-    pos_err, ang_err = final(s["q_prev"])
-    tol_ang = np.deg2rad(settings.tol_orientation_deg)
-    g3 = ca.fmax(
-        pos_err - settings.tol_position,
-        (settings.tol_position / tol_ang) * (ang_err - tol_ang),
-    )
-    f = ca.vertcat(f1, f2, f3)
-    g = ca.vertcat(-d_min, ca.fmax(s["excursion"], cost_n[3]), g3)
-    if actuator:
-        g = ca.vertcat(g, ca.fmax(s["actuator"], ca.vertcat(cost_n[4], cost_n[5])))
-    outs = [f, g]
-    names = ["F", "G"]
-    if trace:
-        per = dict(zip(body.name_out(), loop, strict=True))
-        q_all = ca.horzcat(q_pts[0], q_pts[1], per["q"])
-        qd_all = ca.horzcat(qd_pts[0], qd_pts[1], per["qd"])
-        qdd_all = ca.horzcat(qdd0, per["qdd_prev"], qdd_n)
-        qddd_all = ca.horzcat(qddd0, per["qddd_prev"], qddd_n)
-        tau_all = ca.horzcat(cost0[-1], per["tau_prev"], cost_n[-1])
-        pose_all = [
-            ca.horzcat(extras[0][k], extras[1][k], per[key])
-            for k, key in enumerate(("ee_position", "ee_rpy", "target_position", "target_rpy"))
-        ]
-        clear_all = ca.horzcat(clears[0], clears[1], per["clearance"])
-        outs += [q_all, qd_all, qdd_all, qddd_all, tau_all, *pose_all, clear_all]
+        outs += _trace_histories(fns.body, loop, pro, start, end)
         names += list(TRACE_OUTPUTS)
     return Rollout(ca.Function("rollout", [xi], outs, ["xi"], names), trace)
 
