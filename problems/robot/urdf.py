@@ -307,56 +307,93 @@ def load_urdf(
         raise URDFError(f"capsule_tolerance={capsule_tolerance!r} must be >= 0 (m)")
     urdf = _parse(path)
     base = _root(urdf) if base_link is None else base_link
-    chain = _chain(urdf, base, tip_link)
+    chain = _serial_chain(urdf, base, tip_link)
+    values = _locked_values(urdf, {j.name for j in chain}, dict(locked or {}))
+    links = _attachments(urdf, base, chain, values)
+    joints = _joints(chain)
+    bodies = _bodies(urdf, links, len(joints))
+    nodes, capsules = _collision_skeleton(urdf, links, capsule_tolerance)
+    return RobotModel(
+        name=name or urdf.robot.name,
+        joints=joints,
+        bodies=bodies,
+        tool=_placement(links[tip_link].pose),
+        nodes=nodes,
+        capsules=capsules,
+        gravity=gravity,
+        description=f"{urdf.robot.name} from {path.name}: {base} -> {tip_link}",
+        source=f"{path.name} sha256:{hashlib.sha256(path.read_bytes()).hexdigest()}",
+    )
+
+
+def _serial_chain(urdf: Any, base: str, tip: str) -> list[Any]:
+    """The joints from ``base`` to ``tip`` (base first), checked to be revolute or fixed, with
+    no mimic and at least one revolute joint."""
+    chain = _chain(urdf, base, tip)
     for joint in chain:
         if joint.type not in ("revolute", "fixed"):
             raise URDFError(
-                f"joint {joint.name!r} on the chain {base!r} -> {tip_link!r} is {joint.type}; "
+                f"joint {joint.name!r} on the chain {base!r} -> {tip!r} is {joint.type}; "
                 "only revolute and fixed joints are supported on the chain"
             )
         if joint.mimic is not None:
             raise URDFError(f"joint {joint.name!r} on the chain mimics {joint.mimic.joint!r}")
-    revolute = [j for j in chain if j.type == "revolute"]
-    if not revolute:
-        raise URDFError(f"the chain {base!r} -> {tip_link!r} has no revolute joint")
-    values = _locked_values(urdf, {j.name for j in chain}, dict(locked or {}))
-    links = _attachments(urdf, base, chain, values)
+    if not any(j.type == "revolute" for j in chain):
+        raise URDFError(f"the chain {base!r} -> {tip!r} has no revolute joint")
+    return chain
 
+
+def _joints(chain: list[Any]) -> tuple[Joint, ...]:
+    """The revolute joints of ``chain`` in order, each placed in the previous joint's frame
+    with the fixed joints before it composed in, and with its limits (rad, rad/s, N·m)."""
     joints = []
     pending = np.eye(4)
     for joint in chain:
         if joint.type == "fixed":
             pending = pending @ _origin(joint)
             continue
-        limit = joint.limit
-        if limit is None or limit.lower is None or limit.upper is None:
-            raise URDFError(f"revolute joint {joint.name!r} has no position limits")
-        axis = np.asarray(joint.axis, dtype=float)
-        joints.append(
-            Joint(
-                name=joint.name,
-                placement=_placement(pending @ _origin(joint)),
-                axis=_vec3(axis / np.linalg.norm(axis)),
-                q_min=float(limit.lower),
-                q_max=float(limit.upper),
-                velocity_max=_limit(limit.velocity),
-                effort_max=_limit(limit.effort),
-            )
-        )
+        joints.append(_joint(joint, pending @ _origin(joint)))
         pending = np.eye(4)
-    n = len(joints)
-    tool = _placement(links[tip_link].pose)
+    return tuple(joints)
 
+
+def _joint(joint: Any, placement: np.ndarray) -> Joint:
+    """One revolute URDF joint at ``placement`` (4×4, in the previous joint frame)."""
+    limit = joint.limit
+    if limit is None or limit.lower is None or limit.upper is None:
+        raise URDFError(f"revolute joint {joint.name!r} has no position limits")
+    axis = np.asarray(joint.axis, dtype=float)
+    return Joint(
+        name=joint.name,
+        placement=_placement(placement),
+        axis=_vec3(axis / np.linalg.norm(axis)),
+        q_min=float(limit.lower),
+        q_max=float(limit.upper),
+        velocity_max=_limit(limit.velocity),
+        effort_max=_limit(limit.effort),
+    )
+
+
+def _bodies(urdf: Any, links: dict[str, _Attachment], n: int) -> tuple[Body, ...]:
+    """One lumped body per joint frame 1..n; its links are summed in name order, so the float
+    sums do not depend on the order the tree was walked in."""
     bodies = []
     for frame in range(1, n + 1):
         members = [(k, a.pose) for k, a in links.items() if a.frame == frame]
         bodies.append(_body(urdf, sorted(members, key=lambda m: m[0])))
+    return tuple(bodies)
 
+
+def _collision_skeleton(
+    urdf: Any, links: dict[str, _Attachment], tolerance: float
+) -> tuple[tuple[Node, ...], tuple[Capsule, ...]]:
+    """Nodes and capsules of every reachable link, in the URDF's order of declaration; a
+    sphere is a capsule whose two ends are one node."""
     nodes: list[Node] = []
     capsules: list[Capsule] = []
     for link_name in _link_order(urdf, links):
         att = links[link_name]
-        pieces = _link_capsules(urdf, link_name, att.pose, capsule_tolerance)
+        pieces = _link_capsules(urdf, link_name, att.pose, tolerance)
         for k, (a, b, radius) in enumerate(pieces):
             cap = link_name if k == 0 else f"{link_name}_{k + 1}"
             start = Node(f"{cap}/a", att.frame, _vec3(a))
@@ -366,17 +403,7 @@ def load_urdf(
                 continue
             nodes.append(Node(f"{cap}/b", att.frame, _vec3(b)))
             capsules.append(Capsule(cap, start.name, f"{cap}/b", radius))
-    return RobotModel(
-        name=name or urdf.robot.name,
-        joints=tuple(joints),
-        bodies=tuple(bodies),
-        tool=tool,
-        nodes=tuple(nodes),
-        capsules=tuple(capsules),
-        gravity=gravity,
-        description=f"{urdf.robot.name} from {path.name}: {base} -> {tip_link}",
-        source=f"{path.name} sha256:{hashlib.sha256(path.read_bytes()).hexdigest()}",
-    )
+    return tuple(nodes), tuple(capsules)
 
 
 def _link_order(urdf: Any, links: dict[str, _Attachment]) -> list[str]:
