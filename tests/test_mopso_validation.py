@@ -1,6 +1,6 @@
 """Our MOPSO against known results (slow: ``pytest -m slow``).
 
-Protocol of ``shared/reference/algorithms.md``: 25,000 evaluations, population/archive 100,
+Protocol (that of the published results below): 25,000 evaluations, population/archive 100,
 seeds 1..10, hypervolume of the final front at reference point (1.1, ...) in the objectives'
 own scale. Bars from the issue: ZDT1 median >= 0.869 (pymoo NSGA-II 0.8697, jMetalPy SMPSO
 0.8718, best 100-point set 0.8721); DTLZ2 median >= 0.74 (pymoo MOEA/D 0.7442).

@@ -1,4 +1,4 @@
-"""Cross-checks of the independent NumPy rollout :mod:`benchmark.numpy_rollout`.
+"""Cross-checks of the independent NumPy rollout :mod:`benchmark.studies.numpy_rollout`.
 
 * F and G against the CasADi product path (:func:`problems.planning.rollout.build_rollout`,
   evaluated by CasADi's VM) on random decision vectors plus the "straight" path, both arms.

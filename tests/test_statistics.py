@@ -7,23 +7,8 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from benchmark.analysis.statistics import a12, holm, summary_table
+from benchmark.analysis.statistics import COLUMNS, a12, holm, summary_table
 
-COLUMNS = [
-    "problem",
-    "indicator",
-    "algorithm",
-    "n",
-    "n_undefined",
-    "median",
-    "iqr",
-    "mean",
-    "std",
-    "best",
-    "p_holm",
-    "a12",
-    "friedman_rank",
-]
 NAN, INF = float("nan"), float("inf")
 
 
@@ -45,6 +30,22 @@ def by_alg(summary: pd.DataFrame) -> pd.DataFrame:
 FLAKY_LOW = [NAN] * 8 + [0.1, 0.1]
 FLAKY_HIGH = [NAN] * 8 + [0.9, 0.9]
 STEADY = [0.5] * 10
+
+
+def test_summary_has_the_documented_columns_in_the_documented_order() -> None:
+    summary = summary_table(tidy_of({"a": [0.1, 0.2], "b": [0.3, NAN]}, "hv"), {"hv": True})
+    assert list(summary.columns) == COLUMNS
+    # the keys first, in the order the rows are sorted by (see the sorting test below)
+    assert COLUMNS[:3] == ["problem", "indicator", "algorithm"]
+    # every other column is explained in summary_table's docstring, in the table's order, so
+    # a column added, dropped or moved without its documentation fails here
+    doc = summary_table.__doc__ or ""
+    assert "(problem, indicator, algorithm)" in doc
+    positions = [doc.find(f"``{name}``") for name in COLUMNS[3:]]
+    assert -1 not in positions, [n for n, p in zip(COLUMNS[3:], positions, strict=True) if p < 0]
+    assert positions == sorted(positions)
+    # and every one of them holds what the other tests check, not a placeholder
+    assert summary[COLUMNS[3:]].notna().any().all()
 
 
 def test_mostly_failing_algorithm_is_not_best_when_lower_is_better() -> None:
