@@ -132,9 +132,8 @@ def test_any_flag_combination_is_planned_or_refused(
         refused_or_planned(argv, out, monkeypatch)
 
 
-@pytest.fixture(scope="module")
-def stored(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    out = tmp_path_factory.mktemp("prop")
+def make_store(out: Path) -> Path:
+    """A small store under ``out``: experiment "p", one NSGA-II run on ZDT1 (a second)."""
     run_experiment(
         Experiment(name="p", out=out, problems=["zdt1"], algorithms=["nsga2"], seeds=1,
                    budget=100, pop=20)
@@ -142,28 +141,45 @@ def stored(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
+def store_files(out: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(out)): p.read_bytes() for p in sorted(out.rglob("*")) if p.is_file()}
+
+
+@pytest.fixture(scope="module")
+def pristine(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A store made for this module and never changed: every example damages its own copy."""
+    return make_store(tmp_path_factory.mktemp("prop"))
+
+
 @settings(BOUNDARY, max_examples=40)
 @given(data=st.data())
-def test_any_changed_byte_of_a_run_is_detected(stored: Path, data: st.DataObject, capsys) -> None:
-    run = next(p for p in (stored / "p" / "runs").iterdir() if not p.name.startswith("."))
-    files = sorted(p for p in run.iterdir() if p.is_file())
-    path = data.draw(st.sampled_from(files))
-    original = path.read_bytes()
-    i = data.draw(st.integers(0, len(original) - 1))
-    new = data.draw(st.integers(0, 255).filter(lambda b: b != original[i]))
-    damaged = bytearray(original)
-    damaged[i] = new
-    try:
+def test_any_changed_byte_of_a_run_is_detected(
+    pristine: Path, data: st.DataObject, capsys: pytest.CaptureFixture[str]
+) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        stored = Path(shutil.copytree(pristine, Path(tmp) / "store"))
+        # the copy is clean, so a refusal below is the damage's doing
+        assert main(["verify", "--out", str(stored), "--name", "p"]) == 0
+        capsys.readouterr()
+        run = next(p for p in (stored / "p" / "runs").iterdir() if not p.name.startswith("."))
+        files = sorted(p for p in run.iterdir() if p.is_file())
+        path = data.draw(st.sampled_from(files))
+        original = path.read_bytes()
+        i = data.draw(st.integers(0, len(original) - 1))
+        new = data.draw(st.integers(0, 255).filter(lambda b: b != original[i]))
+        damaged = bytearray(original)
+        damaged[i] = new
         path.write_bytes(bytes(damaged))
         code = main(["verify", "--out", str(stored), "--name", "p"])
         out = capsys.readouterr().out
         assert code == 1 and f"damaged     {run.name}" in out, (path.name, i, new)
-    finally:
-        path.write_bytes(original)
-    assert main(["verify", "--out", str(stored), "--name", "p"]) == 0
-    capsys.readouterr()
 
 
-def test_property_fixture_store_is_clean(stored: Path) -> None:
+def test_a_fresh_store_verifies_clean_and_verify_writes_nothing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    stored = make_store(tmp_path / "store")
+    before = store_files(stored)
     assert main(["verify", "--out", str(stored), "--name", "p"]) == 0
-    shutil.rmtree(stored / "p" / "report", ignore_errors=True)
+    assert "1 ok, 0 unverified, 0 damaged" in capsys.readouterr().out
+    assert store_files(stored) == before
