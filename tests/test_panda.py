@@ -15,9 +15,13 @@ from problems.planning.problem import TrajectoryProblem
 from problems.robot import arms
 from problems.scenes import PANDA_SETTINGS, PANDA_T_FINAL
 from tests.test_collision import brute_force_clearance
-from tests.test_problem import random_x
 
 N_STEPS = 120
+
+
+def random_x(problem: TrajectoryProblem, n: int, seed: int) -> np.ndarray:
+    """``n`` decision vectors (n, 12) uniform in the problem's bounds."""
+    return np.random.default_rng(seed).uniform(problem.xl, problem.xu, (n, problem.n_var))
 
 
 @pytest.fixture(scope="module")

@@ -456,7 +456,7 @@ class _StepFunctions:
 
 
 def _step_functions(model: RobotModel, settings: PlanningSettings, trace: bool) -> _StepFunctions:
-    """Build the SX stages of the rollout (the order of construction is the graph's: keep it)."""
+    """The SX stages of the rollout of ``model`` under ``settings``."""
     xi = ca.SX.sym("xi", N_VAR)
     constants = ca.Function("trajectory_constants", [xi], list(_trajectory_constants(settings, xi)))
     ik = _ik_point(model, settings, trace)
