@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import json
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +17,9 @@ from benchmark.experiments.config import build_experiment
 
 
 @pytest.fixture(scope="module")
-def experiment(tmp_path_factory: pytest.TempPathFactory) -> Path:
+def pristine(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Experiment "e" (MOPSO and random search on ZDT1, 4 seeds), run once for this module
+    and never written to: ``report`` and ``plot`` write into the store, so each test gets a copy."""
     out = tmp_path_factory.mktemp("rep")
     exp = build_experiment(
         name="e",
@@ -29,6 +32,11 @@ def experiment(tmp_path_factory: pytest.TempPathFactory) -> Path:
     )
     run_campaign(exp)
     return out
+
+
+@pytest.fixture
+def experiment(pristine: Path, tmp_path: Path) -> Path:
+    return Path(shutil.copytree(pristine, tmp_path / "out"))
 
 
 def test_csv_is_the_tidy_table(experiment: Path, capsys: pytest.CaptureFixture[str]) -> None:
