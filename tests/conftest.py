@@ -1,17 +1,17 @@
-"""Shared fixtures. Compiled rollouts go to a per-session cache so tests never touch ~/.cache."""
+"""Shared set-up. Compiled rollouts go to a cache of this test session (removed at its end),
+so tests never touch ~/.cache and never reuse a library another session built."""
 
 from __future__ import annotations
 
 import os
+import shutil
 import tempfile
-from collections.abc import Iterator
 
 import pytest
 
 _CACHE = tempfile.mkdtemp(prefix="trajbench-test-cache-")
-os.environ["TRAJBENCH_CACHE_DIR"] = _CACHE
+os.environ["TRAJBENCH_CACHE_DIR"] = _CACHE  # set at import: subprocesses of every test inherit it
 
 
-@pytest.fixture(scope="session")
-def cache_dir() -> Iterator[str]:
-    yield _CACHE
+def pytest_unconfigure(config: pytest.Config) -> None:
+    shutil.rmtree(_CACHE, ignore_errors=True)
