@@ -6,12 +6,17 @@ from collections.abc import Callable
 from typing import Any
 
 from ._registry import register
-from .planning.problem import TrajectoryProblem, default_options, settings_from_options
+from .planning.problem import (
+    TrajectoryProblem,
+    default_options,
+    evaluator_options,
+    settings_from_options,
+)
 from .scenes import SCENES, Scene
 from .suites import suite_entries
 
 #: options of the compiled evaluator: they change how, never what, is computed
-EVALUATOR_OPTIONS = ("backend", "threads", "cache_dir", "lanes")
+EVALUATOR_OPTIONS = tuple(evaluator_options())
 
 #: the paper's objectives (docs/spec.md §6), minimised
 ROBOT_OBJECTIVES = (

@@ -11,8 +11,15 @@ from pymoo.core.problem import Problem
 from scipy.spatial.transform import Rotation
 
 import problems
+from algorithms.core.options import declared
 from problems.planning import compiled
-from problems.planning.problem import NONFINITE_PENALTY, TrajectoryProblem
+from problems.planning.problem import (
+    NONFINITE_PENALTY,
+    TrajectoryProblem,
+    evaluator_options,
+    settings_from_options,
+)
+from problems.planning.settings import PlanningSettings, Sphere
 from problems.robot.kinematics import kinematics_function
 
 N_STEPS = 120  # a coarse grid keeps the default test run fast; conventions do not depend on N
@@ -50,6 +57,71 @@ def test_unknown_names_and_options_list_the_valid_ones() -> None:
         problems.get_problem("paper", obstacles=[(1, 2)])
     with pytest.raises(ValueError, match=r"backend"):
         problems.get_problem("paper", backend="gpu")
+
+
+def test_every_setting_is_declared_once_and_the_options_derive_from_it() -> None:
+    from dataclasses import fields
+
+    names = [f.name for f in declared(PlanningSettings)]
+    assert names == [f.name for f in fields(PlanningSettings)]  # no undeclared field
+    assert all(f.metadata["help"] for f in declared(PlanningSettings))
+    assert "kp:" in (PlanningSettings.__doc__ or "")  # the Attributes section is generated
+    for name in ("paper", "panda"):
+        options = problems.describe(name).options
+        assert list(options) == names + list(evaluator_options())
+    assert evaluator_options() == {
+        "backend": "auto",
+        "threads": None,
+        "cache_dir": None,
+        "lanes": None,
+    }
+    assert problems.describe("panda").options["t_final"] == 1.2  # the scene's, not the class's
+
+
+@pytest.mark.parametrize(
+    ("option", "value", "message"),
+    [
+        ("t_final", 0.0, r"t_final=0\.0 is out of range; it must be a finite number > 0"),
+        ("kp", -1.0, r"kp=-1\.0 is out of range; it must be a finite number >= 0"),
+        ("damping", float("nan"), r"damping=nan is not finite"),
+        ("k_null", float("inf"), r"k_null=inf is not finite"),
+        ("tol_position", float("inf"), r"tol_position=inf is not finite"),
+        ("denominator_eps", 0.0, r"denominator_eps=0\.0 .*> 0; e\.g\. 1e-9"),
+        ("orientation_error", "quat", r"orientation_error='quat' .*one of 'vee', 'rotvec'"),
+        ("limit_margin", 0.5, r"limit_margin=0\.5 is out of range; .*>= 0 and < 0\.5"),
+        ("obstacles", (), r"obstacles=\(\) is not allowed; give at least one Sphere"),
+        ("obstacles", (Sphere((0.0, 0.0), 0.1),), r"obstacles\[0\]\.center=.*3 finite numbers"),
+        ("start_position", (0.0, 1.0), r"start_position=\(0\.0, 1\.0\) .*3 finite numbers \(m"),
+        ("joint_limits_deg", (10.0, -10.0), r"joint_limits_deg=.*q_min < q_max, or None"),
+        ("period_bounds", (0.0, 1.0), r"period_bounds=.*periods must be > 0 s"),
+        ("phase_bounds", (1.0, 1.0), r"phase_bounds=.*lower < upper"),
+    ],
+)
+def test_invalid_settings_name_the_value_and_the_rule(
+    option: str, value: object, message: str
+) -> None:
+    with pytest.raises(ValueError, match=message):
+        PlanningSettings(**{option: value})  # type: ignore[arg-type]
+
+
+def test_options_are_converted_by_their_declared_type() -> None:
+    s = settings_from_options(
+        {
+            "n_steps": 200.0,
+            "goal_position": [1, 2, 3],
+            "joint_limits_deg": None,
+            "obstacles": [[[0, 0, 1], 0.5]],
+        }
+    )
+    assert s.n_steps == 200 and type(s.n_steps) is int
+    assert s.goal_position == (1.0, 2.0, 3.0) and s.joint_limits_deg is None
+    assert s.obstacles == (Sphere((0.0, 0.0, 1.0), 0.5),)
+    with pytest.raises(
+        ValueError, match=r"goal_position='abc' is not allowed; .*sequence of numbers"
+    ):
+        settings_from_options({"goal_position": "abc"})
+    with pytest.raises(ValueError, match=r"n_steps=2\.5 is not an integer"):
+        settings_from_options({"n_steps": 2.5})
 
 
 def test_start_pose_must_match_the_home_configuration() -> None:

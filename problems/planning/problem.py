@@ -9,19 +9,24 @@ definitions are in :mod:`problems.planning.rollout`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields, replace
+import inspect
+from dataclasses import dataclass, replace
+from functools import cache
 from pathlib import Path
-from typing import Any
+from types import UnionType
+from typing import Any, get_args, get_origin, get_type_hints
 
 import casadi as ca
 import numpy as np
 from pymoo.core.problem import Problem
 
+from algorithms.core.options import declared
+
 from ..robot.kinematics import kinematics_function, matrix_to_rpy, rpy_to_matrix
 from ..robot.model import RobotModel
 from .compiled import BACKENDS, Backend, BatchEvaluator, check_threads
 from .rollout import N_OBJ, N_VAR, TRACE_OUTPUTS, build_rollout, constraint_names
-from .settings import PlanningSettings
+from .settings import PlanningSettings, Sphere
 from .simd import check_lanes
 
 #: Value given to every objective and constraint of a rollout that produced a non-finite
@@ -273,34 +278,82 @@ def settings_from_options(
     options: dict[str, Any], base: PlanningSettings | None = None
 ) -> PlanningSettings:
     """:class:`PlanningSettings` from user options over ``base`` (default: the settings'
-    defaults, i.e. the paper's task), converting obstacle and tuple inputs."""
-    opts = dict(options)
-    if "obstacles" in opts:
-        opts["obstacles"] = tuple(_sphere(i, obs) for i, obs in enumerate(opts["obstacles"]))
-    for name in (
-        "start_position",
-        "start_rpy_deg",
-        "goal_position",
-        "goal_rpy_deg",
-        "q_init_deg",
-        "joint_limits_deg",
-        "period_bounds",
-        "phase_bounds",
-    ):
-        if name in opts and opts[name] is not None:
-            opts[name] = tuple(float(v) for v in opts[name])
-    for name in ("n_steps", "numerics"):
-        if name in opts and isinstance(opts[name], float) and opts[name].is_integer():
-            opts[name] = int(opts[name])
+    defaults, i.e. the paper's task). Each option is converted by its declared type, as an
+    experiment file gives it: an integral float for an ``int`` option, a list for a tuple
+    option, ``(centre, radius)`` pairs or ``{"center": ..., "radius": ...}`` tables for the
+    obstacles; the declaration's rules then validate the result."""
+    opts = {name: _convert(name, value) for name, value in options.items()}
     try:
         return replace(PlanningSettings() if base is None else base, **opts)
     except TypeError as exc:  # e.g. a string where a number belongs
         raise ValueError(f"invalid problem option: {exc}") from None
 
 
-def _sphere(i: int, obs: Any) -> Any:
-    from .settings import Sphere
+def default_options(base: PlanningSettings | None = None) -> dict[str, Any]:
+    """Problem options with their defaults (the declared options of ``base``, default the
+    paper's settings, plus the evaluator options)."""
+    defaults = PlanningSettings() if base is None else base
+    opts: dict[str, Any] = {f.name: getattr(defaults, f.name) for f in declared(PlanningSettings)}
+    return opts | evaluator_options()
 
+
+def evaluator_options() -> dict[str, Any]:
+    """The evaluator options of :class:`TrajectoryProblem` with their defaults, read from its
+    signature (every keyword argument but ``name``): they change how, never what, is computed,
+    so they stay out of the problem's configuration and its run keys."""
+    params = inspect.signature(TrajectoryProblem.__init__).parameters.values()
+    return {
+        p.name: p.default
+        for p in params
+        if p.default is not inspect.Parameter.empty and p.name != "name"
+    }
+
+
+@cache
+def _kinds() -> dict[str, str]:
+    """How each declared option converts, from its declared type: ``"int"``, ``"floats"`` (a
+    tuple of floats, possibly ``None``), ``"spheres"`` or ``"as-is"``."""
+    hints = get_type_hints(PlanningSettings)
+    kinds = {}
+    for f in declared(PlanningSettings):
+        hint = hints[f.name]
+        args = [a for a in get_args(hint) if a is not type(None)]
+        if isinstance(hint, UnionType) and len(args) == 1:
+            hint = args[0]  # X | None converts as X
+        inner = get_args(hint) if get_origin(hint) is tuple else ()
+        if hint is int:
+            kinds[f.name] = "int"
+        elif inner and all(a in (float, Ellipsis) for a in inner):
+            kinds[f.name] = "floats"
+        elif inner and inner[0] is Sphere:
+            kinds[f.name] = "spheres"
+        else:
+            kinds[f.name] = "as-is"
+    return kinds
+
+
+def _convert(name: str, value: Any) -> Any:
+    """``value`` of option ``name`` in its declared type (unknown names pass unchanged, for
+    :func:`dataclasses.replace` to refuse)."""
+    kind = _kinds().get(name, "as-is")
+    if value is None or kind == "as-is":
+        return value
+    if kind == "int":
+        if isinstance(value, float) and value.is_integer():
+            return int(value)
+        return value
+    if kind == "spheres":
+        return tuple(_sphere(i, obs) for i, obs in enumerate(value))
+    try:
+        return tuple(float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"{name}={value!r} is not allowed; it must be a sequence of numbers "
+            f"({PlanningSettings.__dataclass_fields__[name].metadata['help']})"
+        ) from None
+
+
+def _sphere(i: int, obs: Any) -> Sphere:
     if isinstance(obs, Sphere):
         return obs
     try:
@@ -312,15 +365,6 @@ def _sphere(i: int, obs: Any) -> Any:
         return Sphere(center, float(radius))
     except (TypeError, ValueError):
         raise ValueError(
-            f"obstacles[{i}]={obs!r}: give Sphere(center, radius), "
+            f"obstacles[{i}]={obs!r} is not allowed; give Sphere(center, radius), "
             "{'center': (x, y, z), 'radius': r} or ((x, y, z), r) in metres"
         ) from None
-
-
-def default_options(base: PlanningSettings | None = None) -> dict[str, Any]:
-    """Problem options with their defaults (the fields of ``base``, default the paper's
-    settings, plus the evaluator options)."""
-    defaults = PlanningSettings() if base is None else base
-    opts: dict[str, Any] = {f.name: getattr(defaults, f.name) for f in fields(PlanningSettings)}
-    opts.update(backend="auto", threads=None, cache_dir=None, lanes=None)
-    return opts
