@@ -10,7 +10,8 @@ populations 100 (its default) and 1000, 10 seeds each, on ``paper``. From it:
 * S2 and S3 as the paper chooses them — the feasible non-dominated solutions with minimum f2
   and minimum f3 — taken from the union of the MOPSO's fronts over all seeds (each seed's own
   S2/S3 enter the claims table, as medians over seeds), beside the paper's Table 2;
-* a claims table: each qualitative claim of Sect. 6 as a measurable statement, the measured
+* a claims table (:data:`benchmark.studies.claims.CLAIMS`): each qualitative claim of Sect. 6
+  as a measurable statement, the measured
   outcome with a bootstrap 95 % interval over seeds, and a verdict;
 * the comparison with NSGA-II by the statistics of ``bench report``;
 
@@ -33,7 +34,6 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 from moocore import is_nondominated
-from scipy import stats
 
 from problems.planning.problem import Simulation, TrajectoryProblem
 
@@ -46,6 +46,7 @@ from ..paths import docs_dir
 from ..results import Results
 from ..store import StoredRun
 from ..store.runs import environment
+from .claims import Claim, Evidence, assess
 from .perf import cpu_model
 from .reproduction_config import ReproductionConfig
 
@@ -64,20 +65,6 @@ PAPER_TABLE2 = {
         "d_min": 0.0014,
     },
 }
-#: f2^min / f2^max and f3^min / f3^max on the paper's front (Sect. 6)
-PAPER_RATIOS = {"f2": 0.05 / 76.22, "f3": 2.79e4 / 2.08e5}
-#: a joint "approaches" its limit when it comes this close (deg)
-NEAR_LIMIT_DEG = 5.0
-
-
-@dataclass(frozen=True)
-class Claim:
-    """One claim of the paper as a measurable statement, and what we measured."""
-
-    claim: str
-    measure: str
-    outcome: str
-    verdict: str  # "holds", "does not hold", "cannot be tested here"
 
 
 @dataclass
@@ -102,26 +89,6 @@ class Reproduction:
     seconds: float = 0.0
 
 
-def bootstrap_median(values: Sequence[float], seed: int = 0) -> tuple[float, float, float]:
-    """Median of ``values`` and its 95 % percentile-bootstrap interval (2000 resamples; the
-    interval is the range itself for fewer than three values)."""
-    v = np.asarray([x for x in values if np.isfinite(x)], dtype=float)
-    if len(v) == 0:
-        return (np.nan, np.nan, np.nan)
-    med = float(np.median(v))
-    if len(v) < 3:
-        return (med, float(v.min()), float(v.max()))
-    res = stats.bootstrap(
-        (v,), np.median, n_resamples=2000, method="percentile", rng=np.random.default_rng(seed)
-    )
-    return (med, float(res.confidence_interval.low), float(res.confidence_interval.high))
-
-
-def _fmt(med_ci: Sequence[float], digits: int = 3) -> str:
-    med, lo, hi = med_ci
-    return f"{med:.{digits}g} [{lo:.{digits}g}, {hi:.{digits}g}]"
-
-
 def select(runs: Sequence[StoredRun]) -> dict[str, tuple[int, np.ndarray, np.ndarray]]:
     """S2 and S3 of the union of the runs' fronts: (seed, x, f) of the feasible non-dominated
     solutions with minimum f2 and minimum f3 (the stored fronts are feasible already)."""
@@ -141,232 +108,6 @@ def select(runs: Sequence[StoredRun]) -> dict[str, tuple[int, np.ndarray, np.nda
         i = int(np.argmin(f[:, col]))
         out[name] = (int(s[i]), x[i], f[i])
     return out
-
-
-def _near_limit(sim: Simulation, q_min: np.ndarray, q_max: np.ndarray) -> tuple[int, int, float]:
-    """(joint, sample, margin in deg) of the closest approach to a joint limit."""
-    margin = np.minimum(q_max - sim.q, sim.q - q_min)  # (N+1, n) rad, >= 0 inside
-    n, j = np.unravel_index(int(np.argmin(margin)), margin.shape)
-    return int(j), int(n), float(np.rad2deg(margin[n, j]))
-
-
-def _limit_episode(sim: Simulation, q_min: np.ndarray, q_max: np.ndarray) -> dict[str, float]:
-    """Around the closest approach to a limit: its time and margin, how far the joint has
-    moved back by t_f, the peak |q̈| of that joint within ±3 s against its median over the
-    motion, and the time from that peak until |q̈| stays below twice the median."""
-    j, n, margin = _near_limit(sim, q_min, q_max)
-    t = sim.t
-    acc = np.abs(sim.qdd[:, j])
-    base = float(np.median(acc)) or 1e-12
-    window = np.abs(t - t[n]) <= 3.0
-    peak = int(np.flatnonzero(window)[np.argmax(acc[window])])
-    calm = acc < 2 * base
-    later = np.flatnonzero(~calm[peak:])
-    settle = float(t[peak + later[-1]] - t[peak]) if len(later) else 0.0
-    final_margin = float(np.rad2deg(min(q_max[j] - sim.q[-1, j], sim.q[-1, j] - q_min[j])))
-    return {
-        "joint": j + 1,
-        "time": float(t[n]),
-        "margin_deg": margin,
-        "returned_deg": final_margin - margin,
-        "abruptness": float(acc[peak] / base),
-        "settle_s": settle,
-    }
-
-
-def _spearman(f: np.ndarray) -> float:
-    if len(f) < 3:
-        return np.nan
-    return float(stats.spearmanr(f[:, 1], f[:, 2]).statistic)
-
-
-def claims_table(
-    rep_runs: Sequence[StoredRun],
-    anytime: pd.DataFrame,
-    per_seed: dict[int, dict[str, Simulation]],
-    selected: dict[str, Selected],
-    problem: TrajectoryProblem,
-    summary: pd.DataFrame,
-    mopso: str,
-) -> list[Claim]:
-    """The claims of Sect. 6, measured; see the module docstring."""
-    q_min, q_max = problem.robot.q_min, problem.robot.q_max
-    claims: list[Claim] = []
-
-    # 1. Fig. 6: the minimum objective values decrease steadily over the iterations
-    decrease: dict[int, list[float]] = {k: [] for k in range(3)}
-    t90: dict[int, list[float]] = {k: [] for k in range(3)}
-    for _, block in anytime.groupby("seed"):
-        block = block.sort_values("n_eval")
-        for k in range(3):
-            v = block[f"min_f{k}"].to_numpy(dtype=float)
-            v = v[np.isfinite(v)]
-            if len(v) < 2:
-                continue
-            total = v[0] - v[-1]
-            decrease[k].append(total / abs(v[0]) if v[0] else np.nan)
-            done = np.flatnonzero(v[0] - v >= 0.9 * total) if total > 0 else [len(v) - 1]
-            t90[k].append(float(done[0]) / (len(v) - 1))
-    dec = [bootstrap_median(decrease[k]) for k in range(3)]
-    all_down = all(len(decrease[k]) and min(decrease[k]) > 0 for k in range(3))
-    claims.append(
-        Claim(
-            "The minimum of each objective decreases steadily during the iterations (Fig. 6).",
-            "Per seed: relative decrease of the archive's minimum f_k from the first flight with "
-            "a feasible solution to the last, and the fraction of the run after which 90 % of "
-            "that decrease was reached (median [95 % CI] over seeds). The archive keeps every "
-            "evaluation, so its minima cannot increase; the question is whether they keep "
-            "falling.",
-            "; ".join(
-                f"f{k + 1} falls by {_fmt(tuple(100 * v for v in dec[k]), 2)} %, 90 % of that "
-                f"by {np.median(t90[k]) * 100:.0f} % of the run"
-                for k in range(3)
-            ),
-            "holds" if all_down else "does not hold",
-        )
-    )
-
-    # 2. Fig. 7: a trade-off between jerk (f2) and energy (f3) on the front
-    rho = [_spearman(r.objectives()) for r in rep_runs]
-    rho_ci = bootstrap_median(rho)
-    negative = sum(1 for r in rho if np.isfinite(r) and r < 0)
-    claims.append(
-        Claim(
-            "Lower energy cost always demands higher joint jerk: f2 and f3 trade off (Fig. 7).",
-            "Spearman rank correlation of f2 and f3 over each seed's front (median [95 % CI]).",
-            f"ρ = {_fmt(rho_ci, 2)}; negative in {negative} of {len(rho)} seeds",
-            "holds" if np.isfinite(rho_ci[2]) and rho_ci[2] < 0 else "does not hold",
-        )
-    )
-
-    # 3. S2 and S3 avoid the obstacle
-    d_s = {
-        name: bootstrap_median([float(s[name].clearance.min()) for s in per_seed.values()])
-        for name in ("S2", "S3")
-    }
-    union = {name: float(sel.sim.clearance.min()) for name, sel in selected.items()}
-    ok = all(v > 0 for v in union.values()) and all(d[1] > 0 for d in d_s.values())
-    claims.append(
-        Claim(
-            "S2 and S3 avoid the obstacle (d_min = 0.0597 m and 0.0014 m).",
-            "Minimum clearance over links and time of S2 and S3 of the union of seeds, and of "
-            "each seed's own S2 and S3 (median [95 % CI]). Every stored solution is feasible, "
-            "so d_min > 0 is guaranteed; the values show the margin.",
-            f"union: S2 {union['S2']:.4f} m, S3 {union['S3']:.4f} m; per seed: S2 "
-            f"{_fmt(d_s['S2'])} m, S3 {_fmt(d_s['S3'])} m",
-            "holds" if ok else "does not hold",
-        )
-    )
-
-    # 4. S3 approaches a joint limit (at 24 s) and the null-space term returns it
-    episodes = {name: _limit_episode(sel.sim, q_min, q_max) for name, sel in selected.items()}
-    near = {n: e for n, e in episodes.items() if e["margin_deg"] <= NEAR_LIMIT_DEG}
-    seed_margins = [_near_limit(s["S3"], q_min, q_max)[2] for s in per_seed.values() if "S3" in s]
-    frac = np.mean([m <= NEAR_LIMIT_DEG for m in seed_margins]) if seed_margins else np.nan
-    text = "; ".join(
-        f"{n}: joint {e['joint']} comes within {e['margin_deg']:.2f}° of its limit at "
-        f"t = {e['time']:.1f} s and is {e['returned_deg']:.1f}° farther from it at t_f"
-        for n, e in episodes.items()
-    )
-    returned = any(e["returned_deg"] > 1.0 for e in near.values())
-    claims.append(
-        Claim(
-            "A selected solution (S3) approaches a joint limit (at 24 s) and the null-space term "
-            "keeps it within the limits and returns it.",
-            f"Closest approach of any joint to ±100° over the motion of S2 and S3 (union), "
-            f"'approach' meaning within {NEAR_LIMIT_DEG:g}°; the share of seeds whose own S3 "
-            "comes that close.",
-            f"{text}; seeds whose S3 approaches a limit: {frac * 100:.0f} %",
-            "holds" if near and returned else "does not hold",
-        )
-    )
-
-    # 5. Fig. 12: joint velocities change abruptly near the limit and settle within ~2 s
-    if near:
-        name, e = min(near.items(), key=lambda kv: kv[1]["margin_deg"])
-        abrupt = e["abruptness"] >= 5.0
-        settled = e["settle_s"] <= 3.0
-        claims.append(
-            Claim(
-                "Near the limit the joint velocity changes abruptly, then settles within about "
-                "2 s (Fig. 12).",
-                "For the joint closest to its limit: peak |q̈| within ±3 s of the closest "
-                "approach against its median over the motion ('abrupt' ≥ 5×), and the time "
-                "until |q̈| stays below twice that median ('settles' ≤ 3 s).",
-                f"{name}, joint {e['joint']}: peak |q̈| {e['abruptness']:.1f}× the median, "
-                f"settled after {e['settle_s']:.1f} s",
-                "holds" if abrupt and settled else "does not hold",
-            )
-        )
-    else:
-        claims.append(
-            Claim(
-                "Near the limit the joint velocity changes abruptly, then settles within about "
-                "2 s (Fig. 12).",
-                "As above, for a solution that approaches a limit.",
-                f"neither S2 nor S3 comes within {NEAR_LIMIT_DEG:g}° of a limit",
-                "cannot be tested here",
-            )
-        )
-
-    # 6. the extreme values of f2 and f3 on the front
-    ratios: dict[str, list[float]] = {"f2": [], "f3": []}
-    for r in rep_runs:
-        f = r.objectives()
-        if len(f) >= 2:
-            for k, key in ((1, "f2"), (2, "f3")):
-                if f[:, k].max() > 0:
-                    ratios[key].append(float(f[:, k].min() / f[:, k].max()))
-    r_ci = {k: bootstrap_median(v) for k, v in ratios.items()}
-    same_order = all(
-        np.isfinite(r_ci[k][0]) and 0.1 <= r_ci[k][0] / PAPER_RATIOS[k] <= 10 for k in ratios
-    )
-    claims.append(
-        Claim(
-            "The front spans f2^min = 0.06 % f2^max and f3^min = 13.41 % f3^max.",
-            "min/max of f2 and of f3 over each seed's front (median [95 % CI]); 'holds' when "
-            "within a factor 10 of the paper's ratios (absolute values cannot match a "
-            "reconstructed arm).",
-            f"f2: {_fmt(r_ci['f2'], 2)} (paper 0.00066); f3: {_fmt(r_ci['f3'], 2)} (paper 0.134)",
-            "holds" if same_order else "does not hold",
-        )
-    )
-
-    # 7. the paper's choice of optimiser, by the statistics of `bench report`
-    verdicts, texts = [], []
-    for ind, name in (("hv", "hypervolume"), ("igd_plus", "IGD+")):
-        block = summary[summary.indicator == ind].set_index("algorithm")
-        if mopso not in block.index:
-            continue
-        best = str(block["p_holm"].isna().idxmax()) if block["p_holm"].isna().any() else mopso
-        p_mopso = float(block.loc[mopso, "p_holm"])
-        medians = ", ".join(f"{a} {block.loc[a, 'median']:.4g}" for a in block.index)
-        if best == mopso:
-            texts.append(f"{name}: MOPSO has the best median ({medians})")
-            verdicts.append(True)
-        elif np.isfinite(p_mopso) and p_mopso < 0.05:
-            texts.append(
-                f"{name}: {best} is significantly better (Holm p = {p_mopso:.2g}; {medians})"
-            )
-            verdicts.append(False)
-        else:
-            texts.append(
-                f"{name}: {best} has the better median, not significantly (Holm p = "
-                f"{p_mopso:.2g}; {medians})"
-            )
-            verdicts.append(True)
-    claims.append(
-        Claim(
-            "MOPSO suits this problem (the paper's choice; it compares with no other optimiser).",
-            "Normalised hypervolume (higher is better) and IGD+ (lower is better) of each run's "
-            "front against the union of all fronts, median over seeds, and the Holm-corrected "
-            "Wilcoxon p-value against the best (as `bench report`); 'does not hold' when "
-            "another optimiser is significantly better at the same budget in either.",
-            "; ".join(texts),
-            "holds" if verdicts and all(verdicts) else "does not hold",
-        )
-    )
-    return claims
 
 
 def reproduce(
@@ -397,9 +138,17 @@ def reproduce(
             per_seed[run.config.seed_index] = {n: problem.simulate(p[1]) for n, p in picks.items()}
     anytime = results.anytime()
     anytime = anytime[anytime.algorithm == mopso]
-    claims = claims_table(
-        mopso_runs, anytime, per_seed, selected, problem, results.summary(), mopso
+    evidence = Evidence(
+        runs=mopso_runs,
+        anytime=anytime,
+        per_seed=per_seed,
+        selected={name: sel.sim for name, sel in selected.items()},
+        q_min=problem.robot.q_min,
+        q_max=problem.robot.q_max,
+        summary=results.summary(),
+        mopso=mopso,
     )
+    claims = assess(evidence)
     rep = Reproduction(config, results, mopso, selected, claims)
     rep.figures = _figures(rep, mopso_runs, anytime, problem)
     rep.seconds = time.perf_counter() - start
@@ -471,11 +220,20 @@ def _f(values: Any) -> str:
 
 
 def markdown(rep: Reproduction, command: str, image_dir: str) -> str:
-    """The reproduction report as Markdown, images linked under ``image_dir``."""
-    cfg = rep.config
+    """The reproduction report as Markdown, images linked under ``image_dir``: the sections
+    of :data:`SECTIONS` in order (the heading and set-up, then one section per part of the
+    paper's Sect. 6, the claims and the comparison with NSGA-II)."""
+    lines = _heading(rep, command)
+    for section in SECTIONS:
+        lines += section(rep, image_dir)
+    return "\n".join(lines)
+
+
+def _heading(rep: Reproduction, command: str) -> list[str]:
+    """Title, how the page was made, and why absolute values differ."""
     now = dt.datetime.now(dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
     machine = f"{cpu_model()}, {os.cpu_count()} cores"
-    lines = [
+    return [
         "# Reproducing Liu et al. (2022), Sect. 6, on the reconstructed arm",
         "",
         f"Generated by `{command}` on {now} (commit {_git_commit()}, {machine}) in "
@@ -488,6 +246,13 @@ def markdown(rep: Reproduction, command: str, image_dir: str) -> str:
         "inertias are not the paper's. What can be compared is the shape of the results and "
         "the paper's qualitative claims.",
         "",
+    ]
+
+
+def _setup(rep: Reproduction, image_dir: str) -> list[str]:
+    """The paper's set-up beside ours."""
+    cfg = rep.config
+    return [
         "## Set-up",
         "",
         "| | paper | here |",
@@ -501,10 +266,20 @@ def markdown(rep: Reproduction, command: str, image_dir: str) -> str:
         f"| comparison | none | NSGA-II, population {', '.join(map(str, cfg.nsga2_pops))}, "
         "same budget |",
         "",
+    ]
+
+
+def _fig6(rep: Reproduction, image_dir: str) -> list[str]:
+    return [
         "## Fig. 6: minimum objective values during the iterations",
         "",
         f"![Fig. 6]({image_dir}/fig6_min_objectives.png)",
         "",
+    ]
+
+
+def _fig7(rep: Reproduction, image_dir: str) -> list[str]:
+    return [
         "## Fig. 7: the Pareto front and the last swarm",
         "",
         "The run with the median hypervolume; red particles of the last flight avoid the "
@@ -513,11 +288,17 @@ def markdown(rep: Reproduction, command: str, image_dir: str) -> str:
         "",
         f"![Fig. 7]({image_dir}/fig7_front.png)",
         "",
+    ]
+
+
+def _table2(rep: Reproduction, image_dir: str) -> list[str]:
+    """The paper's Table 2 (S2 and S3) beside ours."""
+    lines = [
         "## Table 2: S2 and S3",
         "",
         "S2 and S3 are the feasible non-dominated solutions with minimum f2 and minimum f3 of "
-        f"the union of the {cfg.seeds} seeds' fronts (the seed each came from in brackets); the "
-        "claims table uses each seed's own S2 and S3 and reports medians.",
+        f"the union of the {rep.config.seeds} seeds' fronts (the seed each came from in "
+        "brackets); the claims table uses each seed's own S2 and S3 and reports medians.",
         "",
         "| | T (×10³ s) | φ (rad) | F = (f1, f2, f3) | d_min (m) |",
         "|---|---|---|---|---|",
@@ -539,6 +320,12 @@ def markdown(rep: Reproduction, command: str, image_dir: str) -> str:
         "includes λ2 = 10 only for a collision, so the paper's reported f1 and d_min of S3 "
         "contradict each other (here f1 of a collision-free solution is mean Σ|q̇| − λ1·d_min).",
         "",
+    ]
+    return lines
+
+
+def _trajectories(rep: Reproduction, image_dir: str) -> list[str]:
+    return [
         "## Figs. 8–12: the trajectories of S2 and S3",
         "",
         f"![Fig. 8]({image_dir}/fig8_clearance.png)",
@@ -551,19 +338,28 @@ def markdown(rep: Reproduction, command: str, image_dir: str) -> str:
         "",
         f"![Fig. 12]({image_dir}/fig12_joint_velocities.png)",
         "",
+    ]
+
+
+def _claims(rep: Reproduction, image_dir: str) -> list[str]:
+    """One row per claim of :data:`~benchmark.studies.claims.CLAIMS`, as measured."""
+    return [
         "## Claims of Sect. 6",
         "",
         "Intervals: 95 % percentile bootstrap of the median over seeds (2000 resamples).",
         "",
         "| claim | measured as | outcome | verdict |",
         "|---|---|---|---|",
+        *(f"| {c.claim} | {c.measure} | {c.outcome} | **{c.verdict}** |" for c in rep.claims),
+        "",
     ]
-    for c in rep.claims:
-        lines.append(f"| {c.claim} | {c.measure} | {c.outcome} | **{c.verdict}** |")
+
+
+def _comparison(rep: Reproduction, image_dir: str) -> list[str]:
+    """NSGA-II at the same budget, by the statistics of ``bench report``."""
     summary = rep.results.summary()
     hv = summary[summary.indicator.isin(["hv", "igd_plus"])]
-    lines += [
-        "",
+    lines = [
         "## Was MOPSO a good choice? NSGA-II at the same budget",
         "",
         "Statistics of `bench report` (normalised hypervolume and IGD+ against the union of "
@@ -578,12 +374,21 @@ def markdown(rep: Reproduction, command: str, image_dir: str) -> str:
             f"| {row.indicator} | {row.algorithm} | {row.n} | {row['median']:.4g} | "
             f"{row.iqr:.3g} | {_or_dash(row.p_holm, '.3g')} | {_or_dash(row.a12, '.2f')} |"
         )
-    lines += [
-        "",
-        f"![hypervolume over evaluations]({image_dir}/anytime_hv.png)",
-        "",
-    ]
-    return "\n".join(lines)
+    lines += ["", f"![hypervolume over evaluations]({image_dir}/anytime_hv.png)", ""]
+    return lines
+
+
+#: The page's sections after its heading, in order: each gives its lines (ending with a blank
+#: one) from the study and the folder its images are linked under.
+SECTIONS: tuple[Callable[[Reproduction, str], list[str]], ...] = (
+    _setup,
+    _fig6,
+    _fig7,
+    _table2,
+    _trajectories,
+    _claims,
+    _comparison,
+)
 
 
 def write(rep: Reproduction, command: str) -> Path:
