@@ -3,7 +3,8 @@
 The page ties together what ``bench report`` and ``bench plot`` produce: the experiment's
 configuration, the summary table, the per-run table, the figures (fronts, anytime curves,
 minimum objectives, indicator boxes, attainment functions where the results offer them, and the
-trajectories of chosen solutions of trajectory problems), the reference sets and the package
+trajectories and arm snapshots of chosen solutions of robot problems: the figures of the figure
+table, :mod:`benchmark.figures`, that it puts on the page), the reference sets and the package
 versions. Figures are embedded as ``data:`` URIs and the style sheet is inline, so the file
 opens from the file system, offline, in any browser, and can be mailed as one attachment.
 
@@ -18,7 +19,6 @@ import datetime as dt
 import html
 import io
 import json
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +27,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from . import atomic
-from .figures.plots import draws_trajectories
+from .figures import PlotOptions, draw_problem
 from .results import Results
 
 _STYLE = """
@@ -84,63 +84,42 @@ def table(frame: pd.DataFrame, table_id: str) -> str:
     return f'<table id="{table_id}"><thead><tr>{head}</tr></thead><tbody>{"".join(rows)}</tbody></table>'
 
 
-def figure_html(fig: Figure, caption: str, dpi: int = 90) -> str:
-    """``fig`` as an ``<img>`` with a PNG ``data:`` URI, in a ``<figure>`` with a caption."""
+def figure_html(fig: Figure, caption: str, dpi: int = 90, figure_id: str = "") -> str:
+    """``fig`` as an ``<img>`` with a PNG ``data:`` URI, in a ``<figure>`` with a caption
+    (and ``id="fig-<figure_id>"``: the figure's file stem in ``bench plot``'s folder)."""
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=dpi, bbox_inches="tight")
     data = base64.b64encode(buffer.getvalue()).decode("ascii")
     alt = html.escape(caption)
+    ident = f' id="fig-{html.escape(figure_id)}"' if figure_id else ""
     return (
-        f'<figure><img alt="{alt}" src="data:image/png;base64,{data}">'
+        f'<figure{ident}><img alt="{alt}" src="data:image/png;base64,{data}">'
         f"<figcaption>{alt}</figcaption></figure>"
     )
 
 
-def _figures(results: Results, max_trajectories: int) -> list[str]:
+#: what the page asks of the figure table: each algorithm's best-median front, and the
+#: knee of each solution figure (how many of those, and which figures, is the table's
+#: ``on_page`` / ``page_limit``)
+PAGE_OPTIONS = PlotOptions(runs="best", picks=("knee",))
+
+
+def _figures(results: Results) -> list[str]:
+    """The page's figure section: per problem a heading, then what the figure table puts on
+    the page (a figure with nothing to draw leaves a note saying why)."""
     parts: list[str] = []
-
-    def add(caption: str, make: Callable[..., Figure], *args: Any, **kwargs: Any) -> None:
-        try:
-            parts.append(figure_html(make(*args, **kwargs), caption))
-        except ValueError as exc:  # e.g. a problem without feasible points: say so, go on
-            note = f"{caption}: not drawn ({exc})"
-            parts.append(f'<p class="note">{html.escape(note)}</p>')
-
-    n_algorithms = len({*results.tidy().algorithm})
     for label in results.problems():
         parts.append(f"<h3>{html.escape(label)}</h3>")
-        add(f"{label}: feasible fronts (best-median run)", results.plot_fronts, label)
-        add(f"{label}: hypervolume against evaluations", results.plot_anytime, label)
-        add(f"{label}: minimum objectives in the archive", results.plot_min_objectives, label)
-        add(f"{label}: indicators over seeds", results.plot_boxes, label)
-        add(
-            f"{label}: empirical attainment surfaces (best, median, worst)", results.plot_eaf, label
-        )
-        if n_algorithms >= 2:
-            add(
-                f"{label}: EAF difference of the first two algorithms", results.plot_eaf_diff, label
-            )
-        best = results.best_median_runs(label)
-        ranked = [a for a in results.ranked_algorithms(label) if a in best]
-        for alg in ranked[:max_trajectories]:
-            run = best[alg]
-            if not len(run.front):
-                continue
-            if not draws_trajectories(run):
-                break
-            seed = run.config.seed_index
-            add(
-                f"{label}, {alg} seed {seed}: trajectory of the knee solution",
-                results.plot_trajectory,
-                label,
-                alg,
-                seed=seed,
-                pick="knee",
-            )
+        for item in draw_problem(results, label, PAGE_OPTIONS, page=True):
+            if item.figure is None:
+                note = f"{item.caption}: not drawn ({item.reason})"
+                parts.append(f'<p class="note">{html.escape(note)}</p>')
+            else:
+                parts.append(figure_html(item.figure, item.caption, figure_id=item.stem))
     return parts
 
 
-def render(results: Results, max_trajectories: int = 3) -> str:
+def render(results: Results) -> str:
     """The page of ``results`` as one HTML document (a string)."""
     results.require_runs()
     name = results.directory.name
@@ -187,7 +166,7 @@ def render(results: Results, max_trajectories: int = 3) -> str:
         "<h2>Runs</h2>",
         table(runs, "runs"),
         "<h2>Figures</h2>",
-        *_figures(results, max_trajectories),
+        *_figures(results),
         "<h2>Reference sets</h2>",
         table(ref_rows, "reference"),
         "<h2>Configuration</h2>",
@@ -202,8 +181,6 @@ def render(results: Results, max_trajectories: int = 3) -> str:
     )
 
 
-def write_page(results: Results, max_trajectories: int = 3) -> Path:
+def write_page(results: Results) -> Path:
     """Write ``<experiment>/report/report.html`` atomically and return its path."""
-    return atomic.write_text(
-        results.directory / "report" / "report.html", render(results, max_trajectories)
-    )
+    return atomic.write_text(results.directory / "report" / "report.html", render(results))

@@ -10,7 +10,6 @@ behind your back (:meth:`Results.save_plots` writes the set ``bench plot`` write
 from __future__ import annotations
 
 import functools
-import itertools
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -19,7 +18,8 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from .analysis import attainment
+from .analysis import attainment, selection
+from .analysis.anytime import anytime_frames
 from .analysis.report import (
     ReferenceSet,
     algorithm_label,
@@ -31,15 +31,11 @@ from .analysis.report import (
 )
 from .experiments.campaign import CampaignSummary
 from .figures import attainment as eaf_plots
-from .figures import plots
+from .figures import objectives, output, robot, table
+from .figures.table import NotDrawn, PlotOptions
 from .store import RunCheck, RunConfig, RunStore, StoredRun, StoreError
 
-PICKS = ("knee", "min-f1", "min-f2", "min-f3")
-
-#: with more algorithms than this, ``save_plots`` draws the EAF differences of the best one
-#: (by median hypervolume) against its ``EAFDIFF_RIVALS`` runners-up instead of every pair
-EAFDIFF_ALL_PAIRS = 4
-EAFDIFF_RIVALS = 3
+PICKS = selection.PICKS
 
 
 class Results:
@@ -183,7 +179,7 @@ class Results:
         parts = []
         for label, ref in sorted(self.reference_sets().items()):
             members = [r for r in self.runs if problem_label(r) == label]
-            parts.append(plots.anytime_frames(members, ref.ideal, ref.nadir))
+            parts.append(anytime_frames(members, ref.ideal, ref.nadir))
         return pd.concat(parts, ignore_index=True)
 
     def anytime(self) -> pd.DataFrame:
@@ -213,7 +209,7 @@ class Results:
 
     def _labels(self, label: str) -> list[str]:
         ref = self.reference_sets()[label]
-        return plots.objective_labels(self._members(label)[0], ref.points.shape[1])
+        return objectives.objective_labels(self._members(label)[0], ref.points.shape[1])
 
     def ranked_algorithms(self, problem: str | None = None) -> list[str]:
         """The problem's algorithms by median hypervolume, best first."""
@@ -225,7 +221,7 @@ class Results:
     def best_median_runs(self, problem: str | None = None) -> dict[str, StoredRun]:
         """Per algorithm, the run whose hv is the median (lower median for even counts)."""
         label = self._problem(problem)
-        return plots.best_median_runs(self._members(label), self._tables[0], label)
+        return selection.best_median_runs(self._members(label), self._tables[0], label)
 
     def plot_fronts(self, problem: str | None = None, *, runs: str = "best") -> Figure:
         """The feasible fronts of every algorithm: its best-median run, or ``runs="all"``."""
@@ -236,7 +232,7 @@ class Results:
         fronts: dict[str, list[np.ndarray]] = {}
         for r in chosen:
             fronts.setdefault(algorithm_label(r), []).append(r.objectives())
-        return plots.fronts_figure(
+        return objectives.fronts_figure(
             fronts, self._labels(label), f"{label}: feasible non-dominated fronts"
         )
 
@@ -244,7 +240,7 @@ class Results:
         """Normalised hypervolume against evaluations, median and IQR over seeds."""
         label = self._problem(problem)
         frame = self._anytime
-        return plots.anytime_figure(
+        return objectives.anytime_figure(
             frame[frame.problem == label], f"{label}: median and IQR over seeds"
         )
 
@@ -252,7 +248,7 @@ class Results:
         """The minimum of each objective in the archive against evaluations (Fig. 6)."""
         label = self._problem(problem)
         frame = self._anytime
-        return plots.min_objectives_figure(
+        return objectives.min_objectives_figure(
             frame[frame.problem == label],
             self._labels(label),
             f"{label}: minimum objective values in the archive (median over seeds)",
@@ -260,7 +256,7 @@ class Results:
 
     def plot_boxes(self, problem: str | None = None) -> Figure:
         """Every indicator over seeds, per algorithm."""
-        return plots.boxes_figure(self._tables[0], self._problem(problem))
+        return objectives.boxes_figure(self._tables[0], self._problem(problem))
 
     def eaf_runs(self, problem: str | None = None) -> dict[str, list[np.ndarray]]:
         """Per algorithm, each run's feasible objectives (n_i, m) in raw units, in seed order;
@@ -343,7 +339,7 @@ class Results:
         """:meth:`eaf_runs` of ``label`` with at least one feasible point among them."""
         groups = self.eaf_runs(label)
         if not any(len(f) for runs in groups.values() for f in runs):
-            raise ValueError(f"no run on {label} has a feasible point: no attainment to draw")
+            raise NotDrawn(f"no run on {label} has a feasible point: no attainment to draw")
         return list(groups.items())
 
     def solution(
@@ -376,7 +372,7 @@ class Results:
                 f"run {run.key} ({algs[0]}, seed {run.config.seed_index}) has no feasible point"
             )
         ref = self.reference_sets()[label]
-        return run, plots.pick_solution(run, pick, ref.ideal, ref.nadir)
+        return run, selection.pick_solution(run, pick, ref.ideal, ref.nadir)
 
     def plot_trajectory(
         self,
@@ -388,7 +384,7 @@ class Results:
     ) -> Figure:
         """Joint angles, rates, jerks, end-effector pose and clearances over time of a chosen
         solution (trajectory problems only), see :meth:`solution`."""
-        return self._solution_figure(plots.trajectory_figure, problem, algorithm, seed, pick)
+        return self._solution_figure(robot.trajectory_figure, problem, algorithm, seed, pick)
 
     def plot_arm(
         self,
@@ -399,7 +395,7 @@ class Results:
         pick: str = "knee",
     ) -> Figure:
         """Snapshots of the arm along a chosen solution's motion, with the obstacles."""
-        return self._solution_figure(plots.arm_figure, problem, algorithm, seed, pick)
+        return self._solution_figure(robot.arm_figure, problem, algorithm, seed, pick)
 
     def _solution_figure(
         self,
@@ -411,7 +407,7 @@ class Results:
     ) -> Figure:
         run, x = self.solution(problem, algorithm, seed=seed, pick=pick)
         title = f"{problem_label(run)} {algorithm_label(run)} seed {run.config.seed_index} {pick}"
-        figure: Figure = draw(plots.problem_of(run), x, title)
+        figure: Figure = draw(robot.problem_of(run), x, title)
         return figure
 
     # --- files ---------------------------------------------------------------------------------
@@ -426,51 +422,26 @@ class Results:
         )
 
     def save_plots(
-        self, runs: str = "best", picks: Sequence[str] = ("knee", "min-f2", "min-f3")
+        self,
+        runs: str = "best",
+        picks: Sequence[str] = table.DEFAULT_PICKS,
+        *,
+        figures: Sequence[str] | None = None,
     ) -> list[Path]:
-        """Save every figure ``bench plot`` draws (PNG and PDF) under ``directory/plots``:
-        per problem the fronts, anytime and minimum-objective curves, box plots and, for
-        trajectory problems, each pick of every algorithm's best-median run; the attainment
-        surfaces and, per pair of algorithms (with more than four: the best by median
-        hypervolume against its three runners-up), the EAF differences."""
+        """Save every figure of the figure table (:mod:`benchmark.figures`) that applies to
+        each problem, as PNG and PDF under ``directory/plots`` — what ``bench plot`` writes —
+        and return the paths. Built in: per problem the fronts (``runs``: each algorithm's
+        best-median run or all), anytime and minimum-objective curves, box plots, the
+        attainment surfaces and EAF differences (every pair; with more than four algorithms
+        the best by median hypervolume against its three runners-up) and, for problems
+        tagged ``robot``, the trajectory and arm figures of each of the ``picks`` of every
+        algorithm's best-median run. ``figures`` draws only the figures of those names. A
+        figure with nothing to draw (e.g. no feasible point for an attainment function) is
+        left out."""
+        options = PlotOptions(runs=runs, picks=tuple(picks))
         folder = self.directory / "plots"
         paths: list[Path] = []
-        save = plots.save_figure
-        for label in self.problems():
-            slug = plots.slug(label)
-            paths += save(self.plot_fronts(label, runs=runs), folder, f"fronts_{slug}")
-            paths += save(self.plot_anytime(label), folder, f"anytime_{slug}")
-            paths += save(self.plot_min_objectives(label), folder, f"minobj_{slug}")
-            paths += save(self.plot_boxes(label), folder, f"box_{slug}")
-            paths += self._save_eaf(label, folder)
-            for alg, run in sorted(self.best_median_runs(label).items()):
-                if not len(run.front) or not plots.draws_trajectories(run):
-                    continue
-                for pick in picks:
-                    stem = f"{slug}_{plots.slug(alg)}_{pick}"
-                    seed = run.config.seed_index
-                    fig = self.plot_trajectory(label, alg, seed=seed, pick=pick)
-                    paths += save(fig, folder, f"trajectory_{stem}")
-                    paths += save(
-                        self.plot_arm(label, alg, seed=seed, pick=pick), folder, f"arm_{stem}"
-                    )
-        return paths
-
-    def _save_eaf(self, label: str, folder: Path) -> list[Path]:
-        """``eaf_<problem>`` and the ``eafdiff_<problem>_<a>_vs_<b>`` figures, or nothing when
-        no run on the problem has a feasible point."""
-        groups = self.eaf_runs(label)
-        if not any(len(f) for runs in groups.values() for f in runs):
-            return []
-        slug = plots.slug(label)
-        paths = plots.save_figure(self.plot_eaf(label), folder, f"eaf_{slug}")
-        algs = sorted(groups)
-        if len(algs) <= EAFDIFF_ALL_PAIRS:
-            duels = list(itertools.combinations(algs, 2))
-        else:  # the best by median hypervolume against its nearest rivals: the duels that matter
-            ranked = [a for a in self.ranked_algorithms(label) if a in groups]
-            duels = [(ranked[0], other) for other in ranked[1 : EAFDIFF_RIVALS + 1]]
-        for a, b in duels:
-            stem = f"eafdiff_{slug}_{plots.slug(a)}_vs_{plots.slug(b)}"
-            paths += plots.save_figure(self.plot_eaf_diff(label, a, b), folder, stem)
+        for item in table.draw_all(self, options, only=figures):
+            if item.figure is not None:
+                paths += output.save_figure(item.figure, folder, item.stem)
         return paths

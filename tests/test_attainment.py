@@ -232,16 +232,28 @@ def test_results_eaf_errors_name_the_valid_algorithms(results: Results) -> None:
 def test_many_algorithms_get_the_best_against_its_runners_up(
     results: Results, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import benchmark.results as results_module
+    from benchmark.analysis import selection
 
-    monkeypatch.setattr(results_module, "EAFDIFF_ALL_PAIRS", 1)
+    monkeypatch.setattr(selection, "EAFDIFF_ALL_PAIRS", 1)
     zdt1 = Results(
         results.directory, keys=[r.key for r in results.runs if r.config.problem.name == "zdt1"]
     )
     hv = zdt1.summary().query("indicator == 'hv'").sort_values("median", ascending=False)
     best, rival = list(hv.algorithm)
-    paths = zdt1._save_eaf("zdt1", zdt1.directory / "plots")
-    assert {p.name for p in paths if p.name.startswith("eafdiff")} == {
+    paths = zdt1.save_plots(figures=["eafdiff"])
+    assert {p.name for p in paths} == {
         f"eafdiff_zdt1_{best}_vs_{rival}.png",
         f"eafdiff_zdt1_{best}_vs_{rival}.pdf",
     }
+
+
+def test_the_duels_of_the_two_best_come_first() -> None:
+    from benchmark.analysis.selection import eaf_duels
+
+    by_rank = ["c", "a", "d", "b"]  # best first
+    assert eaf_duels(["a", "b", "c", "d"], by_rank) == [
+        ("a", "c"), ("c", "d"), ("b", "c"), ("a", "d"), ("a", "b"), ("b", "d"),
+    ]  # fmt: skip
+    many = ["a", "b", "c", "d", "e"]
+    assert eaf_duels(many, ["e", "d", "c", "b", "a"]) == [("e", "d"), ("e", "c"), ("e", "b")]
+    assert eaf_duels(["a"], ["a"]) == []

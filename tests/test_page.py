@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import base64
 import os
+import re
 import shutil
 import subprocess
 from html.parser import HTMLParser
@@ -92,6 +93,23 @@ def test_page_parses_and_every_figure_is_inside_it(page) -> None:
         assert link.startswith("data:") or (path.parent / link).is_file(), link[:80]
     assert "http://" not in text and "https://" not in text
     assert "trajectory of the knee solution" in text
+    assert "the arm along the knee solution" in text  # the page shows the arm figures too
+
+
+def test_the_pages_figures_are_bench_plots(page) -> None:  # type: ignore[no-untyped-def]
+    """Each figure on the page is one `bench plot` writes (one table feeds both), the
+    robot problem's solution figures included; only the table's page limits differ."""
+    path, text = page
+    out = path.parent.parent.parent
+    assert main(["plot", "--out", str(out), "--name", "pg"]) == 0
+    written = {p.stem for p in (out / "pg" / "plots").glob("*.png")}
+    shown = re.findall(r'<figure id="fig-([^"]+)"', text)
+    assert len(shown) == text.count("<img ") and set(shown) <= written
+    for kind in ("trajectory", "arm"):
+        ours = [s for s in shown if s.startswith(f"{kind}_paper")]
+        assert ours and all(s.endswith("_knee") for s in ours)  # the page asks for the knee
+        assert any(s.endswith("_min-f2") for s in written if s.startswith(f"{kind}_paper"))
+    assert sum(s.startswith("eafdiff_zdt1") for s in shown) == 1
 
 
 def _as_frame(rows: list[list[str]]) -> pd.DataFrame:

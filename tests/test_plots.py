@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from benchmark.figures import plots
+from benchmark.figures import objectives, output, plots
+from benchmark.figures import robot as robot_figures
 from problems.planning.problem import TrajectoryProblem
 from problems.planning.settings import PlanningSettings
 from problems.robot.arms import paper_arm
@@ -56,7 +57,7 @@ def offset_robot() -> RobotModel:
 
 # --- 1. the arm at true scale -------------------------------------------------------------------
 def test_arm_figure_has_the_same_metres_per_unit_on_every_axis(paper: TrajectoryProblem) -> None:
-    fig = plots.arm_figure(paper, _middle(paper), "t")
+    fig = robot_figures.arm_figure(paper, _middle(paper), "t")
     ax: Any = fig.axes[0]  # an Axes3D
     spans = np.array([np.ptp(ax.get_xlim()), np.ptp(ax.get_ylim()), np.ptp(ax.get_zlim())])
     box = np.asarray(ax.get_box_aspect(), dtype=float)
@@ -78,7 +79,7 @@ def test_arm_figure_has_the_same_metres_per_unit_on_every_axis(paper: Trajectory
 def test_drawn_nodes_are_the_nodes_the_clearance_uses(offset_robot: RobotModel) -> None:
     problem = _problem(offset_robot)
     sim = problem.simulate(_middle(problem))
-    drawn = plots.arm_node_positions(problem, sim.q)
+    drawn = robot_figures.arm_node_positions(problem, sim.q)
     assert drawn["E"].shape == (len(sim.t), 3)
 
     # the rollout's own construction (rollout._ik_point), evaluated here on its own
@@ -114,10 +115,10 @@ def test_arm_figure_draws_the_links_between_those_nodes(offset_robot: RobotModel
     problem = _problem(offset_robot)
     x = _middle(problem)
     snapshots = 4
-    fig = plots.arm_figure(problem, x, "t", snapshots=snapshots)
+    fig = robot_figures.arm_figure(problem, x, "t", snapshots=snapshots)
     sim = problem.simulate(x)
     idx = np.linspace(0, len(sim.t) - 1, snapshots).astype(int)
-    nodes = plots.arm_node_positions(problem, sim.q[idx])
+    nodes = robot_figures.arm_node_positions(problem, sim.q[idx])
     lines: Any = fig.axes[0].lines  # Line3D
     caps = offset_robot.capsules
     for k in range(snapshots):
@@ -128,14 +129,14 @@ def test_arm_figure_draws_the_links_between_those_nodes(offset_robot: RobotModel
 
 def test_node_positions_of_a_bare_robot_and_a_bad_shape(paper: TrajectoryProblem) -> None:
     q = np.full(7, 0.3)
-    from_robot = plots.arm_node_positions(paper.robot, q)
-    from_problem = plots.arm_node_positions(paper, q)
+    from_robot = robot_figures.arm_node_positions(paper.robot, q)
+    from_problem = robot_figures.arm_node_positions(paper, q)
     assert set(from_robot) == {nd.name for nd in paper.robot.nodes}
     for name, p in from_problem.items():
         assert p.shape == (3,)
         np.testing.assert_allclose(from_robot[name], p, rtol=0, atol=1e-14)
     with pytest.raises(ValueError, match=r"q has shape \(6,\); expected \(7,\)"):
-        plots.arm_node_positions(paper, np.zeros(6))
+        robot_figures.arm_node_positions(paper, np.zeros(6))
 
 
 # --- 3. front ranges -------------------------------------------------------------------------------
@@ -148,7 +149,7 @@ def test_one_extreme_point_does_not_set_the_front_axes() -> None:
     good = rng.random((40, 3))
     outlier = np.array([[0.5, 0.5, 1000.0]])
     labels = ["f1: a (m)", "f2: b (s)", "f3: c (J)"]
-    fig = plots.fronts_figure(
+    fig = objectives.fronts_figure(
         {"a": [good], "b": [np.vstack([rng.random((5, 3)), outlier])]}, labels
     )
     ax3: Any = fig.axes[0]  # an Axes3D
@@ -171,17 +172,17 @@ def test_one_extreme_point_does_not_set_the_front_axes() -> None:
 def test_a_front_without_outliers_is_shown_whole() -> None:
     f = np.column_stack([np.linspace(0, 1, 30), 1 - np.sqrt(np.linspace(0, 1, 30))])
     f = np.vstack([f, [[0.05, 1.6]]])  # a lone end, but within one core width (0.88) of P95
-    fig = plots.fronts_figure({"a": [f]}, ["f1", "f2"])
+    fig = objectives.fronts_figure({"a": [f]}, ["f1", "f2"])
     (ax,) = fig.axes
     assert ax.get_xlim()[0] < 0 < 1 < ax.get_xlim()[1]
     assert ax.get_ylim()[0] < 0 and ax.get_ylim()[1] > 1.6
     assert "beyond" not in _texts(fig)
-    window = plots.front_range(f)
+    window = objectives.front_range(f)
     np.testing.assert_allclose(window.data, [[0.0, 1.0], [0.0, 1.6]])
 
 
 def test_front_range_of_a_constant_objective_is_visible() -> None:
-    window = plots.front_range(np.array([[2.0, 5.0], [2.0, 6.0]]))
+    window = objectives.front_range(np.array([[2.0, 5.0], [2.0, 6.0]]))
     assert window.axis[0, 0] < 2.0 < window.axis[0, 1]
 
 
@@ -201,7 +202,7 @@ def test_each_joint_has_its_limits_in_its_colour_when_they_differ() -> None:
     hi = np.deg2rad(np.arange(95.0, 130.0, 5.0))
     robot = paper_arm().with_limits(lo, hi)
     problem = _problem(robot, replace(SETTINGS, joint_limits_deg=None))
-    fig = plots.trajectory_figure(problem, _middle(problem), "t")
+    fig = robot_figures.trajectory_figure(problem, _middle(problem), "t")
     colours = [str(line.get_color()) for line in fig.axes[0].lines[:7]]
     got = sorted(_limit_lines(fig))
     want = sorted(
@@ -212,7 +213,7 @@ def test_each_joint_has_its_limits_in_its_colour_when_they_differ() -> None:
 
 
 def test_equal_limits_are_one_pair_of_lines(paper: TrajectoryProblem) -> None:
-    fig = plots.trajectory_figure(paper, _middle(paper), "t")
+    fig = robot_figures.trajectory_figure(paper, _middle(paper), "t")
     assert sorted(v for v, _ in _limit_lines(fig)) == pytest.approx([-100.0, 100.0])
     assert {c for _, c in _limit_lines(fig)} == {"k"}
 
@@ -231,20 +232,20 @@ def test_the_two_figures_of_a_solution_share_one_rollout(
 
     monkeypatch.setattr(problem, "simulate", counted)
     x = _middle(problem)
-    plots.trajectory_figure(problem, x, "t")
-    plots.arm_figure(problem, x, "t")
+    robot_figures.trajectory_figure(problem, x, "t")
+    robot_figures.arm_figure(problem, x, "t")
     assert len(calls) == 1
-    sim = plots.simulation(problem, x)
+    sim = robot_figures.simulation(problem, x)
     assert len(calls) == 1
-    plots.trajectory_figure(problem, x, sim=sim)  # a given rollout is used as it is
+    robot_figures.trajectory_figure(problem, x, sim=sim)  # a given rollout is used as it is
     assert len(calls) == 1
     with pytest.raises(ValueError, match="sim is the rollout of x="):
-        plots.arm_figure(problem, x + 1.0, sim=sim)
+        robot_figures.arm_figure(problem, x + 1.0, sim=sim)
 
 
 def test_a_problem_that_is_not_a_trajectory_problem_is_refused() -> None:
     with pytest.raises(ValueError, match="not a trajectory problem"):
-        plots.trajectory_figure("zdt1", np.zeros(12))  # type: ignore[arg-type]
+        robot_figures.trajectory_figure("zdt1", np.zeros(12))  # type: ignore[arg-type]
 
 
 # --- saving ----------------------------------------------------------------------------------------
@@ -264,18 +265,25 @@ def test_saved_png_is_matplotlibs_tight_crop(
     tmp_path: Path, paper: TrajectoryProblem, case: str
 ) -> None:
     if case == "trajectory":
-        fig = plots.trajectory_figure(paper, _middle(paper), "t")
+        fig = robot_figures.trajectory_figure(paper, _middle(paper), "t")
     else:
         fig = _line_figure(off_canvas=case == "drawing off canvas")
-    with mock.patch.object(plots, "_crop", wraps=plots._crop) as crop:
-        png, pdf = plots.save_figure(fig, tmp_path, "fig")
+    with mock.patch.object(output, "_crop", wraps=output._crop) as crop:
+        png, pdf = output.save_figure(fig, tmp_path, "fig")
     assert crop.called == (case != "drawing off canvas")  # else a second pass enlarges it
     assert pdf.read_bytes().startswith(b"%PDF") and pdf.stat().st_size > 1000
     ours = matplotlib.image.imread(png)
-    fig.savefig(tmp_path / "ref.png", dpi=plots.PNG_DPI, bbox_inches="tight")
+    fig.savefig(tmp_path / "ref.png", dpi=output.PNG_DPI, bbox_inches="tight")
     ref = matplotlib.image.imread(tmp_path / "ref.png")
     assert abs(ours.shape[0] - ref.shape[0]) <= 1 and abs(ours.shape[1] - ref.shape[1]) <= 1
     h, w = min(ours.shape[0], ref.shape[0]), min(ours.shape[1], ref.shape[1])
     assert np.abs(ours[:h, :w, :3] - ref[:h, :w, :3]).mean() < 0.02
     assert fig.dpi == Figure().dpi  # the figure is left as it was
     assert not list(tmp_path.glob(".*tmp*"))
+
+
+def test_the_former_module_still_offers_every_figure_function() -> None:
+    """``benchmark.figures.plots`` re-exports the functions that moved (the same objects)."""
+    assert plots.arm_figure is robot_figures.arm_figure and plots.save_figure is output.save_figure
+    assert plots.fronts_figure is objectives.fronts_figure
+    assert all(hasattr(plots, name) for name in plots.__all__)

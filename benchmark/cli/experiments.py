@@ -231,16 +231,29 @@ def _configure_plot(p: argparse.ArgumentParser) -> None:
         choices=["knee", "min-f1", "min-f2", "min-f3"],
         help="solutions to decode (default knee, min-f2, min-f3)",
     )
+    p.add_argument(
+        "--figure",
+        action="append",
+        metavar="NAME",
+        help="draw only this figure of the figure table (repeatable; default: every figure "
+        "that applies: fronts, anytime, minobj, box, eaf, eafdiff, trajectory, arm, and any "
+        "registered with benchmark.figures.register)",
+    )
     _add_skip_damaged(p)
 
 
 def _plot(args: argparse.Namespace) -> int:
     from ..api import open_results
+    from ..figures.table import select
 
     with usage_errors():
         results = open_results(args.out, args.name, skip_damaged=args.skip_damaged)
     _note_skipped(results)
-    paths = results.save_plots(args.runs, tuple(args.pick or ("knee", "min-f2", "min-f3")))
+    with usage_errors():  # an unknown --figure: the message lists the registered names
+        chosen = None if args.figure is None else [e.name for e in select(args.figure)]
+    paths = results.save_plots(
+        args.runs, tuple(args.pick or ("knee", "min-f2", "min-f3")), figures=chosen
+    )
     for path in paths:
         if path.suffix == ".png":
             print(path)

@@ -1,1 +1,43 @@
-"""Figures drawn from stored runs."""
+"""Figures drawn from stored runs, and the one table of them that ``bench plot``,
+:meth:`benchmark.results.Results.save_plots` and the HTML page read.
+
+Add a figure to all three with :func:`register` (see ``docs/extending/figures.md``). The
+figure functions live by job: :mod:`.output` (saving), :mod:`.objectives` (fronts, anytime
+curves, boxes), :mod:`.attainment` (EAFs), :mod:`.robot` (trajectories, the arm) and
+:mod:`.paper` (the paper's Figs. 6-12); importing this package imports none of them.
+"""
+
+from .builtin import register_builtins
+from .table import (
+    DrawFunction,
+    Drawn,
+    FigureEntry,
+    NotDrawn,
+    PlotOptions,
+    ProblemRuns,
+    Rendered,
+    draw_all,
+    draw_problem,
+    entries,
+    names,
+    register,
+    unregister,
+)
+
+__all__ = [
+    "DrawFunction",
+    "Drawn",
+    "FigureEntry",
+    "NotDrawn",
+    "PlotOptions",
+    "ProblemRuns",
+    "Rendered",
+    "draw_all",
+    "draw_problem",
+    "entries",
+    "names",
+    "register",
+    "unregister",
+]
+
+register_builtins()

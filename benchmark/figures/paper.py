@@ -7,7 +7,7 @@ return a matplotlib ``Figure`` (``bench reproduce`` saves them; see
 * :func:`front_with_swarm` — Fig. 7, the final front with the last swarm's particles split into
   those that avoid the obstacle (red, as in the paper) and those that do not (blue);
 * :func:`clearances` — Fig. 8, the clearance of each link to the obstacle over time;
-* Fig. 9 is :func:`benchmark.figures.plots.arm_figure` (true to scale);
+* Fig. 9 is :func:`benchmark.figures.robot.arm_figure` (true to scale);
 * :func:`end_effector_pose` — Fig. 10; :func:`joint_angles` — Fig. 11;
   :func:`joint_velocities` — Fig. 12 (with the joint limits).
 
@@ -26,7 +26,7 @@ from matplotlib.figure import Figure
 
 from problems.planning.problem import Simulation
 
-from . import plots
+from .objectives import front_range
 
 #: the paper's colours of Fig. 7: feasible (obstacle avoided) red, colliding blue
 FEASIBLE_COLOR, COLLIDING_COLOR = "tab:red", "tab:blue"
@@ -79,7 +79,7 @@ def front_with_swarm(
     groups.append((front, {"s": 14, "color": "k", "marker": "x"}, "front"))
     if not len(front) and not any(len(g[0]) for g in groups):
         return fig
-    shown = plots.front_range(_near_front(front, [g[0] for g in groups[:-1]]))
+    shown = front_range(_near_front(front, [g[0] for g in groups[:-1]]))
     for pts, kw, what in groups:
         if not len(pts):
             continue

@@ -1,0 +1,272 @@
+"""The table of figures: every figure ``bench plot``, :meth:`Results.save_plots
+<benchmark.results.Results.save_plots>` and the HTML page (``bench report --html``) draw,
+registered once with :func:`register`.
+
+An entry says what the figure is called (its file stems start with the name), which problems
+it applies to (a tag of the problem's registry entry, e.g. ``robot``: problems with
+trajectories to draw; ``None``: every problem), how it is drawn, and how much of it the page
+shows. The drawing function takes a :class:`ProblemRuns` (the results, one problem, the
+plot options) and returns one ``Figure`` or an iterable of :class:`Drawn` (a figure per
+algorithm, per pair, per solution...), drawn lazily so only one figure is in memory at a
+time. It never touches pyplot's global state; saving is the caller's business. When the data
+holds nothing to draw (e.g. no feasible point) it raises :class:`NotDrawn`: ``bench plot``
+leaves the figure out, the page says why in its place.
+
+This module imports neither matplotlib nor the problems, so reading the table is cheap.
+"""
+
+from __future__ import annotations
+
+import functools
+import itertools
+import threading
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from ..results import Results
+    from ..store import StoredRun
+
+#: the solutions ``bench plot`` decodes by default (see :data:`benchmark.analysis.selection.PICKS`)
+DEFAULT_PICKS = ("knee", "min-f2", "min-f3")
+
+
+class NotDrawn(ValueError):
+    """The data holds nothing this figure can draw (the message says why): ``bench plot``
+    leaves the figure out, the HTML page shows the message in its place."""
+
+
+@dataclass(frozen=True)
+class PlotOptions:
+    """How the figures are drawn: ``runs`` — the fronts of each algorithm's best-median run
+    (``"best"``) or of all its runs (``"all"``); ``picks`` — the solutions whose trajectory
+    is drawn (``knee``, ``min-f1``, ``min-f2``, ``min-f3``)."""
+
+    runs: str = "best"
+    picks: tuple[str, ...] = DEFAULT_PICKS
+
+    def __post_init__(self) -> None:
+        from ..analysis.selection import PICKS
+
+        if self.runs not in ("best", "all"):
+            raise ValueError(f"runs={self.runs!r}; use 'best' or 'all'")
+        picks = tuple(self.picks)
+        unknown = [p for p in picks if p not in PICKS]
+        if unknown:
+            raise ValueError(f"picks {unknown} unknown; use some of {', '.join(PICKS)}")
+        object.__setattr__(self, "picks", picks)
+
+
+@dataclass(frozen=True)
+class ProblemRuns:
+    """What a drawing function draws from: the stored runs of problem ``problem`` (a label of
+    ``results.problems()``) in ``results``, and the ``options`` of this drawing. Every table
+    and figure of :class:`~benchmark.results.Results` is at hand through ``results``."""
+
+    results: Results
+    problem: str
+    options: PlotOptions = field(default_factory=PlotOptions)
+
+    @property
+    def runs(self) -> list[StoredRun]:
+        """The problem's finished runs, in key order."""
+        from ..analysis.report import problem_label
+
+        return [r for r in self.results.runs if problem_label(r) == self.problem]
+
+    @functools.cached_property
+    def tags(self) -> frozenset[str]:
+        """The tags of the problem's registry entry (empty for a plug-in not installed here)."""
+        from .. import plugins
+
+        name = self.runs[0].config.problem.name
+        try:
+            return frozenset(plugins.resolve("problems", name).tags)
+        except ValueError:  # unknown here (PluginError is one): no tag, generic figures only
+            return frozenset()
+
+
+@dataclass(frozen=True)
+class Drawn:
+    """One figure a drawing function returns: ``figure``, the ``suffix`` of its file stem
+    after ``<name>_<problem>`` (``""``: none) and the page's ``caption`` (``""``: the
+    entry's)."""
+
+    figure: Figure
+    suffix: str = ""
+    caption: str = ""
+
+
+#: a drawing function: one figure, or several, of one problem's runs
+DrawFunction = Callable[[ProblemRuns], "Figure | Iterable[Drawn]"]
+
+
+@dataclass(frozen=True)
+class FigureEntry:
+    """One row of the table (see :func:`register` for the fields)."""
+
+    name: str
+    draw: DrawFunction
+    caption: str
+    applies_to: str | None
+    on_page: bool
+    page_limit: int | None
+
+    def applies(self, data: ProblemRuns) -> bool:
+        """Whether the figure is drawn for ``data``'s problem (by the problem's tags)."""
+        return self.applies_to is None or self.applies_to in data.tags
+
+    def drawn(self, data: ProblemRuns) -> Iterator[Rendered]:
+        """The figures of ``data``, one at a time (a :class:`NotDrawn` becomes a
+        :class:`Rendered` without a figure, carrying the reason)."""
+        from .output import slug
+
+        stem = f"{self.name}_{slug(data.problem)}"
+        caption = self.caption.format(problem=data.problem)
+        try:
+            out: Any = self.draw(data)
+            # a Figure is told from an iterable by duck type: no matplotlib import here
+            items: Iterable[Drawn] = [Drawn(out)] if hasattr(out, "savefig") else out
+            for item in items:
+                yield Rendered(
+                    self,
+                    data.problem,
+                    f"{stem}_{item.suffix}" if item.suffix else stem,
+                    item.caption or caption,
+                    item.figure,
+                )
+        except NotDrawn as exc:
+            yield Rendered(self, data.problem, stem, caption, None, str(exc))
+
+
+@dataclass(frozen=True)
+class Rendered:
+    """A figure of the table drawn for one problem: its entry, problem label, file ``stem``,
+    ``caption`` and ``figure`` — or ``figure=None`` and the ``reason`` it was not drawn."""
+
+    entry: FigureEntry
+    problem: str
+    stem: str
+    caption: str
+    figure: Figure | None
+    reason: str = ""
+
+
+_TABLE: dict[str, FigureEntry] = {}
+_LOCK = threading.Lock()
+
+
+def register(
+    name: str,
+    draw: DrawFunction,
+    *,
+    caption: str = "",
+    applies_to: str | None = None,
+    on_page: bool = True,
+    page_limit: int | None = None,
+) -> FigureEntry:
+    """Add a figure to ``bench plot``, :meth:`Results.save_plots` and the HTML page.
+
+    ``name`` starts each file stem (``<name>_<problem>[_<suffix>]``; letters, digits, ``-``
+    and ``_``); ``draw(data: ProblemRuns)`` returns a ``Figure`` or an iterable of
+    :class:`Drawn`, or raises :class:`NotDrawn`; ``caption`` is the page's caption, with
+    ``{problem}`` replaced by the problem's label (default: ``"{problem}: <name>"``);
+    ``applies_to`` a problem registry tag (e.g. ``"robot"``), ``None`` for every problem;
+    ``on_page=False`` keeps the figure off the page, ``page_limit`` shows at most that many of
+    its figures per problem there (the first ones ``draw`` yields). Figures are drawn in the
+    order they were registered. Returns the entry; a name already in the table raises
+    ``ValueError`` (:func:`unregister` it first).
+    """
+    if not isinstance(name, str) or not name or any(not (c.isalnum() or c in "-_") for c in name):
+        raise ValueError(f"figure name {name!r}: use letters, digits, '-' and '_' (a file stem)")
+    if not callable(draw):
+        raise ValueError(f"draw={draw!r} for figure {name!r} is not callable")
+    if applies_to is not None and not (isinstance(applies_to, str) and applies_to):
+        raise ValueError(f"applies_to={applies_to!r}: a problem tag such as 'robot', or None")
+    if page_limit is not None and (
+        isinstance(page_limit, bool) or not isinstance(page_limit, int) or page_limit < 0
+    ):
+        raise ValueError(f"page_limit={page_limit!r}: a count >= 0, or None for all")
+    entry = FigureEntry(
+        name, draw, caption or f"{{problem}}: {name}", applies_to, bool(on_page), page_limit
+    )
+    with _LOCK:
+        if name in _TABLE:
+            raise ValueError(
+                f"figure {name!r} is already registered; unregister({name!r}) first. "
+                f"Registered: {', '.join(_TABLE)}"
+            )
+        _TABLE[name] = entry
+    return entry
+
+
+def unregister(name: str) -> FigureEntry:
+    """Remove figure ``name`` from the table and return its entry."""
+    with _LOCK:
+        if name not in _TABLE:
+            raise ValueError(f"no figure {name!r}; registered: {', '.join(_TABLE)}")
+        return _TABLE.pop(name)
+
+
+def entries() -> tuple[FigureEntry, ...]:
+    """The table, in registration order."""
+    with _LOCK:
+        return tuple(_TABLE.values())
+
+
+def names() -> list[str]:
+    """The figure names, in registration order."""
+    return [e.name for e in entries()]
+
+
+def select(only: Iterable[str] | None = None) -> tuple[FigureEntry, ...]:
+    """The entries named in ``only`` (all when ``None``), in table order; an unknown name
+    raises ``ValueError`` listing the registered ones."""
+    table = entries()
+    if only is None:
+        return table
+    wanted = list(only)
+    unknown = [n for n in wanted if n not in {e.name for e in table}]
+    if unknown:
+        raise ValueError(
+            f"unknown figure(s) {', '.join(map(repr, unknown))}; registered: "
+            f"{', '.join(e.name for e in table)}"
+        )
+    return tuple(e for e in table if e.name in wanted)
+
+
+def draw_problem(
+    results: Results,
+    problem: str,
+    options: PlotOptions | None = None,
+    *,
+    page: bool = False,
+    only: Iterable[str] | None = None,
+) -> Iterator[Rendered]:
+    """Every figure of the table (or of ``only``) that applies to ``problem`` in
+    ``results``, one at a time; with ``page=True`` only what the page shows (``on_page``,
+    at most ``page_limit`` per entry)."""
+    data = ProblemRuns(results, problem, options or PlotOptions())
+    for entry in select(only):
+        if (page and not entry.on_page) or not entry.applies(data):
+            continue
+        items: Iterator[Rendered] = entry.drawn(data)
+        if page and entry.page_limit is not None:
+            items = itertools.islice(items, entry.page_limit)
+        yield from items
+
+
+def draw_all(
+    results: Results,
+    options: PlotOptions | None = None,
+    *,
+    page: bool = False,
+    only: Iterable[str] | None = None,
+) -> Iterator[Rendered]:
+    """:func:`draw_problem` for every problem of ``results``, in label order."""
+    wanted = None if only is None else [e.name for e in select(only)]  # unknown names fail now
+    for problem in results.problems():
+        yield from draw_problem(results, problem, options, page=page, only=wanted)
