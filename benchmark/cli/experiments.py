@@ -245,10 +245,12 @@ def _configure_plot(p: argparse.ArgumentParser) -> None:
 def _plot(args: argparse.Namespace) -> int:
     from ..api import open_results
     from ..figures.table import select
+    from ..plugins import load_entry_points
 
     with usage_errors():
         results = open_results(args.out, args.name, skip_damaged=args.skip_damaged)
     _note_skipped(results)
+    load_entry_points()  # a plug-in's module may register figures: before the names are checked
     with usage_errors():  # an unknown --figure: the message lists the registered names
         chosen = None if args.figure is None else [e.name for e in select(args.figure)]
     paths = results.save_plots(

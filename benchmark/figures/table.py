@@ -92,8 +92,8 @@ class ProblemRuns:
 @dataclass(frozen=True)
 class Drawn:
     """One figure a drawing function returns: ``figure``, the ``suffix`` of its file stem
-    after ``<name>_<problem>`` (``""``: none) and the page's ``caption`` (``""``: the
-    entry's)."""
+    after ``<name>_<problem>_`` (``""``: none; characters other than letters, digits, ``-``
+    and ``_`` become ``_``) and the page's ``caption`` (``""``: the entry's)."""
 
     figure: Figure
     suffix: str = ""
@@ -115,9 +115,9 @@ class FigureEntry:
     on_page: bool
     page_limit: int | None
 
-    def applies(self, data: ProblemRuns) -> bool:
-        """Whether the figure is drawn for ``data``'s problem (by the problem's tags)."""
-        return self.applies_to is None or self.applies_to in data.tags
+    def applies(self, tags: frozenset[str]) -> bool:
+        """Whether the figure is drawn for a problem with registry ``tags``."""
+        return self.applies_to is None or self.applies_to in tags
 
     def drawn(self, data: ProblemRuns) -> Iterator[Rendered]:
         """The figures of ``data``, one at a time (a :class:`NotDrawn` becomes a
@@ -131,10 +131,12 @@ class FigureEntry:
             # a Figure is told from an iterable by duck type: no matplotlib import here
             items: Iterable[Drawn] = [Drawn(out)] if hasattr(out, "savefig") else out
             for item in items:
+                # the suffix only made file-safe, not shortened: stems must stay distinct
+                suffix = "".join(c if c.isalnum() or c in "-_" else "_" for c in item.suffix)
                 yield Rendered(
                     self,
                     data.problem,
-                    f"{stem}_{item.suffix}" if item.suffix else stem,
+                    f"{stem}_{suffix}" if suffix else stem,
                     item.caption or caption,
                     item.figure,
                 )
@@ -250,8 +252,9 @@ def draw_problem(
     ``results``, one at a time; with ``page=True`` only what the page shows (``on_page``,
     at most ``page_limit`` per entry)."""
     data = ProblemRuns(results, problem, options or PlotOptions())
+    tags = data.tags  # first: it loads the plug-ins, whose modules may register figures
     for entry in select(only):
-        if (page and not entry.on_page) or not entry.applies(data):
+        if (page and not entry.on_page) or not entry.applies(tags):
             continue
         items: Iterator[Rendered] = entry.drawn(data)
         if page and entry.page_limit is not None:
