@@ -383,7 +383,7 @@ class Results:
         pick: str = "knee",
     ) -> Figure:
         """Joint angles, rates, jerks, end-effector pose and clearances over time of a chosen
-        solution (trajectory problems only), see :meth:`solution`."""
+        solution (robot problems, whose problem object can simulate), see :meth:`solution`."""
         return self._solution_figure(robot.trajectory_figure, problem, algorithm, seed, pick)
 
     def plot_arm(

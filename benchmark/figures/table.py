@@ -125,7 +125,7 @@ class FigureEntry:
         from .output import slug
 
         stem = f"{self.name}_{slug(data.problem)}"
-        caption = self.caption.format(problem=data.problem)
+        caption = self.caption.replace("{problem}", data.problem)  # other braces stay as written
         try:
             out: Any = self.draw(data)
             # a Figure is told from an iterable by duck type: no matplotlib import here
