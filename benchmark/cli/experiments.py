@@ -342,9 +342,11 @@ COMMANDS = (
     Command(
         "plot",
         "figures from the stored runs (fronts, anytime curves, box plots, trajectories)",
-        "Draw, from the run store only, the Pareto fronts, anytime hypervolume and "
-        "minimum-objective curves, indicator box plots and, for trajectory problems, the "
-        "trajectory and arm snapshots of chosen solutions, as PNG and PDF under OUT/NAME/plots/.",
+        "Draw, from the run store only, every figure of the figure table that applies to each "
+        "problem (benchmark.figures: Pareto fronts, anytime hypervolume and minimum-objective "
+        "curves, indicator box plots, attainment functions and, for problems tagged robot, the "
+        "trajectory and arm snapshots of chosen solutions), as PNG and PDF under "
+        "OUT/NAME/plots/; --figure NAME draws only those.",
         _configure_plot,
         _plot,
     ),

@@ -57,7 +57,7 @@ class ExperimentOptions:
         default=None,
         metadata={
             "help": "results folder; relative paths are taken from the current folder",
-            "default_text": "the project's results/, or $TRAJBENCH_RESULTS",
+            "default_text": "$TRAJBENCH_RESULTS, else the checkout's results/, else $XDG_DATA_HOME/trajbench/results",
             "metavar": "DIR",
         },
     )
