@@ -31,6 +31,7 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 from threadpoolctl import threadpool_limits
 
@@ -39,6 +40,8 @@ from problems.planning import simd
 from problems.planning.compiled import BatchEvaluator
 from problems.planning.problem import TrajectoryProblem
 from problems.planning.rollout import build_rollout, step_operations
+from problems.planning.settings import PlanningSettings
+from problems.robot.model import RobotModel
 
 from .numpy_rollout import numpy_rollout
 
@@ -152,6 +155,10 @@ def _identical_rows(a: list[np.ndarray], b: list[np.ndarray]) -> int:
     return int(same.sum())
 
 
+#: the timed evaluators of one compiled path: at ``threads`` threads and at one thread
+Pair = tuple[BatchEvaluator, BatchEvaluator]
+
+
 def measure(
     problem_name: str = "paper",
     population: int = 1000,
@@ -171,50 +178,25 @@ def measure(
     x = rng.uniform(problem.xl, problem.xu, (population, problem.n_var))
     robot, settings = problem.robot, problem.settings
     fast = build_rollout(robot, settings).function
-    lanes = [1, *simd.cpu_lane_widths()]
 
     with tempfile.TemporaryDirectory(prefix="trajbench-perf-") as tmp, threadpool_limits(1):
         cache = Path(tmp)
-        evaluators: dict[str, tuple[BatchEvaluator, BatchEvaluator]] = {}
-        compile_s: dict[str, float] = {}
-        for width in lanes:
-            say(f"compiling the {'scalar' if width == 1 else f'{width}-lane'} path ...")
-            start = time.perf_counter()
-            full = BatchEvaluator(fast, "compiled", threads, cache, lanes=width)
-            compile_s[full.path] = time.perf_counter() - start
-            evaluators[full.path] = (full, BatchEvaluator(fast, "compiled", 1, cache, lanes=width))
+        evaluators, compile_s = _compile_paths(fast, threads, cache, say)
         start = time.perf_counter()
+        # a second build of the same function: what a fresh problem pays with a warm cache
         default = BatchEvaluator(
             build_rollout(robot, settings).function, "compiled", threads, cache
         )
         load_seconds = time.perf_counter() - start
         outputs = {name: ev.evaluate(x) for name, (ev, _) in evaluators.items()}
         say(f"timing {', '.join(evaluators)} ({repeats} interleaved repeats) ...")
-        best = {(name, k): np.inf for name in evaluators for k in (0, 1)}
-        for rep in range(repeats):
-            for name, pair in evaluators.items():
-                for k, ev in enumerate(pair):
-                    if k == 1 and rep >= max(1, repeats // 2):
-                        continue  # one thread is slow and steadier: fewer repeats
-                    t0 = time.perf_counter()
-                    ev.evaluate(x)
-                    best[(name, k)] = min(best[(name, k)], time.perf_counter() - t0)
-
+        best = _interleaved_best_seconds(evaluators, x, repeats)
         say("timing the CasADi virtual machine ...")
-        vm = BatchEvaluator(fast, "vm", threads)
-        outputs["vm"] = vm.evaluate(x)
-        vm_rate = _best_rate(lambda: vm.evaluate(x), population, 1)
-        vm_1 = BatchEvaluator(fast, "vm", 1)
-        vm_rate_1 = _best_rate(
-            lambda: vm_1.evaluate(x[: max(1, population // 4)]), max(1, population // 4), 1
-        )
+        outputs["vm"], vm_rates = _time_vm(fast, x, threads)
 
     m = population if numpy_pop is None else min(numpy_pop, population)
     say(f"timing the NumPy implementation on {m} rollouts ...")
-    numpy_rollout(robot, settings, x[: min(m, 20)])
-    start = time.perf_counter()
-    f_n, _ = numpy_rollout(robot, settings, x[:m])
-    rate_np = m / (time.perf_counter() - start)
+    f_numpy, rate_numpy = _time_numpy(robot, settings, x[:m])
 
     scalar = outputs["scalar"]
     figures = [
@@ -227,12 +209,8 @@ def measure(
         )
         for name in evaluators
     ]
-    figures.append(
-        PathFigures("vm", vm_rate, vm_rate_1, 0.0, _identical_rows(outputs["vm"], scalar))
-    )
-    diff_np, left_out = _rel_diff(scalar[0][:m], f_n)
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    peak_mb = peak / (1024 * 1024) if sys.platform == "darwin" else peak / 1024
+    figures.append(PathFigures("vm", *vm_rates, 0.0, _identical_rows(outputs["vm"], scalar)))
+    diff_numpy, left_out = _rel_diff(scalar[0][:m], f_numpy)
     return PerfReport(
         problem=problem_name,
         n_steps=n_steps,
@@ -242,13 +220,78 @@ def measure(
         default_path=default.path,
         load_seconds=load_seconds,
         paths=tuple(figures),
-        numpy_per_s=rate_np,
+        numpy_per_s=rate_numpy,
         numpy_population=m,
-        max_rel_diff_numpy=diff_np,
+        max_rel_diff_numpy=diff_numpy,
         rows_left_out_numpy=left_out,
-        peak_rss_mb=peak_mb,
+        peak_rss_mb=_peak_rss_mb(),
         step_operations=step_operations(robot, settings),
     )
+
+
+def _compile_paths(
+    function: ca.Function, threads: int | None, cache: Path, say: Callable[[str], None]
+) -> tuple[dict[str, Pair], dict[str, float]]:
+    """Every compiled path this CPU runs (scalar C, then each SIMD width), built into the
+    empty ``cache``: their evaluators by path name, and the seconds each build took."""
+    evaluators: dict[str, Pair] = {}
+    compile_s: dict[str, float] = {}
+    for width in [1, *simd.cpu_lane_widths()]:
+        say(f"compiling the {'scalar' if width == 1 else f'{width}-lane'} path ...")
+        start = time.perf_counter()
+        full = BatchEvaluator(function, "compiled", threads, cache, lanes=width)
+        compile_s[full.path] = time.perf_counter() - start
+        evaluators[full.path] = (full, BatchEvaluator(function, "compiled", 1, cache, lanes=width))
+    return evaluators, compile_s
+
+
+def _interleaved_best_seconds(
+    evaluators: dict[str, Pair], x: np.ndarray, repeats: int
+) -> dict[tuple[str, int], float]:
+    """The best time (s) to evaluate ``x`` for each path name and thread setting (0 = all,
+    1 = one thread), the repeats interleaved across paths so drift hits all alike."""
+    best = {(name, k): np.inf for name in evaluators for k in (0, 1)}
+    for rep in range(repeats):
+        for name, pair in evaluators.items():
+            for k, ev in enumerate(pair):
+                if k == 1 and rep >= max(1, repeats // 2):
+                    continue  # one thread is slow and steadier: fewer repeats
+                t0 = time.perf_counter()
+                ev.evaluate(x)
+                best[(name, k)] = min(best[(name, k)], time.perf_counter() - t0)
+    return best
+
+
+def _time_vm(
+    function: ca.Function, x: np.ndarray, threads: int | None
+) -> tuple[list[np.ndarray], tuple[float, float]]:
+    """The VM's outputs for ``x`` and its rollouts/s at ``threads`` threads and at one (the
+    latter on a quarter of the rows: it is slow)."""
+    population = len(x)
+    vm = BatchEvaluator(function, "vm", threads)
+    outputs = vm.evaluate(x)
+    rate = _best_rate(lambda: vm.evaluate(x), population, 1)
+    vm_1 = BatchEvaluator(function, "vm", 1)
+    quarter = max(1, population // 4)
+    rate_1 = _best_rate(lambda: vm_1.evaluate(x[:quarter]), quarter, 1)
+    return outputs, (rate, rate_1)
+
+
+def _time_numpy(
+    robot: RobotModel, settings: PlanningSettings, x: np.ndarray
+) -> tuple[np.ndarray, float]:
+    """F (m, n_obj) of the NumPy implementation for ``x`` (m, n_var) and its rollouts/s,
+    after a warm-up on the first 20 rows."""
+    numpy_rollout(robot, settings, x[:20])
+    start = time.perf_counter()
+    f, _ = numpy_rollout(robot, settings, x)
+    return f, len(x) / (time.perf_counter() - start)
+
+
+def _peak_rss_mb() -> float:
+    """This process's peak resident memory (MB; ``ru_maxrss`` is bytes on macOS, KiB on Linux)."""
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return peak / (1024 * 1024) if sys.platform == "darwin" else peak / 1024
 
 
 def to_json(report: PerfReport) -> str:
