@@ -11,7 +11,7 @@ from pymoo.core.problem import Problem
 from scipy.spatial.transform import Rotation
 
 import problems
-from problems.planning import compiled
+from problems.planning import toolchain
 from problems.planning.problem import NONFINITE_PENALTY, TrajectoryProblem
 from problems.robot.kinematics import kinematics_function
 
@@ -153,8 +153,8 @@ def test_compiled_and_virtual_machine_agree() -> None:
 
 
 def test_no_compiler_falls_back_with_one_warning(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(compiled, "find_compiler", lambda: None)
-    monkeypatch.setattr(compiled, "_WARNED", set())
+    monkeypatch.setattr(toolchain, "find_compiler", lambda: None)
+    monkeypatch.setattr(toolchain, "_WARNED", set())
     x = random_x(problems.get_problem("paper"), 5, seed=8)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -165,7 +165,7 @@ def test_no_compiler_falls_back_with_one_warning(monkeypatch: pytest.MonkeyPatch
     messages = [str(w.message) for w in caught if issubclass(w.category, RuntimeWarning)]
     assert len(messages) == 1 and "virtual machine" in messages[0]
     assert a.evaluator.backend == "vm"
-    with pytest.raises(compiled.CompilerUnavailable):
+    with pytest.raises(toolchain.CompilerUnavailable):
         problems.get_problem("paper", n_steps=N_STEPS, backend="compiled").evaluate(x)
     monkeypatch.undo()
     fc = problems.get_problem("paper", n_steps=N_STEPS).evaluate(x, return_values_of=["F"])

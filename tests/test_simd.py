@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import problems
-from problems.planning import compiled, simd
+from problems.planning import simd, toolchain
 from problems.planning.compiled import BatchEvaluator
 from problems.planning.rollout import build_rollout
 
@@ -211,7 +211,7 @@ def test_without_a_cxx_compiler_the_scalar_path_is_used_with_one_warning(
     if not AVAILABLE:
         pytest.skip("this CPU runs no SIMD width")
     monkeypatch.setattr(simd, "find_cxx_compiler", lambda: None)
-    monkeypatch.setattr(compiled, "_WARNED", set())
+    monkeypatch.setattr(toolchain, "_WARNED", set())
     with pytest.warns(RuntimeWarning, match="no C\\+\\+ compiler found"):
         ev = BatchEvaluator(rollout, "compiled", 1, cache)
     assert ev.path == "scalar"

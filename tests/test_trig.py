@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 import problems
-from problems.planning.compiled import compile_function, find_compiler
 from problems.planning.problem import settings_from_options
 from problems.planning.settings import PlanningSettings
+from problems.planning.toolchain import compile_function, find_compiler
 from problems.robot import trig
 
 needs_compiler = pytest.mark.skipif(find_compiler() is None, reason="no C compiler")

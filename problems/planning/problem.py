@@ -85,7 +85,7 @@ class TrajectoryProblem(Problem):
         them). Every path gives bit-identical F and G, so, like ``threads``, this changes how,
         never what, is computed.
     cache_dir:
-        Where compiled libraries are cached (default :func:`~problems.planning.compiled.default_cache_dir`).
+        Where compiled libraries are cached (default :func:`~problems.planning.toolchain.default_cache_dir`).
 
     Attributes ``n_evaluated`` and ``n_nonfinite`` count rollouts since construction.
     """

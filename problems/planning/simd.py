@@ -31,7 +31,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from .compiled import (
+from .toolchain import (
     CFLAGS,
     CompiledLibrary,
     CompilerUnavailable,
