@@ -17,7 +17,8 @@ import pytest
 
 from benchmark.cli import main
 from benchmark.experiments import runner
-from benchmark.experiments.campaign import plan, run_campaign
+from benchmark.experiments.campaign import run_campaign
+from benchmark.experiments.cells import plan
 from benchmark.experiments.config import build_experiment, run_seed
 from benchmark.store import RunStore
 
@@ -360,7 +361,8 @@ def test_two_processes_share_the_work(tmp_path: Path) -> None:
 
 
 def test_progress_line_shows_counts_best_objectives_and_eta(capsys) -> None:
-    from benchmark.experiments.campaign import Cell, Progress
+    from benchmark.experiments.cells import Cell
+    from benchmark.experiments.progress import Progress
     from benchmark.store import RunResult
 
     bar = Progress(2, enabled=True)

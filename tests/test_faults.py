@@ -137,7 +137,22 @@ def test_a_full_disk_while_storing_records_the_run_as_failed(
     assert again is not None and again.ran == 1 and len(store.keys()) == 3 and not store.errors()
 
 
-def test_a_killed_worker_process_is_retried_and_the_tables_are_unchanged(
+def _workers_of(pid: int) -> list[int]:
+    """The worker processes of the ``bench run`` process ``pid`` (its children but the
+    multiprocessing resource tracker)."""
+    children = subprocess.run(["pgrep", "-P", str(pid)], capture_output=True, text=True)
+    workers = []
+    for child in map(int, children.stdout.split()):
+        try:
+            cmdline = Path(f"/proc/{child}/cmdline").read_bytes()
+        except OSError:
+            continue  # ended meanwhile
+        if b"resource_tracker" not in cmdline:
+            workers.append(child)
+    return workers
+
+
+def test_a_worker_killed_from_outside_leaves_the_tables_unchanged(
     tmp_path: Path, undisturbed: dict[str, pd.DataFrame]
 ) -> None:
     root = tmp_path / "f"
@@ -145,18 +160,70 @@ def test_a_killed_worker_process_is_retried_and_the_tables_are_unchanged(
     deadline = time.monotonic() + 120
     while not stored(root) and time.monotonic() < deadline:
         time.sleep(0.05)
-    children = subprocess.run(
-        ["pgrep", "-P", str(proc.pid)], capture_output=True, text=True
-    ).stdout.split()
-    workers = [int(c) for c in children]
+    workers = _workers_of(proc.pid)
     assert workers, "no worker processes found"
+    assert proc.poll() is None, "the campaign finished before a worker could be killed"
     os.kill(workers[-1], signal.SIGKILL)
     _, err = proc.communicate(timeout=300)
     assert proc.returncode == 0, err
+    assert not RunStore(root).errors()  # the cells it held were run again, not given up
     completed = fronts(root)
     assert completed.keys() == undisturbed.keys()
     for k, front in undisturbed.items():
         pd.testing.assert_frame_equal(completed[k], front)
+
+
+DIES_ONCE = '''
+import os
+from pathlib import Path
+
+from pymoo.algorithms.moo.nsga2 import NSGA2
+
+
+class DiesOnce(NSGA2):
+    def __init__(self, attempts, **kwargs):
+        super().__init__(**kwargs)
+        self.attempts = Path(attempts)
+
+    def _initialize_infill(self):
+        first = not self.attempts.exists()
+        with self.attempts.open("a") as log:
+            log.write(f"{os.getpid()}\\n")  # one line per attempt: the process that made it
+        if first:
+            os._exit(1)  # the process running the cell dies, this once
+        return super()._initialize_infill()
+
+
+def make(pop_size=20, attempts=""):
+    """NSGA-II; with ``attempts`` (a file) one whose first attempt kills its process."""
+    return DiesOnce(attempts, pop_size=pop_size) if attempts else NSGA2(pop_size=pop_size)
+'''
+
+
+def test_a_worker_that_dies_once_is_retried_in_a_fresh_process_and_succeeds(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from benchmark import Experiment
+    from benchmark.experiments import campaign
+
+    monkeypatch.chdir(tmp_path)  # module:callable plug-ins come from the current folder
+    (tmp_path / "dies_once.py").write_text(DIES_ONCE)
+    attempts = tmp_path / "attempts.log"
+    exp = Experiment(
+        name="o", out=tmp_path / "out", problems=["zdt1"], seeds=1, budget=200, pop=20,
+        algorithms=["dies_once:make", ("dies_once:make", {"attempts": str(attempts)})],
+    )  # fmt: skip
+    summary = campaign.run_campaign(exp, jobs=2)
+    pids = attempts.read_text().split()
+    assert len(pids) == 2 and pids[0] != pids[1]  # submitted again, to a new worker process
+    assert (summary.ran, summary.errors) == (2, 0)  # and the second attempt succeeded
+    store = RunStore(exp.directory)
+    assert len(store.keys()) == 2 and not store.errors()
+    by_kind = {
+        "attempts" in run.record["config"]["algorithm"]["options"]: run.front
+        for run in store.load_all()
+    }
+    pd.testing.assert_frame_equal(by_kind[False], by_kind[True])  # same seed, same NSGA-II
 
 
 def test_four_processes_on_one_store_run_every_cell_once(tmp_path: Path) -> None:
@@ -297,7 +364,7 @@ def test_a_file_in_the_way_of_a_run_folder_fails_that_run_with_its_path(
     tmp_path: Path, capsys
 ) -> None:
     from benchmark import Experiment, run_experiment
-    from benchmark.experiments.campaign import plan
+    from benchmark.experiments.cells import plan
 
     exp = Experiment(
         name="b", out=tmp_path, problems=["zdt1"], algorithms=["nsga2"], seeds=2, budget=200,

@@ -121,7 +121,7 @@ def test_bench_list_shows_the_panda_problems_with_their_options(capsys) -> None:
 
 
 def test_run_keys_pin_the_urdf_and_leave_the_paper_keys_alone() -> None:
-    from benchmark.experiments.campaign import resolve_cell
+    from benchmark.experiments.cells import resolve_cell
     from benchmark.experiments.config import Component, Experiment
 
     exp = Experiment(problems=("panda", "paper"))

@@ -20,7 +20,8 @@ import pytest
 import algorithms
 import problems
 from benchmark import Experiment, PluginError, indicators, run_experiment
-from benchmark.experiments.campaign import Cell, check_worker_versions, installed_version, plan
+from benchmark.experiments.backends.dask import check_worker_versions, installed_version
+from benchmark.experiments.cells import Cell, plan
 from benchmark.store import RunConfig, RunStore
 
 ROOT = Path(__file__).resolve().parent.parent

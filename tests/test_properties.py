@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 import benchmark.api
 from benchmark import Experiment, run_experiment
 from benchmark.cli import main
-from benchmark.experiments.campaign import plan
+from benchmark.experiments.cells import plan
 from benchmark.experiments.config import TOML_KEYS
 
 NAMES = ["zdt1", "dtlz2", "nsga2", "mopso", "random", "nope", "zdt1:x", ""]

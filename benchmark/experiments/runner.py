@@ -102,7 +102,7 @@ def checkpoint_schedule(pop: int, budget: int, count: int) -> np.ndarray:
 def execute(
     key: str, config: RunConfig, threads: int | None = None, *, keep_algorithm: bool = False
 ) -> RunResult:
-    """Run the cell described by ``config`` (see :func:`~benchmark.experiments.campaign.resolve_cell`).
+    """Run the cell described by ``config`` (see :func:`~benchmark.experiments.cells.resolve_cell`).
 
     Plug-ins are loaded first (this may run in a fresh worker process). ``keep_algorithm``
     returns the finished algorithm too (in-process use only). Exceptions are caught

@@ -20,7 +20,7 @@ import numpy as np
 
 from algorithms.mopso import Repository
 
-from ..experiments.campaign import plan
+from ..experiments.cells import plan
 from ..experiments.config import Experiment
 from ..experiments.runner import execute
 

@@ -17,7 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..analysis.indicators import hypervolume
-from ..experiments.campaign import Cell, execute_cells, plan
+from ..experiments.campaign import execute_cells
+from ..experiments.cells import Cell, plan
 from ..experiments.config import Experiment
 from ..store import RunResult
 
