@@ -54,6 +54,30 @@ def undisturbed(tmp_path_factory: pytest.TempPathFactory) -> dict[str, pd.DataFr
     return fronts(out / "f")
 
 
+def _workers_of(pid: int) -> list[int]:
+    """The worker processes of the ``bench run`` process ``pid`` (its children but the
+    multiprocessing resource tracker)."""
+    children = subprocess.run(["pgrep", "-P", str(pid)], capture_output=True, text=True)
+    workers = []
+    for child in map(int, children.stdout.split()):
+        try:
+            cmdline = Path(f"/proc/{child}/cmdline").read_bytes()
+        except OSError:
+            continue  # ended meanwhile
+        if b"resource_tracker" not in cmdline:
+            workers.append(child)
+    return workers
+
+
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` still runs (a zombie waiting to be reaped does not)."""
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rpartition(")")[2].split()[0]
+    except (OSError, IndexError):
+        return False
+    return state not in ("Z", "X")
+
+
 @pytest.mark.parametrize(("sig", "status", "jobs"), [
     (signal.SIGTERM, 143, "1"), (signal.SIGINT, 130, "1"), (signal.SIGTERM, 143, "2"),
 ])  # fmt: skip
@@ -67,9 +91,12 @@ def test_a_signal_stops_cleanly_and_the_same_command_completes(
     while not stored(root) and time.monotonic() < deadline:
         time.sleep(0.05)  # wait for the first stored run: the campaign is under way
     assert proc.poll() is None, "the campaign finished before it could be interrupted"
+    workers = _workers_of(proc.pid)
+    assert len(workers) == (0 if jobs == "1" else int(jobs))
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == status, err
+    assert not [w for w in workers if _alive(w)]  # the workers ended with the campaign
     assert "interrupted by" in err and "remaining" in err and "Traceback" not in err
     store = RunStore(root)
     done = store.keys()
@@ -135,21 +162,6 @@ def test_a_full_disk_while_storing_records_the_run_as_failed(
     monkeypatch.setattr(runs, "_fsync_file", real)
     again = run_experiment(exp).campaign
     assert again is not None and again.ran == 1 and len(store.keys()) == 3 and not store.errors()
-
-
-def _workers_of(pid: int) -> list[int]:
-    """The worker processes of the ``bench run`` process ``pid`` (its children but the
-    multiprocessing resource tracker)."""
-    children = subprocess.run(["pgrep", "-P", str(pid)], capture_output=True, text=True)
-    workers = []
-    for child in map(int, children.stdout.split()):
-        try:
-            cmdline = Path(f"/proc/{child}/cmdline").read_bytes()
-        except OSError:
-            continue  # ended meanwhile
-        if b"resource_tracker" not in cmdline:
-            workers.append(child)
-    return workers
 
 
 def test_a_worker_killed_from_outside_leaves_the_tables_unchanged(
