@@ -122,6 +122,8 @@ class BatchEvaluator:
 
 
 def check_threads(threads: int | None) -> int:
+    """The number of evaluation threads: ``threads`` if it is a positive integer, every core
+    this process may run on for ``None``; anything else raises ``ValueError``."""
     if threads is None:
         try:
             return max(1, len(os.sched_getaffinity(0)))
