@@ -54,6 +54,30 @@ def undisturbed(tmp_path_factory: pytest.TempPathFactory) -> dict[str, pd.DataFr
     return fronts(out / "f")
 
 
+def _workers_of(pid: int) -> list[int]:
+    """The worker processes of the ``bench run`` process ``pid`` (its children but the
+    multiprocessing resource tracker)."""
+    children = subprocess.run(["pgrep", "-P", str(pid)], capture_output=True, text=True)
+    workers = []
+    for child in map(int, children.stdout.split()):
+        try:
+            cmdline = Path(f"/proc/{child}/cmdline").read_bytes()
+        except OSError:
+            continue  # ended meanwhile
+        if b"resource_tracker" not in cmdline:
+            workers.append(child)
+    return workers
+
+
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` still runs (a zombie waiting to be reaped does not)."""
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rpartition(")")[2].split()[0]
+    except (OSError, IndexError):
+        return False
+    return state not in ("Z", "X")
+
+
 @pytest.mark.parametrize(("sig", "status", "jobs"), [
     (signal.SIGTERM, 143, "1"), (signal.SIGINT, 130, "1"), (signal.SIGTERM, 143, "2"),
 ])  # fmt: skip
@@ -67,9 +91,12 @@ def test_a_signal_stops_cleanly_and_the_same_command_completes(
     while not stored(root) and time.monotonic() < deadline:
         time.sleep(0.05)  # wait for the first stored run: the campaign is under way
     assert proc.poll() is None, "the campaign finished before it could be interrupted"
+    workers = _workers_of(proc.pid)
+    assert len(workers) == (0 if jobs == "1" else int(jobs))
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == status, err
+    assert not [w for w in workers if _alive(w)]  # the workers ended with the campaign
     assert "interrupted by" in err and "remaining" in err and "Traceback" not in err
     store = RunStore(root)
     done = store.keys()
@@ -137,7 +164,7 @@ def test_a_full_disk_while_storing_records_the_run_as_failed(
     assert again is not None and again.ran == 1 and len(store.keys()) == 3 and not store.errors()
 
 
-def test_a_killed_worker_process_is_retried_and_the_tables_are_unchanged(
+def test_a_worker_killed_from_outside_leaves_the_tables_unchanged(
     tmp_path: Path, undisturbed: dict[str, pd.DataFrame]
 ) -> None:
     root = tmp_path / "f"
@@ -145,18 +172,70 @@ def test_a_killed_worker_process_is_retried_and_the_tables_are_unchanged(
     deadline = time.monotonic() + 120
     while not stored(root) and time.monotonic() < deadline:
         time.sleep(0.05)
-    children = subprocess.run(
-        ["pgrep", "-P", str(proc.pid)], capture_output=True, text=True
-    ).stdout.split()
-    workers = [int(c) for c in children]
+    workers = _workers_of(proc.pid)
     assert workers, "no worker processes found"
+    assert proc.poll() is None, "the campaign finished before a worker could be killed"
     os.kill(workers[-1], signal.SIGKILL)
     _, err = proc.communicate(timeout=300)
     assert proc.returncode == 0, err
+    assert not RunStore(root).errors()  # the cells it held were run again, not given up
     completed = fronts(root)
     assert completed.keys() == undisturbed.keys()
     for k, front in undisturbed.items():
         pd.testing.assert_frame_equal(completed[k], front)
+
+
+DIES_ONCE = '''
+import os
+from pathlib import Path
+
+from pymoo.algorithms.moo.nsga2 import NSGA2
+
+
+class DiesOnce(NSGA2):
+    def __init__(self, attempts, **kwargs):
+        super().__init__(**kwargs)
+        self.attempts = Path(attempts)
+
+    def _initialize_infill(self):
+        first = not self.attempts.exists()
+        with self.attempts.open("a") as log:
+            log.write(f"{os.getpid()}\\n")  # one line per attempt: the process that made it
+        if first:
+            os._exit(1)  # the process running the cell dies, this once
+        return super()._initialize_infill()
+
+
+def make(pop_size=20, attempts=""):
+    """NSGA-II; with ``attempts`` (a file) one whose first attempt kills its process."""
+    return DiesOnce(attempts, pop_size=pop_size) if attempts else NSGA2(pop_size=pop_size)
+'''
+
+
+def test_a_worker_that_dies_once_is_retried_in_a_fresh_process_and_succeeds(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from benchmark import Experiment
+    from benchmark.experiments import campaign
+
+    monkeypatch.chdir(tmp_path)  # module:callable plug-ins come from the current folder
+    (tmp_path / "dies_once.py").write_text(DIES_ONCE)
+    attempts = tmp_path / "attempts.log"
+    exp = Experiment(
+        name="o", out=tmp_path / "out", problems=["zdt1"], seeds=1, budget=200, pop=20,
+        algorithms=["dies_once:make", ("dies_once:make", {"attempts": str(attempts)})],
+    )  # fmt: skip
+    summary = campaign.run_campaign(exp, jobs=2)
+    pids = attempts.read_text().split()
+    assert len(pids) == 2 and pids[0] != pids[1]  # submitted again, to a new worker process
+    assert (summary.ran, summary.errors) == (2, 0)  # and the second attempt succeeded
+    store = RunStore(exp.directory)
+    assert len(store.keys()) == 2 and not store.errors()
+    by_kind = {
+        "attempts" in run.record["config"]["algorithm"]["options"]: run.front
+        for run in store.load_all()
+    }
+    pd.testing.assert_frame_equal(by_kind[False], by_kind[True])  # same seed, same NSGA-II
 
 
 def test_four_processes_on_one_store_run_every_cell_once(tmp_path: Path) -> None:
@@ -297,7 +376,7 @@ def test_a_file_in_the_way_of_a_run_folder_fails_that_run_with_its_path(
     tmp_path: Path, capsys
 ) -> None:
     from benchmark import Experiment, run_experiment
-    from benchmark.experiments.campaign import plan
+    from benchmark.experiments.cells import plan
 
     exp = Experiment(
         name="b", out=tmp_path, problems=["zdt1"], algorithms=["nsga2"], seeds=2, budget=200,
