@@ -1,32 +1,30 @@
 """Name → factory registry of optimisers.
 
-The store is a `catalogue <https://github.com/explosion/catalogue>`_ registry (the same type
-holds the problems and the indicators); this module adds what an optimiser entry must
-satisfy. A factory is a plain function or class whose keyword-usable parameters, all with
-defaults, are the entry's options, ``pop_size`` among them: ``def make(pop_size=100, eta=20)``
-works, and so does a pymoo algorithm class. It returns a fresh pymoo ``Algorithm`` ready for
+The store, :data:`REGISTRY`, is a :class:`~algorithms.core.registry.Registry` (the type that
+also holds the problems and the indicators, on catalogue: it validates and orders names and
+refuses duplicates); this module adds what an optimiser entry must satisfy. A factory is a
+plain function or class whose keyword-usable parameters, all with defaults, are the entry's
+options, ``pop_size`` among them: ``def make(pop_size=100, eta=20)`` works, and so does a
+pymoo algorithm class. It returns a fresh pymoo ``Algorithm`` ready for
 ``pymoo.optimize.minimize(problem, algorithm, ("n_eval", B), seed=s)``.
 
 Plug-ins (entry points of the group ``trajbench.algorithms``, ``module:callable`` paths) are
 loaded by the benchmark layer (``benchmark.plugins``), which registers them here with their
-origin; this package imports nothing outside pymoo and NumPy.
+origin. Layering: this package imports nothing outside pymoo, NumPy and catalogue; in
+particular never ``problems`` or ``benchmark``.
 """
 
 from __future__ import annotations
 
-import difflib
-import inspect
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-import catalogue
 from pymoo.core.algorithm import Algorithm
 
-Factory = Callable[..., Algorithm]
-BUILTIN = "built-in"
+from .core.registry import BUILTIN, Registry, first_doc_line, qualname
 
-_STORE = catalogue.create("trajbench", "algorithms")
+Factory = Callable[..., Algorithm]
 
 
 @dataclass(frozen=True)
@@ -49,28 +47,8 @@ class AlgorithmEntry:
     origin: str = BUILTIN
 
 
-def _signature_options(name: str, factory: Callable[..., Any]) -> dict[str, Any]:
-    try:
-        params = inspect.signature(factory).parameters.values()
-    except (TypeError, ValueError):
-        raise TypeError(
-            f"algorithm {name!r}: factory {factory!r} has no inspectable signature"
-        ) from None
-    options = {}
-    for p in params:
-        if p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD):
-            continue  # pymoo's classes pass **kwargs on; only named parameters are options
-        if p.kind is p.POSITIONAL_ONLY or p.default is p.empty:
-            raise TypeError(
-                f"algorithm {name!r}: factory {_qualname(factory)} parameter {p.name!r} must be "
-                "usable as a keyword and have a default"
-            )
-        options[p.name] = p.default
-    return options
-
-
-def _qualname(obj: Any) -> str:
-    return f"{getattr(obj, '__module__', '?')}.{getattr(obj, '__qualname__', repr(obj))}"
+#: every optimiser entry, built-ins and plug-ins
+REGISTRY: Registry[AlgorithmEntry] = Registry("algorithm", AlgorithmEntry)
 
 
 def register(
@@ -90,26 +68,19 @@ def register(
     ``TypeError`` if the factory is not callable, lacks a ``pop_size`` parameter or has a
     parameter that cannot be passed by keyword with a default.
     """
-    if not isinstance(name, str) or not name or name != name.strip():
-        raise ValueError(f"algorithm name {name!r} must be a non-empty string without outer spaces")
-    if name in _STORE and not replace:
-        held = describe(name)
-        raise ValueError(
-            f"algorithm {name!r} is already registered ({held.origin}); pass replace=True "
-            "to replace it or choose another name"
-        )
-    if not callable(factory):
-        raise TypeError(f"algorithm {name!r}: factory {factory!r} is not callable")
-    options = _signature_options(name, factory)
+    REGISTRY.check_new(name, replace=replace)
+    REGISTRY.check_callable(name, factory)
+    # pymoo's classes pass **kwargs on to their base; only named parameters are options
+    options, _ = REGISTRY.signature_options(name, factory)
     if "pop_size" not in options:
         raise TypeError(
-            f"algorithm {name!r}: factory {_qualname(factory)} has no pop_size parameter; "
+            f"algorithm {name!r}: factory {qualname(factory)} has no pop_size parameter; "
             "trajbench sets the population through it"
         )
     default_pop = options["pop_size"]
     if isinstance(default_pop, bool) or not isinstance(default_pop, int) or default_pop < 2:
         raise TypeError(
-            f"algorithm {name!r}: factory {_qualname(factory)} has pop_size={default_pop!r} as "
+            f"algorithm {name!r}: factory {qualname(factory)} has pop_size={default_pop!r} as "
             "its default; it must be an integer >= 2 (the population when none is given)"
         )
     execution = frozenset(execution_options)
@@ -121,37 +92,26 @@ def register(
     entry = AlgorithmEntry(
         name=name,
         factory=factory,
-        description=description or _first_doc_line(factory),
+        description=description or first_doc_line(factory),
         constraints=constraints,
         options=options,
         execution_options=execution,
         tags=frozenset(tags),
         origin=origin,
     )
-    _STORE.register(name, func=entry)
-    return entry
-
-
-def _first_doc_line(obj: Any) -> str:
-    doc = inspect.getdoc(obj) or ""
-    return doc.strip().splitlines()[0] if doc.strip() else ""
+    return REGISTRY.add(entry, replace=replace)
 
 
 def names() -> list[str]:
-    """Registered algorithm names, sorted."""
-    return sorted(_STORE.get_all())
+    """Registered algorithm names: the built-ins in registration order, then the plug-ins
+    sorted (the rule of :mod:`algorithms.core.registry`)."""
+    return REGISTRY.names()
 
 
 def describe(name: str) -> AlgorithmEntry:
     """The entry for ``name``; an unknown name raises ``ValueError`` with the closest match
     and the valid names."""
-    if name not in _STORE:
-        valid = names()
-        close = difflib.get_close_matches(str(name), valid, n=3)
-        hint = f" Did you mean {', '.join(map(repr, close))}?" if close else ""
-        raise ValueError(f"unknown algorithm {name!r}.{hint} Valid algorithms: {', '.join(valid)}")
-    entry: AlgorithmEntry = _STORE.get(name)
-    return entry
+    return REGISTRY.describe(name)
 
 
 def create(name: str, **options: Any) -> Algorithm:
@@ -171,7 +131,7 @@ def create(name: str, **options: Any) -> Algorithm:
     built = entry.factory(**options)
     if not isinstance(built, Algorithm):
         raise TypeError(
-            f"algorithm {name!r}: factory {_qualname(entry.factory)} returned "
+            f"algorithm {name!r}: factory {qualname(entry.factory)} returned "
             f"{type(built).__name__}, not a pymoo Algorithm"
         )
     return built

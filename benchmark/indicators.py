@@ -9,7 +9,10 @@ degenerate front (e.g. a spread of one point) is returned as NaN and counted as 
 value in every statistic.
 
 Register your own with :func:`register` (or the ``trajbench.indicators`` entry-point group);
-adding one is one registration: report, summary, box plots and the CLI loop over the table.
+adding one is one registration: report, summary, box plots and the CLI loop over the table,
+in the order of :func:`names` (the built-ins below in this order, then plug-ins by name).
+The table, :data:`REGISTRY`, is the :class:`~algorithms.core.registry.Registry` type that also
+holds the problems and the optimisers (the benchmark layer may import both packages).
 
 The built-ins (on the normalised sets, hypervolume reference point 1.1 in every objective):
 ``hv``, ``rel_hv`` (hv / hv of the reference set), ``gspread`` (Δ* of Zhou et al. 2006, Deb's Δ
@@ -20,13 +23,13 @@ for two objectives; not Pareto compliant) and ``igd_plus``. The underlying funct
 
 from __future__ import annotations
 
-import difflib
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
-import catalogue
 import numpy as np
+
+from algorithms.core.registry import BUILTIN, Registry, first_doc_line
 
 from .analysis.indicators import (
     generalized_spread,
@@ -39,6 +42,7 @@ from .analysis.indicators import (
 
 __all__ = [
     "REF_POINT",
+    "REGISTRY",
     "IndicatorEntry",
     "describe",
     "generalized_spread",
@@ -54,10 +58,7 @@ __all__ = [
 
 #: hypervolume reference point in every normalised objective
 REF_POINT = 1.1
-BUILTIN = "built-in"
 IndicatorFunction = Callable[[np.ndarray, np.ndarray], float]
-
-_STORE = catalogue.create("trajbench", "indicators")
 
 
 @dataclass(frozen=True)
@@ -80,6 +81,10 @@ class IndicatorEntry:
         return float(self.function(front, reference))
 
 
+#: every indicator entry, built-ins and plug-ins
+REGISTRY: Registry[IndicatorEntry] = Registry("indicator", IndicatorEntry)
+
+
 def register(
     name: str,
     function: IndicatorFunction,
@@ -96,15 +101,8 @@ def register(
     Raises ``ValueError`` for a taken name (unless ``replace=True``) and ``TypeError`` for a
     function that is not callable.
     """
-    if not isinstance(name, str) or not name or name != name.strip():
-        raise ValueError(f"indicator name {name!r} must be a non-empty string")
-    if name in _STORE and not replace:
-        raise ValueError(
-            f"indicator {name!r} is already registered ({describe(name).origin}); pass "
-            "replace=True to replace it or choose another name"
-        )
-    if not callable(function):
-        raise TypeError(f"indicator {name!r}: {function!r} is not callable")
+    REGISTRY.check_new(name, replace=replace)
+    REGISTRY.check_callable(name, function, role="function")
     if not isinstance(higher_is_better, bool) or not isinstance(pareto_compliant, bool):
         raise TypeError(f"indicator {name!r}: higher_is_better and pareto_compliant must be bool")
     worst = -math.inf if higher_is_better else math.inf
@@ -114,27 +112,22 @@ def register(
         higher_is_better=higher_is_better,
         pareto_compliant=pareto_compliant,
         empty_value=worst if empty_value is None else float(empty_value),
-        description=description or (function.__doc__ or "").strip().split("\n")[0],
+        description=description or first_doc_line(function),
         origin=origin,
     )
-    _STORE.register(name, func=entry)
-    return entry
+    return REGISTRY.add(entry, replace=replace)
 
 
 def names() -> list[str]:
-    """Registered indicator names, in registration order (the built-ins first)."""
-    return list(_STORE.get_all())
+    """Registered indicator names: the built-ins in registration order (``hv``, ``rel_hv``,
+    ``gspread``, ``igd_plus``), then the plug-ins sorted (the rule of
+    :mod:`algorithms.core.registry`)."""
+    return REGISTRY.names()
 
 
 def describe(name: str) -> IndicatorEntry:
     """The entry for ``name``; unknown names raise ``ValueError`` with the closest match."""
-    if name not in _STORE:
-        valid = names()
-        close = difflib.get_close_matches(str(name), valid, n=3)
-        hint = f" Did you mean {', '.join(map(repr, close))}?" if close else ""
-        raise ValueError(f"unknown indicator {name!r}.{hint} Valid indicators: {', '.join(valid)}")
-    entry: IndicatorEntry = _STORE.get(name)
-    return entry
+    return REGISTRY.describe(name)
 
 
 def normalised_hypervolume(front: np.ndarray) -> float:

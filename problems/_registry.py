@@ -1,33 +1,32 @@
 """Name → factory registry of benchmark problems.
 
-The store is a `catalogue <https://github.com/explosion/catalogue>`_ registry (the same type
-holds the optimisers and the indicators); this module adds what a problem entry must satisfy.
-A factory takes keyword options and returns a pymoo ``Problem``. Its options are read from
-its signature (keyword-usable parameters with defaults); a factory taking ``**options``
-declares them explicitly with ``options={name: default}``. Entries carry the facts the
-benchmark needs instead of name checks: objective labels and units, whether the problem has
-an analytic Pareto front, which options only change how it is computed, tags.
+The store, :data:`REGISTRY`, is a :class:`~algorithms.core.registry.Registry` (the type that
+also holds the optimisers and the indicators, on catalogue: it validates and orders names and
+refuses duplicates); this module adds what a problem entry must satisfy. A factory takes
+keyword options and returns a pymoo ``Problem``. Its options are read from its signature
+(keyword-usable parameters with defaults); a factory taking ``**options`` declares them
+explicitly with ``options={name: default}``. Entries carry the facts the benchmark needs
+instead of name checks: objective labels and units, whether the problem has an analytic
+Pareto front, which options only change how it is computed, tags.
 
 Plug-ins (entry points of the group ``trajbench.problems``, ``module:callable`` paths) are
 loaded by the benchmark layer (``benchmark.plugins``), which registers them here with their
-origin; this package never imports the benchmark.
+origin. Layering: this package never imports the benchmark; the registry type comes from
+``algorithms.core``, the project's domain-free building blocks (importing it loads the
+``algorithms`` package, which never imports ``problems``).
 """
 
 from __future__ import annotations
 
-import difflib
-import inspect
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-import catalogue
 from pymoo.core.problem import Problem
 
-Factory = Callable[..., Problem]
-BUILTIN = "built-in"
+from algorithms.core.registry import BUILTIN, Registry, first_doc_line, qualname
 
-_STORE = catalogue.create("trajbench", "problems")
+Factory = Callable[..., Problem]
 
 
 @dataclass(frozen=True)
@@ -53,32 +52,8 @@ class ProblemEntry:
     origin: str = BUILTIN
 
 
-def _qualname(obj: Any) -> str:
-    return f"{getattr(obj, '__module__', '?')}.{getattr(obj, '__qualname__', repr(obj))}"
-
-
-def _signature_options(name: str, factory: Callable[..., Any]) -> tuple[dict[str, Any], bool]:
-    """(named options with defaults, whether the factory also takes ``**options``)."""
-    try:
-        params = inspect.signature(factory).parameters.values()
-    except (TypeError, ValueError):
-        raise TypeError(
-            f"problem {name!r}: factory {factory!r} has no inspectable signature"
-        ) from None
-    options, var_keyword = {}, False
-    for p in params:
-        if p.kind is p.VAR_KEYWORD:
-            var_keyword = True
-        elif p.kind is p.VAR_POSITIONAL:
-            continue
-        elif p.kind is p.POSITIONAL_ONLY or p.default is p.empty:
-            raise TypeError(
-                f"problem {name!r}: factory {_qualname(factory)} parameter {p.name!r} must be "
-                "usable as a keyword and have a default"
-            )
-        else:
-            options[p.name] = p.default
-    return options, var_keyword
+#: every problem entry, built-ins and plug-ins
+REGISTRY: Registry[ProblemEntry] = Registry("problem", ProblemEntry)
 
 
 def register(
@@ -100,20 +75,13 @@ def register(
     otherwise read from its signature. Raises ``ValueError`` if ``name`` is taken (unless
     ``replace=True``) and ``TypeError`` for a factory whose options cannot be known.
     """
-    if not isinstance(name, str) or not name or name != name.strip():
-        raise ValueError(f"problem name {name!r} must be a non-empty string without outer spaces")
-    if name in _STORE and not replace:
-        raise ValueError(
-            f"problem {name!r} is already registered ({describe(name).origin}); pass "
-            "replace=True to replace it or choose another name"
-        )
-    if not callable(factory):
-        raise TypeError(f"problem {name!r}: factory {factory!r} is not callable")
-    named, var_keyword = _signature_options(name, factory)
+    REGISTRY.check_new(name, replace=replace)
+    REGISTRY.check_callable(name, factory)
+    named, var_keyword = REGISTRY.signature_options(name, factory)
     if options is None:
         if var_keyword:
             raise TypeError(
-                f"problem {name!r}: factory {_qualname(factory)} takes **options; declare them "
+                f"problem {name!r}: factory {qualname(factory)} takes **options; declare them "
                 "with register(..., options={name: default})"
             )
         options = named
@@ -126,7 +94,7 @@ def register(
     entry = ProblemEntry(
         name=name,
         factory=factory,
-        description=description or _first_doc_line(factory),
+        description=description or first_doc_line(factory),
         options=dict(options),
         objectives=tuple(objectives),
         analytic_front=bool(analytic_front),
@@ -134,30 +102,19 @@ def register(
         tags=frozenset(tags),
         origin=origin,
     )
-    _STORE.register(name, func=entry)
-    return entry
-
-
-def _first_doc_line(obj: Any) -> str:
-    doc = (inspect.getdoc(obj) or "").strip()
-    return doc.splitlines()[0] if doc else ""
+    return REGISTRY.add(entry, replace=replace)
 
 
 def names() -> list[str]:
-    """Registered problem names, sorted."""
-    return sorted(_STORE.get_all())
+    """Registered problem names: the built-ins in registration order, then the plug-ins
+    sorted (the rule of :mod:`algorithms.core.registry`)."""
+    return REGISTRY.names()
 
 
 def describe(name: str) -> ProblemEntry:
     """The entry for ``name``; an unknown name raises ``ValueError`` with the closest match
     and the valid names."""
-    if name not in _STORE:
-        valid = names()
-        close = difflib.get_close_matches(str(name), valid, n=3)
-        hint = f" Did you mean {', '.join(map(repr, close))}?" if close else ""
-        raise ValueError(f"unknown problem {name!r}.{hint} Valid problems: {', '.join(valid)}")
-    entry: ProblemEntry = _STORE.get(name)
-    return entry
+    return REGISTRY.describe(name)
 
 
 def get_problem(name: str, **options: Any) -> Problem:
@@ -177,7 +134,7 @@ def get_problem(name: str, **options: Any) -> Problem:
     built = entry.factory(**options)
     if not isinstance(built, Problem):
         raise TypeError(
-            f"problem {name!r}: factory {_qualname(entry.factory)} returned "
+            f"problem {name!r}: factory {qualname(entry.factory)} returned "
             f"{type(built).__name__}, not a pymoo Problem"
         )
     return built

@@ -255,7 +255,7 @@ def test_registries_refuse_duplicates_and_malformed_factories() -> None:
     with pytest.raises(TypeError, match=r"takes \*\*options; declare them"):
         problems.register("t-kwargs", lambda **options: None)
     with pytest.raises(
-        ValueError, match=r"unknown problem 'zdt7'. Did you mean 'zdt6'.*Valid problems: dtlz1"
+        ValueError, match=r"unknown problem 'zdt7'. Did you mean 'zdt6'.*Valid problems: paper, "
     ):
         problems.describe("zdt7")
     with pytest.raises(ValueError, match=r"'hv' is already registered"):
