@@ -4,14 +4,18 @@ Two ways in, both registered into the same registries as the built-ins:
 
 * **Entry points** of an installed distribution, in the groups ``trajbench.algorithms``,
   ``trajbench.problems`` and ``trajbench.indicators``; the entry's name is the registry name,
-  its object the factory (for indicators: the function). Optional registration facts
-  (``description``, ``tags``, ``constraints``, ``objectives``, ``analytic_front``,
-  ``options``, ``higher_is_better``, ...) are read from a mapping attribute
-  ``trajbench_info`` on the object. They are loaded once per process on first use, in the
-  main process and in every worker.
+  its object the factory (for indicators: the function). They are loaded once per process
+  on first use, in the main process and in every worker.
 * **Import paths** ``module:callable`` given where a name is expected (``--algo``,
   ``--problem``, TOML, the Python API), with the current folder on ``sys.path``; the
   registry name is the import path itself.
+
+Either way, optional registration facts are read from a mapping attribute ``trajbench_info``
+on the object and passed on to the kind's ``register``: its keys are that function's
+keyword-only parameters except ``origin`` and ``replace``, which the loader sets
+(:func:`facts`; e.g. ``description``, ``constraints``, ``tags`` for an optimiser). The list is
+read from the signature, so a fact added to a ``register`` is accepted here with no other
+change; an unknown key makes the plug-in broken, with a message naming the valid keys.
 
 A plug-in that fails to import, or whose name clashes with a registered one, is kept out and
 reported (:func:`broken`) in one line naming it and its distribution; everything else keeps
@@ -25,6 +29,7 @@ made by its old code.
 
 from __future__ import annotations
 
+import difflib
 import hashlib
 import importlib
 import inspect
@@ -38,60 +43,61 @@ from typing import Any
 
 import algorithms
 import problems
+from algorithms import _registry as _algorithm_registry
+from algorithms.core.registry import Registry
+from problems import _registry as _problem_registry
 
 from . import indicators
-
-KINDS = ("algorithms", "problems", "indicators")
-GROUP = {kind: f"trajbench.{kind}" for kind in KINDS}
-_SINGULAR = {"algorithms": "algorithm", "problems": "problem", "indicators": "indicator"}
 
 
 class PluginError(ValueError):
     """A plug-in cannot be used (the message names it, its origin and what went wrong)."""
 
 
+#: ``register`` keywords the loader sets itself, so a plug-in may not declare them
+_SET_BY_LOADER = frozenset({"origin", "replace"})
+
+
 @dataclass(frozen=True)
 class _Kind:
+    """One kind of plug-in: its registry and the function that registers an entry of it."""
+
+    registry: Registry[Any]
     register: Callable[..., Any]
-    names: Callable[[], list[str]]
-    describe: Callable[[str], Any]
-    #: registration facts a plug-in may declare in ``trajbench_info``
-    facts: tuple[str, ...]
+
+    @property
+    def singular(self) -> str:
+        return self.registry.kind
+
+    @property
+    def facts(self) -> tuple[str, ...]:
+        """The registration facts a plug-in may declare in ``trajbench_info``: the keyword-only
+        parameters of ``register`` (in its order) but the ones the loader sets."""
+        params = inspect.signature(self.register).parameters.values()
+        return tuple(
+            p.name for p in params if p.kind is p.KEYWORD_ONLY and p.name not in _SET_BY_LOADER
+        )
 
 
 _KINDS: dict[str, _Kind] = {
-    "algorithms": _Kind(
-        algorithms.register,
-        algorithms.names,
-        algorithms.describe,
-        ("description", "constraints", "tags", "execution_options"),
-    ),
-    "problems": _Kind(
-        problems.register,
-        problems.names,
-        problems.describe,
-        (
-            "description",
-            "options",
-            "objectives",
-            "analytic_front",
-            "execution_options",
-            "tags",
-        ),
-    ),
-    "indicators": _Kind(
-        indicators.register,
-        indicators.names,
-        indicators.describe,
-        ("description", "higher_is_better", "pareto_compliant", "empty_value"),
-    ),
+    kind.registry.plural: kind
+    for kind in (
+        _Kind(_algorithm_registry.REGISTRY, algorithms.register),
+        _Kind(_problem_registry.REGISTRY, problems.register),
+        _Kind(indicators.REGISTRY, indicators.register),
+    )
 }
+KINDS = tuple(_KINDS)
+GROUP = {kind: f"trajbench.{kind}" for kind in KINDS}
 
 _loaded = False
 _broken: dict[tuple[str, str], str] = {}
 #: plug-ins left out because their name is taken: reported, but the name keeps working
 _clashes: dict[tuple[str, str], str] = {}
 _provenance: dict[tuple[str, str], dict[str, Any]] = {}
+#: the source file of every loaded entry-point object, kept out of the provenance (which is
+#: hashed into run keys) and read when checking for edits
+_entry_point_sources: dict[tuple[str, str], str | None] = {}
 
 
 def _dist_label(ep: metadata.EntryPoint) -> tuple[str | None, str | None]:
@@ -116,10 +122,10 @@ def _load_one(kind: str, ep: metadata.EntryPoint) -> None:
     spec = _KINDS[kind]
     dist, version = _dist_label(ep)
     where = f"{dist} {version}" if dist else ep.value
-    what = f"plug-in {_SINGULAR[kind]} {ep.name!r} ({ep.value}, from {where})"
+    what = f"plug-in {spec.singular} {ep.name!r} ({ep.value}, from {where})"
     origin = f"{dist} {version}" if dist else f"entry point {ep.value}"
-    if ep.name in spec.names():
-        held = spec.describe(ep.name).origin
+    if ep.name in spec.registry:
+        held = spec.registry.describe(ep.name).origin
         if held != origin:
             _clashes[(kind, ep.name)] = (
                 f"{what} is ignored: its name clashes with the {held} entry {ep.name!r}"
@@ -127,13 +133,7 @@ def _load_one(kind: str, ep: metadata.EntryPoint) -> None:
         return
     try:
         obj = ep.load()
-        info = dict(getattr(obj, "trajbench_info", None) or {})
-        unknown = sorted(set(info) - set(spec.facts))
-        if unknown:
-            raise ValueError(
-                f"trajbench_info has unknown key(s) {unknown}; allowed: {list(spec.facts)}"
-            )
-        spec.register(ep.name, obj, origin=origin, **info)
+        spec.register(ep.name, obj, origin=origin, **declared_facts(kind, obj))
     except Exception as exc:  # a broken plug-in must never take the host down
         _broken[(kind, ep.name)] = f"{what} failed to load: {type(exc).__name__}: {exc}"
         return
@@ -144,6 +144,39 @@ def _load_one(kind: str, ep: metadata.EntryPoint) -> None:
         "version": version,
         "source_sha256": _source_hash(obj),
     }
+    _entry_point_sources[(kind, ep.name)] = _source_file(obj)
+
+
+def facts(kind: str) -> tuple[str, ...]:
+    """The ``trajbench_info`` keys a plug-in of ``kind`` may declare, in ``register``'s order."""
+    return _KINDS[kind].facts
+
+
+def declared_facts(kind: str, obj: Any) -> dict[str, Any]:
+    """The registration facts a plug-in object declares in its ``trajbench_info`` mapping
+    (none without one), passed on to the ``register`` of ``kind`` as keywords.
+
+    Raises ``TypeError`` when ``trajbench_info`` is not a mapping and ``ValueError`` for a key
+    that is not a fact of that kind, naming the closest fact and every valid one.
+    """
+    info = getattr(obj, "trajbench_info", None)
+    if info is None:
+        return {}
+    facts = _KINDS[kind].facts
+    if not isinstance(info, Mapping):
+        raise TypeError(
+            f"trajbench_info must be a mapping of registration facts, not "
+            f"{type(info).__name__}; valid keys: {', '.join(facts)}"
+        )
+    unknown = sorted(map(str, set(info) - set(facts)))
+    if unknown:
+        close = {c for key in unknown for c in difflib.get_close_matches(key, facts, n=1)}
+        hint = f" (did you mean {', '.join(map(repr, sorted(close)))}?)" if close else ""
+        raise ValueError(
+            f"trajbench_info has unknown key(s) {', '.join(map(repr, unknown))}{hint}; valid "
+            f"keys for {_KINDS[kind].singular} plug-ins: {', '.join(facts)}"
+        )
+    return dict(info)
 
 
 def broken() -> list[str]:
@@ -170,11 +203,11 @@ def resolve(kind: str, name: str) -> Any:
     spec = _KINDS[kind]
     if (kind, name) in _broken:
         raise PluginError(_broken[(kind, name)])
-    if is_import_path(name) and name not in spec.names():
+    if is_import_path(name) and name not in spec.registry:
         _import_path(kind, name)
     elif (kind, name) in _provenance:
         _refresh(kind, name)
-    return spec.describe(name)
+    return spec.registry.describe(name)
 
 
 def _refresh(kind: str, name: str) -> None:
@@ -182,12 +215,12 @@ def _refresh(kind: str, name: str) -> None:
     a notebook session): a ``module:callable`` is re-imported so that the new code runs under
     its new key; an installed one cannot be, and is refused."""
     prov = _provenance[(kind, name)]
-    source = prov.get("file") or _source_file(_KINDS[kind].describe(name).factory)
+    source = prov.get("file") or _entry_point_sources.get((kind, name))
     if source is None or _file_hash(source) == prov.get("source_sha256"):
         return
     if "entry_point" in prov or not is_import_path(name):
         raise PluginError(
-            f"plug-in {_SINGULAR[kind]} {name!r}: its source {source} changed since it was "
+            f"plug-in {_KINDS[kind].singular} {name!r}: its source {source} changed since it was "
             "loaded in this process; restart Python so that runs and keys follow the new code"
         )
     module = importlib.import_module(name.partition(":")[0])
@@ -201,7 +234,7 @@ def _import_path(kind: str, name: str, *, replace: bool = False) -> None:
     cwd = os.getcwd()
     if cwd not in sys.path:
         sys.path.insert(0, cwd)  # the documented rule: modules in the current folder are found
-    what = f"{_SINGULAR[kind]} {name!r}"
+    what = f"{_KINDS[kind].singular} {name!r}"
     try:
         module = importlib.import_module(module_name)
     except Exception as exc:
@@ -214,12 +247,15 @@ def _import_path(kind: str, name: str, *, replace: bool = False) -> None:
         if not hasattr(obj, part):
             raise PluginError(f"{what}: module {module_name!r} has no attribute {attr!r}")
         obj = getattr(obj, part)
-    info = dict(getattr(obj, "trajbench_info", None) or {})
     source = _source_file(obj)
     dist, version = _distribution_of(module_name)
     try:
         _KINDS[kind].register(
-            name, obj, origin=f"module {source or module_name}", replace=replace, **info
+            name,
+            obj,
+            origin=f"module {source or module_name}",
+            replace=replace,
+            **declared_facts(kind, obj),
         )
     except (TypeError, ValueError) as exc:
         raise PluginError(f"{what}: {exc}") from None
@@ -281,5 +317,4 @@ def _distribution_of(module_name: str) -> tuple[str | None, str | None]:
 def entries(kind: str) -> Mapping[str, Any]:
     """Every registered entry of ``kind`` (built-ins and loaded plug-ins), by name."""
     load_entry_points()
-    spec = _KINDS[kind]
-    return {name: spec.describe(name) for name in spec.names()}
+    return _KINDS[kind].registry.entries()

@@ -298,26 +298,31 @@ def _configure_list(p: argparse.ArgumentParser) -> None:
 
 
 def _list(args: argparse.Namespace) -> int:
+    import dataclasses
+
     from .. import plugins
 
+    # -v prints an entry's own fields, so a fact added to an entry type is listed unasked;
+    # name, description and origin are on the heading line, the callable is not a fact
+    heading = {"name", "description", "origin"}
     for kind in plugins.KINDS:
         print(f"{kind}:")
         for name, entry in plugins.entries(kind).items():
             print(f"  {name:14s} {entry.description}  [{entry.origin}]")
             if not args.verbose:
                 continue
-            if kind == "algorithms":
-                print(f"      constraints: {entry.constraints}")
-            if kind == "indicators":
-                direction = "higher" if entry.higher_is_better else "lower"
-                compliant = "" if entry.pareto_compliant else ", not Pareto compliant"
-                print(f"      {direction} is better{compliant}; empty front: {entry.empty_value}")
-                continue
-            if entry.tags:
-                print(f"      tags: {', '.join(sorted(entry.tags))}")
-            for opt, default in entry.options.items():
-                execution = "  (execution only)" if opt in entry.execution_options else ""
-                print(f"      {opt} = {default!r}{execution}")
+            values = {f.name: getattr(entry, f.name) for f in dataclasses.fields(entry)}
+            options = values.pop("options", {})
+            execution = values.pop("execution_options", frozenset())
+            for field, value in values.items():
+                if field in heading or callable(value) or value in ((), frozenset()):
+                    continue
+                if isinstance(value, frozenset | tuple):
+                    value = ", ".join(sorted(value) if isinstance(value, frozenset) else value)
+                print(f"      {field}: {value}")
+            for opt, default in options.items():
+                only = "  (execution only)" if opt in execution else ""
+                print(f"      {opt} = {default!r}{only}")
     for line in plugins.broken():
         print(f"broken plug-in: {line}")
     return EXIT_OK
