@@ -56,9 +56,8 @@ class Registry(Generic[E]):
     """Entries of one kind (``kind``, e.g. ``"problem"``; ``plural`` defaults to
     ``kind + "s"``), each an instance of the frozen dataclass ``entry_type``.
 
-    ``namespace`` is the first part of the catalogue namespace; a second registry of the same
-    plural in the same namespace is refused (catalogue's ``RegistryError``) so that two
-    objects never share one store unknowingly.
+    Entries are stored in catalogue under ``(namespace, plural, name)``; the namespace is
+    ``trajbench`` for the project's kinds.
     """
 
     def __init__(
