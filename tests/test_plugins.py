@@ -564,3 +564,71 @@ def test_a_pop_size_default_that_is_not_an_integer_is_refused() -> None:
         TypeError, match=r"pop_size=None as its default; it must be an integer >= 2"
     ):
         algorithms.register("t-none-pop", lambda pop_size=None: None)
+
+
+def test_the_trajbench_info_keys_are_the_register_keywords_and_entry_fields() -> None:
+    import inspect
+
+    from benchmark import plugins
+
+    assert plugins.facts("algorithms") == ("description", "constraints", "tags",
+                                           "execution_options")  # fmt: skip
+    entry_types = {"algorithms": algorithms.AlgorithmEntry, "problems": problems.ProblemEntry,
+                   "indicators": indicators.IndicatorEntry}  # fmt: skip
+    registers = {"algorithms": algorithms.register, "problems": problems.register,
+                 "indicators": indicators.register}  # fmt: skip
+    for kind in plugins.KINDS:
+        keywords = [
+            p.name
+            for p in inspect.signature(registers[kind]).parameters.values()
+            if p.kind is p.KEYWORD_ONLY
+        ]
+        assert plugins.facts(kind) == tuple(k for k in keywords if k not in ("origin", "replace"))
+        # what a plug-in declares is a field of its entry, so `bench list -v` shows it
+        fields = {f.name for f in dataclasses.fields(entry_types[kind])}
+        assert set(plugins.facts(kind)) <= fields
+
+
+def test_unknown_trajbench_info_keys_name_the_valid_ones(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from benchmark import plugins
+
+    def make_truss(n_var: int = 3) -> None: ...
+
+    make_truss.trajbench_info = {"objective": ("a", "b"), "origin": "mine"}  # type: ignore[attr-defined]
+    with pytest.raises(ValueError) as err:
+        plugins.declared_facts("problems", make_truss)
+    assert str(err.value) == (
+        "trajbench_info has unknown key(s) 'objective', 'origin' (did you mean 'objectives'?); "
+        "valid keys for problem plug-ins: description, options, objectives, analytic_front, "
+        "execution_options, tags"
+    )
+    make_truss.trajbench_info = ["tags"]  # type: ignore[attr-defined]
+    with pytest.raises(TypeError, match=r"trajbench_info must be a mapping .*, not list"):
+        plugins.declared_facts("problems", make_truss)
+
+    # a module:callable path goes through the same check as an entry point
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    (tmp_path / "t_info_typo.py").write_text(
+        MODULE.format(marker="") + "\nmake.trajbench_info = {'tag': ('x',)}\n"
+    )
+    with pytest.raises(PluginError, match=r"'tag' \(did you mean 'tags'\?\); valid keys for "
+                                          r"algorithm plug-ins: description, constraints"):  # fmt: skip
+        plugins.resolve("algorithms", "t_info_typo:make")
+    assert "t_info_typo:make" not in algorithms.names()
+
+
+def test_an_installed_indicator_resolves_by_name(installed: Path, tmp_path: Path) -> None:
+    code = (
+        "from benchmark import plugins\n"
+        "print(plugins.resolve('indicators', 'eps_plus').origin)\n"
+        "print(plugins.resolve('problems', 'truss').origin)\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, env=_env(installed), capture_output=True,
+        text=True, timeout=600,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert out.stdout.split("\n")[:2] == ["trajbench-example-plugin 0.1.0"] * 2
