@@ -11,8 +11,9 @@ value in every statistic.
 Register your own with :func:`register` (or the ``trajbench.indicators`` entry-point group);
 adding one is one registration: report, summary, box plots and the CLI loop over the table,
 in the order of :func:`names` (the built-ins below in this order, then plug-ins by name).
-The table, :data:`REGISTRY`, is the :class:`~algorithms.core.registry.Registry` type that also
-holds the problems and the optimisers (the benchmark layer may import both packages).
+The table, :data:`REGISTRY`, is a :class:`~algorithms.core.registry.Registry`, the type that
+also holds the problems and the optimisers (it lives in ``algorithms.core`` because
+``problems/`` may not import this layer).
 
 The built-ins (on the normalised sets, hypervolume reference point 1.1 in every objective):
 ``hv``, ``rel_hv`` (hv / hv of the reference set), ``gspread`` (Δ* of Zhou et al. 2006, Deb's Δ

@@ -14,13 +14,16 @@ columns and the valid names listed in errors): the entries whose origin is ``bui
 first, in the order they were registered; every other entry (a plug-in from an entry point or
 a ``module:callable`` path) follows, sorted by name. The project registers its own entries in
 a deliberate order (the paper's problem and optimiser first, the hypervolume first), and the
-order never depends on which plug-ins were discovered or imported first. An entry replaced
-with ``replace=True`` keeps its place while it stays built-in.
+order never depends on which plug-ins were discovered or imported first. ``built-in`` is also
+the default origin of each kind's ``register``, so an entry a script registers itself is
+listed after the project's, in registration order. An entry replaced with ``replace=True``
+keeps its place while it stays built-in.
 
-Layering: the kinds live in ``problems/``, ``algorithms/`` and ``benchmark/``, and
-``problems/`` may import neither of the others' domain code, so this type lives in
-``algorithms/core/``, the one place all three may import. It imports only the standard
-library and catalogue, and knows nothing about problems, optimisers or indicators.
+Layering: ``problems/`` never imports ``benchmark/`` and ``algorithms/`` never imports
+``problems/`` (it would drag the robot code in), so ``algorithms/`` is the one package that
+all three kinds may import, and this type lives in its ``core/`` subpackage of domain-free
+building blocks. It imports only the standard library and catalogue and knows nothing about
+problems, optimisers or indicators; importing it still runs ``algorithms/__init__.py``.
 """
 
 from __future__ import annotations
