@@ -15,7 +15,8 @@ on the object and passed on to the kind's ``register``: its keys are that functi
 keyword-only parameters except ``origin`` and ``replace``, which the loader sets
 (:func:`facts`; e.g. ``description``, ``constraints``, ``tags`` for an optimiser). The list is
 read from the signature, so a fact added to a ``register`` is accepted here with no other
-change; an unknown key makes the plug-in broken, with a message naming the valid keys.
+change. An unknown key makes the plug-in unusable with a message naming the valid keys: an
+entry point is reported broken, a ``module:callable`` path raises :class:`PluginError`.
 
 A plug-in that fails to import, or whose name clashes with a registered one, is kept out and
 reported (:func:`broken`) in one line naming it and its distribution; everything else keeps
@@ -315,6 +316,7 @@ def _distribution_of(module_name: str) -> tuple[str | None, str | None]:
 
 
 def entries(kind: str) -> Mapping[str, Any]:
-    """Every registered entry of ``kind`` (built-ins and loaded plug-ins), by name."""
+    """Every registered entry of ``kind`` (built-ins and loaded plug-ins) by name, in the
+    registries' one order: built-ins as registered, then plug-ins sorted by name."""
     load_entry_points()
     return _KINDS[kind].registry.entries()
