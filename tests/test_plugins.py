@@ -632,3 +632,23 @@ def test_an_installed_indicator_resolves_by_name(installed: Path, tmp_path: Path
     )  # fmt: skip
     assert out.returncode == 0, out.stderr[-3000:]
     assert out.stdout.split("\n")[:2] == ["trajbench-example-plugin 0.1.0"] * 2
+
+
+def test_bench_list_verbose_prints_each_entrys_own_facts(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    from benchmark.cli import main
+
+    assert main(["list", "-v"]) == 0
+    blocks: dict[str, list[str]] = {}
+    for line in capsys.readouterr().out.splitlines():
+        if line.startswith("  ") and not line.startswith("   "):
+            blocks[line.split()[0]] = current = []
+        elif line.startswith("      "):
+            current.append(line.strip())
+    assert "constraints: constrained domination in survival and tournaments" in blocks["nsga2"]
+    assert "pop_size = 100" in blocks["nsga2"]
+    assert blocks["hv"] == ["higher_is_better: True", "pareto_compliant: True", "empty_value: 0.0"]
+    assert "empty_value: nan" in blocks["gspread"]
+    assert {"analytic_front: True", "n_var = 30"} <= set(blocks["zdt1"])
+    assert {"tags: robot", "backend = 'auto'  (execution only)"} <= set(blocks["paper"])
