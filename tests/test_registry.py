@@ -93,14 +93,19 @@ def test_builtins_keep_the_projects_order() -> None:
 
 
 def test_names_are_builtins_in_registration_order_then_the_rest_sorted(kind: Kind) -> None:
-    before = kind.registry.names()
+    reg = kind.registry
+    # earlier tests of the session may have loaded plug-ins: split what is there by the rule
+    builtins = [n for n in reg.names() if reg.describe(n).origin == BUILTIN]
+    others = [n for n in reg.names() if reg.describe(n).origin != BUILTIN]
+    assert others == sorted(others)
     kind.add("zz-plugin", origin="test plug-in")
     kind.add("t-late")  # no origin: built-in, so after the others registered so far
     kind.add("aa-plugin", origin="another plug-in")
-    assert kind.module.names() == [*before, "t-late", "aa-plugin", "zz-plugin"]
-    assert list(kind.registry.entries()) == kind.module.names()
+    rest = sorted([*others, "aa-plugin", "zz-plugin"])
+    assert kind.module.names() == [*builtins, "t-late", *rest]
+    assert list(reg.entries()) == kind.module.names()
     kind.add("t-late", origin="test plug-in", replace=True)  # no longer built-in: sorted
-    assert kind.module.names() == [*before, "aa-plugin", "t-late", "zz-plugin"]
+    assert kind.module.names() == [*builtins, *sorted([*rest, "t-late"])]
 
 
 def test_a_taken_name_is_refused_unless_replaced(kind: Kind) -> None:
