@@ -23,6 +23,7 @@ from typing import Any
 from pymoo.core.algorithm import Algorithm
 
 from .core.registry import BUILTIN, Registry, first_doc_line, qualname
+from .population import check_pop_size
 
 Factory = Callable[..., Algorithm]
 
@@ -77,12 +78,12 @@ def register(
             f"algorithm {name!r}: factory {qualname(factory)} has no pop_size parameter; "
             "trajbench sets the population through it"
         )
-    default_pop = options["pop_size"]
-    if isinstance(default_pop, bool) or not isinstance(default_pop, int) or default_pop < 2:
+    try:  # the default is the population used when none is given: the one pop_size rule
+        check_pop_size(options["pop_size"])
+    except ValueError as exc:
         raise TypeError(
-            f"algorithm {name!r}: factory {qualname(factory)} has pop_size={default_pop!r} as "
-            "its default; it must be an integer >= 2 (the population when none is given)"
-        )
+            f"algorithm {name!r}: factory {qualname(factory)} has a bad pop_size default: {exc}"
+        ) from None
     execution = frozenset(execution_options)
     if not execution <= set(options):
         raise ValueError(

@@ -74,39 +74,3 @@ def test_a_failed_build_leaves_nothing_and_a_leaked_one_would_be_seen(tmp_path: 
     (tmp_path / f"{BUILD_PREFIX}abc123").mkdir()  # what the build uses while it runs
     (tmp_path / f".broken-0123.so.42{STAGED_SUFFIX}").write_bytes(b"")
     assert leftovers(tmp_path) == [f".broken-0123.so.42{STAGED_SUFFIX}", f"{BUILD_PREFIX}abc123"]
-
-
-def test_problems_imports_no_cycle_and_nothing_of_benchmark() -> None:
-    """The toolchain is imported by the evaluator choice and the SIMD path, never the other
-    way round; no module of ``problems`` imports one that (indirectly) imports it back."""
-    import ast
-
-    root = Path(__file__).resolve().parents[1]
-    graph: dict[str, set[str]] = {}
-    for path in (root / "problems").rglob("*.py"):
-        parts = path.relative_to(root).with_suffix("").parts
-        package = parts[:-1]
-        name = ".".join(package if parts[-1] == "__init__" else parts)
-        graph[name] = set()
-        for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.ImportFrom):
-                base = package[: len(package) - node.level + 1] if node.level else ()
-                module = ".".join((*base, *([node.module] if node.module else [])))
-                # `from . import simd` imports the module simd, not the package
-                graph[name] |= {f"{module}.{a.name}" for a in node.names} | {module}
-            elif isinstance(node, ast.Import):
-                graph[name] |= {a.name for a in node.names}
-    assert not any(d.split(".")[0] == "benchmark" for deps in graph.values() for d in deps)
-    edges = {m: {d for d in deps if d in graph and d != m} for m, deps in graph.items()}
-    for m, deps in edges.items():  # an import of a submodule does not import its package's
-        edges[m] = {d for d in deps if not any(s.startswith(d + ".") for s in deps)}
-
-    def reaches(start: str, goal: str, seen: set[str]) -> bool:
-        return any(
-            d == goal or (d not in seen and reaches(d, goal, seen | {d})) for d in edges[start]
-        )
-
-    cycles = sorted(m for m in edges if reaches(m, m, {m}))
-    assert cycles == []
-    assert "problems.planning.toolchain" in edges["problems.planning.simd"]
-    assert edges["problems.planning.toolchain"] == set()

@@ -562,7 +562,9 @@ def test_a_worker_refuses_to_run_other_code_than_was_planned(
 
 def test_a_pop_size_default_that_is_not_an_integer_is_refused() -> None:
     with pytest.raises(
-        TypeError, match=r"pop_size=None as its default; it must be an integer >= 2"
+        TypeError,
+        match=r"bad pop_size default: pop_size=None is not an integer; it must be an "
+        r"integer in \[2, 10000000\]",
     ):
         algorithms.register("t-none-pop", lambda pop_size=None: None)
 
