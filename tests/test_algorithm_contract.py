@@ -98,7 +98,9 @@ def test_unknown_names_and_options_are_rejected_with_the_valid_ones() -> None:
         check_entry("nsga")
     with pytest.raises(ValueError, match=r"no option\(s\) 'popsize'; valid options: pop_size"):
         algorithms.create("nsga2", popsize=10)
-    with pytest.raises(ValueError, match=r"pop_size=0 is out of range; it must be an integer in \[2, "):
+    with pytest.raises(
+        ValueError, match=r"pop_size=0 is out of range; it must be an integer in \[2, "
+    ):
         algorithms.create("random", pop_size=0)
     with pytest.raises(ValueError, match=r"c1 \+ c2"):
         algorithms.create("mopso", c1=1.0, c2=1.0)
