@@ -27,8 +27,8 @@ BENCH = [sys.executable, "-m", "benchmark.cli"]
 
 def small(out: Path, name: str = "t", **kw) -> object:
     args = dict(
-        problem_names=["zdt1"],
-        algorithm_names=["mopso", "nsga2", "random"],
+        problems=["zdt1"],
+        algorithms=["mopso", "nsga2", "random"],
         seeds=3,
         budget=600,
         pop=20,
@@ -117,7 +117,7 @@ def test_same_seed_index_gives_every_algorithm_the_same_start(tmp_path: Path, mo
         self._tag = next(counter)
 
     monkeypatch.setattr(runner.ArchivingProblem, "__init__", init)
-    exp = small(tmp_path, algorithm_names=["mopso", "nsga2", "smsemoa", "random", "moead"], seeds=1)
+    exp = small(tmp_path, algorithms=["mopso", "nsga2", "smsemoa", "random", "moead"], seeds=1)
     run_campaign(exp)
     batches = [first_batches[i] for i in sorted(first_batches)]
     n = min(len(b) for b in batches)
@@ -251,7 +251,7 @@ def test_dask_cluster_gives_the_same_results_as_local_processes(tmp_path: Path) 
 def test_robot_problem_run_records_its_counts(tmp_path: Path) -> None:
     exp = build_experiment(
         {"problems": [{"name": "paper", "options": {"n_steps": 40}}]},
-        name="robot", out=str(tmp_path), algorithm_names=["mopso"], seeds=1, budget=200, pop=50,
+        name="robot", out=str(tmp_path), algorithms=["mopso"], seeds=1, budget=200, pop=50,
     )  # fmt: skip
     run_campaign(exp)
     store = RunStore(exp.directory)
@@ -366,7 +366,7 @@ def test_progress_line_shows_counts_best_objectives_and_eta(capsys) -> None:
     from benchmark.store import RunResult
 
     bar = Progress(2, enabled=True)
-    cfg = plan(small(Path("unused"), algorithm_names=["mopso"], seeds=1))[0].config
+    cfg = plan(small(Path("unused"), algorithms=["mopso"], seeds=1))[0].config
     bar.update(
         Cell("k", cfg),
         RunResult("k", cfg, "ok", f=np.array([[0.5, 0.2], [0.1, 0.9]]), counts={"front_size": 2}),
@@ -403,7 +403,7 @@ def test_list_valued_options_from_toml_and_execution_options_are_honoured(tmp_pa
 def test_spelled_out_defaults_are_the_same_record_and_entry_populations_hold(
     tmp_path: Path,
 ) -> None:
-    plain = plan(small(tmp_path, algorithm_names=["mopso"], seeds=1))
+    plain = plan(small(tmp_path, algorithms=["mopso"], seeds=1))
     explicit = plan(
         build_experiment(
             {"algorithms": [{"name": "mopso", "options": {"c1": 2.05}}], "problems": [{"name": "zdt1", "options": {"n_var": 30}}]},
@@ -416,8 +416,8 @@ def test_spelled_out_defaults_are_the_same_record_and_entry_populations_hold(
         build_experiment(
             name="p",
             out=str(tmp_path),
-            problem_names=["zdt1"],
-            algorithm_names=["mopso-paper", "nsga2"],
+            problems=["zdt1"],
+            algorithms=["mopso-paper", "nsga2"],
             seeds=1,
             budget=5000,
         )
@@ -427,9 +427,7 @@ def test_spelled_out_defaults_are_the_same_record_and_entry_populations_hold(
 
 
 def test_mixed_objective_counts_in_one_campaign(tmp_path: Path, capsys) -> None:
-    exp = small(
-        tmp_path, problem_names=["zdt1", "dtlz2"], algorithm_names=["random"], seeds=2, budget=200
-    )
+    exp = small(tmp_path, problems=["zdt1", "dtlz2"], algorithms=["random"], seeds=2, budget=200)
     summary = run_campaign(exp, progress=True)
     assert (summary.ran, summary.errors) == (4, 0)
     assert "best f of dtlz2 so far (" in capsys.readouterr().err
@@ -439,8 +437,8 @@ def test_mixed_objective_counts_in_one_campaign(tmp_path: Path, capsys) -> None:
 
 
 def test_report_uses_the_last_configuration_of_the_experiment(tmp_path: Path, capsys) -> None:
-    run_campaign(small(tmp_path, algorithm_names=["random"], seeds=2, budget=400))
-    run_campaign(small(tmp_path, algorithm_names=["random", "nsga2"], seeds=2, budget=600))
+    run_campaign(small(tmp_path, algorithms=["random"], seeds=2, budget=400))
+    run_campaign(small(tmp_path, algorithms=["random", "nsga2"], seeds=2, budget=600))
     assert len(RunStore(tmp_path / "t").keys()) == 6  # both configurations are kept
     assert main(["report", "--out", str(tmp_path), "--name", "t", "--format", "csv"]) == 0
     table = pd.read_csv(io.StringIO(capsys.readouterr().out))
@@ -460,7 +458,7 @@ def test_runs_evaluate_with_blas_single_threaded(tmp_path: Path, monkeypatch) ->
         return original(self, x, out, *a, **k)
 
     monkeypatch.setattr(runner.ArchivingProblem, "_evaluate", spy)
-    run_campaign(small(tmp_path, algorithm_names=["nsga2"], seeds=1, budget=100))
+    run_campaign(small(tmp_path, algorithms=["nsga2"], seeds=1, budget=100))
     assert seen and set(seen) == {1}
     assert any(i["num_threads"] > 1 for i in threadpool_info() if i["user_api"] == "blas") or (
         os.cpu_count() == 1

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -61,6 +62,16 @@ def test_results_env_variable_wins(tmp_path: Path) -> None:
 
 
 def test_wheel_install_writes_into_the_user_data_folder(tmp_path: Path) -> None:
+    # setuptools builds in the source folder (build/, *.egg-info): build from a copy, so the
+    # test leaves the checkout as it found it
+    source = tmp_path / "source"
+    shutil.copytree(
+        ROOT,
+        source,
+        ignore=shutil.ignore_patterns(
+            ".git", ".venv", "results", "build", "site", "*.egg-info", "__pycache__", ".*_cache"
+        ),
+    )
     wheels = tmp_path / "wheels"
     built = subprocess.run(
         [
@@ -73,7 +84,7 @@ def test_wheel_install_writes_into_the_user_data_folder(tmp_path: Path) -> None:
             "-q",
             "-w",
             str(wheels),
-            str(ROOT),
+            str(source),
         ],
         capture_output=True,
         text=True,

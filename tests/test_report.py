@@ -24,8 +24,8 @@ def pristine(tmp_path_factory: pytest.TempPathFactory) -> Path:
     exp = build_experiment(
         name="e",
         out=str(out),
-        problem_names=["zdt1"],
-        algorithm_names=["mopso", "random"],
+        problems=["zdt1"],
+        algorithms=["mopso", "random"],
         seeds=4,
         budget=800,
         pop=20,
@@ -81,7 +81,7 @@ def test_plots_are_written_from_the_store(experiment: Path) -> None:
 def test_trajectory_plots_for_the_robot_problem(tmp_path: Path) -> None:
     exp = build_experiment(
         {"problems": [{"name": "paper", "options": {"n_steps": 120}}]},
-        name="r", out=str(tmp_path), algorithm_names=["nsga2"], seeds=2, budget=200, pop=40,
+        name="r", out=str(tmp_path), algorithms=["nsga2"], seeds=2, budget=200, pop=40,
     )  # fmt: skip
     run_campaign(exp)
     assert main(["plot", "--out", str(tmp_path), "--name", "r", "--pick", "min-f3"]) == 0

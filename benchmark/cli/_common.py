@@ -112,6 +112,7 @@ def add_declared_options(
             "help": f"{meta['help']} (default {shown_default(f)})",
             "metavar": meta.get("metavar"),
             "default": f.default if with_defaults and f.default is not MISSING else None,
+            "dest": f.name,  # the namespace speaks the declaration's names (declared_values)
         }
         if meta.get("repeat"):
             kwargs["action"] = "append"
@@ -119,6 +120,12 @@ def add_declared_options(
             kwargs["type"] = _annotated_type(f)
         kwargs |= overrides.get(f.name, {})
         parser.add_argument(declared_flag(f), **kwargs)
+
+
+def declared_values(args: argparse.Namespace, cls: type) -> dict[str, Any]:
+    """The values of ``cls``'s declared options that :func:`add_declared_options` put in
+    ``args``, by field name (``None`` for a flag not given, unless defaults were added)."""
+    return {f.name: getattr(args, f.name) for f in fields(cls) if hasattr(args, f.name)}
 
 
 def _annotated_type(f: Field[Any]) -> Callable[[str], Any]:

@@ -16,6 +16,7 @@ from ._common import (
     UsageError,
     add_declared_options,
     add_store_options,
+    declared_values,
     positive_int,
     usage_errors,
 )
@@ -51,18 +52,8 @@ def _run(args: argparse.Namespace) -> int:
     data = load_toml(Path(args.config)) if args.config else None
     exp = build_experiment(
         data,
-        name=args.name,
-        out=args.out,
-        problem_names=args.problem,
-        algorithm_names=args.algo,
-        seeds=args.seeds,
-        seed_list=args.seed_list,
-        master_seed=args.master_seed,
-        budget=args.budget,
-        pop=args.pop,
-        checkpoints=args.checkpoints,
-        preset=args.preset,
         source=args.config or "command line",
+        **declared_values(args, ExperimentOptions),
     )
     _warn_broken_plugins()
     scheduler = None

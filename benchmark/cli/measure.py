@@ -18,6 +18,7 @@ from ._common import (
     add_store_options,
     check_writable_file,
     declared_flag,
+    declared_values,
     positive_int,
     usage_errors,
 )
@@ -203,15 +204,8 @@ def _reproduce(args: argparse.Namespace) -> int:
 
     with usage_errors():
         config = ReproductionConfig(
-            seeds=args.seeds,
-            budget=args.budget,
-            pop=args.pop,
-            archive=args.archive,
-            nsga2_pops=args.nsga2_pop,
-            n_steps=args.steps,
-            out=Path(args.out) if args.out else results_dir(),
-            name=args.name,
-            jobs=args.jobs,
+            **declared_values(args, ReproductionConfig)
+            | {"out": Path(args.out) if args.out else results_dir()}
         )
         docs = Path(args.docs) if args.docs is not None else docs_dir()
     try:

@@ -327,42 +327,24 @@ def load_toml(path: Path) -> dict[str, Any]:
 
 
 def build_experiment(
-    file: Mapping[str, Any] | None = None,
-    *,
-    name: str | None = None,
-    out: str | None = None,
-    problem_names: Sequence[str] | None = None,
-    algorithm_names: Sequence[str] | None = None,
-    seeds: int | None = None,
-    seed_list: str | Sequence[int] | None = None,
-    master_seed: int | None = None,
-    budget: int | None = None,
-    pop: int | None = None,
-    checkpoints: int | None = None,
-    preset: str | None = None,
-    source: str = "command line",
+    file: Mapping[str, Any] | None = None, *, source: str = "command line", **flags: Any
 ) -> Experiment:
-    """Merge a parsed TOML mapping with command-line values (which win) into a validated
-    :class:`Experiment`."""
+    """Merge a parsed TOML mapping with command-line values (which win; ``None`` = not given)
+    into a validated :class:`Experiment`. ``flags`` are keyed by the experiment's declared
+    options (:data:`TOML_KEYS`); ``problems`` and ``algorithms`` are the repeated flags'
+    values, each a name or a comma list."""
+    unknown = sorted(set(flags) - set(TOML_KEYS))
+    if unknown:
+        raise TypeError(f"build_experiment: unknown option(s) {unknown}; valid: {list(TOML_KEYS)}")
     merged = dict(file or {})
-    if seeds is not None and seed_list is not None:
+    if flags.get("seeds") is not None and flags.get("seed_list") is not None:
         raise ConfigError("give either --seeds N or --seed-list, not both")
-    if seeds is not None or seed_list is not None:  # a flag replaces the file's seed choice
-        merged.pop("seeds", None)
+    if flags.get("seeds") is not None or flags.get("seed_list") is not None:
+        merged.pop("seeds", None)  # a flag replaces the file's seed choice
         merged.pop("seed_list", None)
-    flags = {
-        "name": name,
-        "out": out,
-        "problems": _split_names(problem_names) or None,
-        "algorithms": _split_names(algorithm_names) or None,
-        "seeds": seeds,
-        "seed_list": seed_list,
-        "master_seed": master_seed,
-        "budget": budget,
-        "pop": pop,
-        "checkpoints": checkpoints,
-        "preset": preset,
-    }
+    for kind in ("problems", "algorithms"):
+        if flags.get(kind) is not None:
+            flags[kind] = _split_names(flags[kind]) or None
     merged |= {k: v for k, v in flags.items() if v is not None}
     return Experiment(**merged, source=source)
 
