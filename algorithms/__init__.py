@@ -17,11 +17,22 @@ options, tags, origin). ``register(name, factory, ...)`` adds your own:
     algorithms.create("my-nsga2", pop_size=50, eta=10)
 
 ``algorithms.testing`` holds the contract checks a plug-in's own tests can call.
+
+Importing the package registers the built-ins without importing any optimiser (a factory
+imports its algorithm when called), and ``MOPSO`` is loaded on first use (PEP 562), so
+listing the registry stays light.
 """
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
 
 from ._builtins import register_builtins
 from ._registry import AlgorithmEntry, create, describe, names, register
-from .mopso import MOPSO, PAPER, MOPSOConfig
+from .mopso.config import PAPER, MOPSOConfig
+
+if TYPE_CHECKING:
+    from .mopso.algorithm import MOPSO
 
 __all__ = [
     "MOPSO",
@@ -35,3 +46,16 @@ __all__ = [
 ]
 
 register_builtins()
+
+
+def __getattr__(name: str) -> Any:
+    if name == "MOPSO":
+        from .mopso.algorithm import MOPSO
+
+        globals()[name] = MOPSO  # later look-ups skip this function
+        return MOPSO
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -4,32 +4,26 @@ Defaults make every entry comparable at one budget: ``pop_size`` individuals (pa
 weight vectors) are evaluated per generation in one ``evaluate`` call. Constraint handling is
 stated per entry (``bench list`` shows it); every entry reports only feasible non-dominated
 points in ``result().opt`` and never evaluates past an ``("n_eval", B)`` budget.
+
+Registering reads only the factories' signatures (their options and defaults), so this module
+imports no optimiser: each factory validates its arguments, then imports its class (pymoo's
+peers from :mod:`._peers`, our MOPSO, MOEA/D and random search from their modules).
 """
 
 from __future__ import annotations
 
 import functools
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from pymoo.algorithms.moo.cmopso import CMOPSO
-from pymoo.algorithms.moo.mopso_cd import MOPSO_CD
-from pymoo.algorithms.moo.nsga2 import NSGA2
-from pymoo.algorithms.moo.nsga3 import NSGA3, ReferenceDirectionSurvival
-from pymoo.algorithms.moo.sms import SMSEMOA
-from pymoo.algorithms.moo.spea2 import SPEA2
-
-from ._adapters import (
-    BudgetedGA,
-    FeasibleFront,
-    LazyReferenceDirections,
-    WholeIterations,
-    das_dennis,
-)
 from ._registry import register
-from .moead import ConstrainedParallelMOEAD
-from .mopso import MOPSO, MOPSOConfig
+from .mopso.config import MOPSOConfig
 from .population import check_pop_size
-from .random_search import RandomSearch
+
+if TYPE_CHECKING:
+    from . import _peers
+    from .moead import ConstrainedParallelMOEAD
+    from .mopso.algorithm import MOPSO
+    from .random_search import RandomSearch
 
 
 def _pop(pop_size: Any) -> int:
@@ -42,7 +36,10 @@ def _mopso(options: dict[str, Any]) -> MOPSO:
     opts["pop_size"] = _pop(opts["pop_size"])
     if opts["archive_size"] is None:
         opts["archive_size"] = opts["pop_size"]
-    return MOPSO(MOPSOConfig(**opts))
+    config = MOPSOConfig(**opts)
+    from .mopso.algorithm import MOPSO
+
+    return MOPSO(config)
 
 
 _MOPSO_CONSTRAINTS = "constrained dominance; infeasible points never enter the repository"
@@ -58,25 +55,18 @@ def mopso(
     return _mopso(locals())
 
 
-class _NSGA2(FeasibleFront, BudgetedGA, NSGA2):
-    pass
-
-
-def nsga2(*, pop_size: int = 100) -> NSGA2:
-    return _NSGA2(pop_size=_pop(pop_size))
-
-
-class _NSGA3(FeasibleFront, BudgetedGA, LazyReferenceDirections, NSGA3):
-    def _rebuild_ref_dirs(self, n_obj: int) -> None:
-        self.ref_dirs = das_dennis(n_obj, self._ref_dir_budget)
-        self.survival = ReferenceDirectionSurvival(self.ref_dirs)
-
-
-def nsga3(*, pop_size: int = 100) -> NSGA3:
+def nsga2(*, pop_size: int = 100) -> _peers.NSGA2:
     size = _pop(pop_size)
-    alg = _NSGA3(das_dennis(3, size), pop_size=size)
-    alg._ref_dir_budget = size
-    return alg
+    from . import _peers
+
+    return _peers.NSGA2(pop_size=size)
+
+
+def nsga3(*, pop_size: int = 100) -> _peers.NSGA3:
+    size = _pop(pop_size)
+    from . import _peers
+
+    return _peers.NSGA3(size)
 
 
 def moead(
@@ -86,115 +76,52 @@ def moead(
         raise ValueError(f"n_neighbors={n_neighbors!r} must be an integer >= 2")
     if not 0.0 <= float(prob_neighbor_mating) <= 1.0:
         raise ValueError(f"prob_neighbor_mating={prob_neighbor_mating!r} must lie in [0, 1]")
+    from .moead import ConstrainedParallelMOEAD
+
     return ConstrainedParallelMOEAD(_pop(pop_size), n_neighbors, float(prob_neighbor_mating))
 
 
-class _SMSEMOA(FeasibleFront, BudgetedGA, SMSEMOA):
-    pass
+def smsemoa(*, pop_size: int = 100) -> _peers.SMSEMOA:
+    size = _pop(pop_size)
+    from . import _peers
+
+    return _peers.SMSEMOA(pop_size=size)
 
 
-def smsemoa(*, pop_size: int = 100) -> SMSEMOA:
-    return _SMSEMOA(pop_size=_pop(pop_size))
+def spea2(*, pop_size: int = 100) -> _peers.SPEA2:
+    size = _pop(pop_size)
+    from . import _peers
 
-
-class _SPEA2(FeasibleFront, BudgetedGA, SPEA2):
-    pass
-
-
-def spea2(*, pop_size: int = 100) -> SPEA2:
-    return _SPEA2(pop_size=_pop(pop_size))
-
-
-def _agemoea_class() -> type:
-    """AGE-MOEA with our mixins, built on first use: pymoo's AGE-MOEA needs numba, whose
-    import is slow, so it is not imported with the package."""
-    cls = globals().get("_AGEMOEA")
-    if cls is None:
-        from pymoo.algorithms.moo.age import AGEMOEA
-
-        cls = type(
-            "_AGEMOEA",
-            (FeasibleFront, BudgetedGA, AGEMOEA),
-            {"__module__": __name__, "__qualname__": "_AGEMOEA"},
-        )
-        globals()["_AGEMOEA"] = cls
-    return cls
-
-
-def __getattr__(name: str) -> Any:
-    # lets pickle find the lazily built class in a process that has not built it yet
-    if name == "_AGEMOEA":
-        return _agemoea_class()
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return _peers.SPEA2(pop_size=size)
 
 
 def agemoea(*, pop_size: int = 100) -> Any:
-    return _agemoea_class()(pop_size=_pop(pop_size))
-
-
-class _SeededTruncation:
-    """Random archive truncation drawn from the run's own generator."""
-
-    def __init__(self, algorithm: Any) -> None:
-        self.algorithm = algorithm
-
-    def __call__(self, sols: Any, k: int) -> Any:
-        return self.algorithm.random_state.choice(sols, size=k, replace=False)
-
-
-class _MOPSOCD(FeasibleFront, WholeIterations, MOPSO_CD):
-    """pymoo 0.6.2's MOPSO_CD keeps its crowding archive in ``self.archive``, which pymoo's
-    ``Algorithm.advance`` also feeds (``Archive.add``) and, once it overflows, truncates with
-    an unseeded generator: the same seed gave different runs. The truncation here draws from
-    the run's ``random_state`` instead."""
-
-    def _setup(self, problem: Any, **kwargs: Any) -> None:
-        super()._setup(problem, **kwargs)
-        self.archive: Any = self._seeded(self.archive)
-
-    def _update_archive(self, pop: Any) -> Any:
-        return self._seeded(super()._update_archive(pop))
-
-    def _seeded(self, archive: Any) -> Any:
-        archive.truncation = _SeededTruncation(self)
-        return archive
-
-
-def mopso_cd(*, pop_size: int = 100, archive_size: int | None = None) -> MOPSO_CD:
     size = _pop(pop_size)
-    return _MOPSOCD(
-        pop_size=size, archive_size=size if archive_size is None else _pop(archive_size)
-    )
+    from . import _peers
+
+    return _peers.agemoea_class()(pop_size=size)
 
 
-class _SeededSurvivalTruncation:
-    """Archive truncation by a survival operator that draws from the run's own generator."""
+def mopso_cd(*, pop_size: int = 100, archive_size: int | None = None) -> _peers.MOPSOCD:
+    size = _pop(pop_size)
+    archive = size if archive_size is None else _pop(archive_size)
+    from . import _peers
 
-    def __init__(self, algorithm: Any, survival: Any) -> None:
-        self.algorithm = algorithm
-        self.survival = survival
-
-    def __call__(self, sols: Any, k: int) -> Any:
-        alg = self.algorithm
-        return self.survival.do(alg.problem, sols, n_survive=k, random_state=alg.random_state)
+    return _peers.MOPSOCD(pop_size=size, archive_size=archive)
 
 
-class _CMOPSO(FeasibleFront, WholeIterations, CMOPSO):
-    """pymoo 0.6.2's CMOPSO truncates its elite archive with a tournament survival that gets
-    no random state, so it draws from an unseeded generator: the same seed gave different
-    runs. The truncation here draws from the run's ``random_state``."""
+def cmopso(*, pop_size: int = 100) -> _peers.CMOPSO:
+    size = _pop(pop_size)
+    from . import _peers
 
-    def _setup(self, problem: Any, **kwargs: Any) -> None:
-        super()._setup(problem, **kwargs)
-        self.elites.truncation = _SeededSurvivalTruncation(self, self.elites.truncation.survival)
-
-
-def cmopso(*, pop_size: int = 100) -> CMOPSO:
-    return _CMOPSO(pop_size=_pop(pop_size))
+    return _peers.CMOPSO(pop_size=size)
 
 
 def random_search(*, pop_size: int = 100) -> RandomSearch:
-    return RandomSearch(pop_size=_pop(pop_size))
+    size = _pop(pop_size)
+    from .random_search import RandomSearch
+
+    return RandomSearch(pop_size=size)
 
 
 def register_builtins() -> None:
