@@ -14,20 +14,24 @@ from dataclasses import dataclass, replace
 from functools import cache
 from pathlib import Path
 from types import UnionType
-from typing import Any, get_args, get_origin, get_type_hints
+from typing import TYPE_CHECKING, Any, get_args, get_origin, get_type_hints
 
-import casadi as ca
 import numpy as np
 from pymoo.core.problem import Problem
 
 from algorithms.core.options import declared
 
-from ..robot.kinematics import kinematics_function, matrix_to_rpy, rpy_to_matrix
 from ..robot.model import RobotModel
-from .compiled import BACKENDS, Backend, BatchEvaluator, check_threads
-from .rollout import N_OBJ, N_VAR, TRACE_OUTPUTS, build_rollout, constraint_names
 from .settings import PlanningSettings, Sphere
-from .simd import check_lanes
+
+if TYPE_CHECKING:
+    import casadi as ca
+
+    from .compiled import Backend, BatchEvaluator
+
+# The numerical core (CasADi, the rollout graph, the evaluators) is imported where an instance
+# is built or evaluated, not with the module: registering the problems reads only the options
+# below (the settings' declaration and this class's signature), so `bench list` needs none of it.
 
 #: Value given to every objective and constraint of a rollout that produced a non-finite
 #: number (singular Jacobian, blown-up cosine denominator): finite, worse than any real value.
@@ -105,6 +109,10 @@ class TrajectoryProblem(Problem):
         name: str = "paper",
         lanes: int | None = None,
     ) -> None:
+        from .compiled import BACKENDS, check_threads
+        from .rollout import N_OBJ, N_VAR, constraint_names
+        from .simd import check_lanes
+
         if settings.joint_limits_deg is not None:
             lo, hi = np.deg2rad(settings.joint_limits_deg)
             robot = robot.with_limits(np.full(robot.n_joints, lo), np.full(robot.n_joints, hi))
@@ -159,6 +167,9 @@ class TrajectoryProblem(Problem):
     def evaluator(self) -> BatchEvaluator:
         """The batch evaluator, built (and compiled, if needed) on first use."""
         if self._evaluator is None:
+            from .compiled import BatchEvaluator
+            from .rollout import build_rollout
+
             fast = build_rollout(self.robot, self.settings).function
             self._evaluator = BatchEvaluator(
                 fast, self.backend_requested, self.threads, self.cache_dir, self.lanes
@@ -194,6 +205,8 @@ class TrajectoryProblem(Problem):
         Raises ``ValueError`` naming the offending column for a wrong shape, a non-finite value
         or a period T_j ≤ 0. Other values outside the nominal bounds are evaluated as given.
         """
+        from .rollout import N_VAR
+
         arr = np.asarray(x, dtype=float)
         if arr.ndim != 2 or arr.shape[1] != N_VAR:
             raise ValueError(
@@ -219,6 +232,8 @@ class TrajectoryProblem(Problem):
     # --- analysis ------------------------------------------------------------------------------
     def simulate(self, x: np.ndarray) -> Simulation:
         """Decode one decision vector ``x`` (12,) into time histories (CasADi VM path)."""
+        from .rollout import N_OBJ, TRACE_OUTPUTS, build_rollout
+
         xi = self.check_decisions(np.asarray(x, dtype=float).reshape(1, -1))[0]
         if self._trace is None:
             self._trace = build_rollout(self.robot, self.settings, trace=True).function
@@ -258,6 +273,10 @@ class TrajectoryProblem(Problem):
 def _check_start_pose(robot: RobotModel, settings: PlanningSettings) -> None:
     """The trajectory starts at X_ini, which must be where the arm is at q_init
     (docs/spec.md §2)."""
+    import casadi as ca
+
+    from ..robot.kinematics import kinematics_function, matrix_to_rpy, rpy_to_matrix
+
     rot, pos, _ = kinematics_function(robot)(settings.q_init)
     p = np.array(pos)[:, -1]
     r = np.array(rot)[:, -3:]

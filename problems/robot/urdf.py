@@ -43,7 +43,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yourdfpy
 
 from .model import Body, Capsule, Joint, Node, Placement, RobotModel, _mat3, _vec3
 
@@ -64,8 +63,13 @@ class _Attachment:
 
 
 def _parse(path: Path) -> Any:
+    """The parsed description (a ``yourdfpy.URDF``). yourdfpy is imported here, not with the
+    module: it brings trimesh, networkx and SciPy, which registering the robot problems (and
+    ``bench list``) does not need."""
     if not path.is_file():
         raise URDFError(f"URDF file {str(path)!r} does not exist")
+    import yourdfpy
+
     try:
         return yourdfpy.URDF.load(
             str(path),
