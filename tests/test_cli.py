@@ -24,14 +24,15 @@ try:
 except SystemExit:
     pass
 heavy = json.loads(sys.argv[2])
-print(json.dumps(sorted({m.split(".")[0] for m in sys.modules} & set(heavy))))
+print(json.dumps(sorted({h for h in heavy for m in sys.modules if m == h or m.startswith(h + ".")})))
 """
 
 
-def _heavy_imports(argv: list[str]) -> list[str]:
-    """The heavy top-level packages imported by ``bench ARGV`` in a fresh interpreter."""
+def _heavy_imports(argv: list[str], heavy: tuple[str, ...] = HEAVY) -> list[str]:
+    """The modules of ``heavy`` (packages with their submodules) that ``bench ARGV`` imports
+    in a fresh interpreter."""
     out = subprocess.run(
-        [sys.executable, "-c", _PARSE, json.dumps(argv), json.dumps(HEAVY)],
+        [sys.executable, "-c", _PARSE, json.dumps(argv), json.dumps(heavy)],
         capture_output=True,
         text=True,
         check=True,
@@ -54,6 +55,47 @@ def _heavy_imports(argv: list[str]) -> list[str]:
 )
 def test_help_and_argument_errors_import_none_of_the_stack(argv: list[str]) -> None:
     assert _heavy_imports(argv) == []
+
+
+#: what listing the registries does not need: registering an entry reads its factory's
+#: signature and declarations, and the libraries load when an entry is built. (numpy and
+#: pymoo.core still load: the registries' modules import pymoo's base classes.)
+NOT_FOR_LISTING = (
+    "casadi",
+    "yourdfpy",
+    "trimesh",
+    "networkx",
+    "numba",
+    "scipy.optimize",
+    "pymoo.algorithms",
+    "pymoo.problems",
+    "matplotlib",
+    "pandas",
+    "dask",
+    "distributed",
+)
+
+
+@pytest.mark.parametrize("argv", [["list"], ["list", "-v"]], ids=" ".join)
+def test_list_imports_no_library_an_entry_needs_only_when_built(argv: list[str]) -> None:
+    assert _heavy_imports(argv, NOT_FOR_LISTING) == []
+
+
+def test_an_entry_imports_its_libraries_when_built() -> None:
+    code = (
+        "import sys, algorithms, problems\n"
+        "before = 'pymoo.algorithms.moo.nsga2' in sys.modules or 'pymoo.problems' in sys.modules\n"
+        "alg, prob = algorithms.create('nsga2', pop_size=10), problems.get_problem('zdt1')\n"
+        "from algorithms import MOPSO\n"
+        "print(before, type(alg).__module__, type(prob).__module__, MOPSO.__module__)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == [
+        "False",
+        "algorithms._peers",
+        "problems._suite_problems",
+        "algorithms.mopso.algorithm",
+    ]
 
 
 def test_import_benchmark_is_light_and_its_public_names_load_on_use() -> None:
