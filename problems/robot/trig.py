@@ -117,13 +117,19 @@ def sincos(x: ca.SX) -> tuple[ca.SX, ca.SX]:
     return cos_x, sin_x
 
 
-def _atan_fraction(c: Fraction, terms: int = 200) -> Fraction:
-    """arctan(c) for rational 0 ≤ c ≤ 0.6 by its Taylor series (error < c^(2·terms+1))."""
-    total, power, c2 = Fraction(0), c, c * c
-    for n in range(terms):
-        total += Fraction((-1) ** n, 2 * n + 1) * power
-        power = power * c2
-    return total
+def _atan_fraction(c: Fraction, bits: int = 512) -> Fraction:
+    """arctan(c) for rational 0 ≤ c ≤ 0.6 to within 2^-(bits − 12), by its Taylor series in
+    fixed point: integers in units of 2^-bits, summed until the terms vanish (fewer than 400
+    terms, each off by a few units). Exact rationals give the same doubles but took 0.1 s at
+    import, their denominators growing with every term."""
+    x = (c.numerator << bits) // c.denominator
+    x2 = (x * x) >> bits
+    total, power, k, sign = 0, x, 1, 1
+    while power:
+        total += sign * (power // k)
+        power = (power * x2) >> bits
+        k, sign = k + 2, -sign
+    return Fraction(total, 1 << bits)
 
 
 def _hi_lo(value: Fraction) -> tuple[float, float]:
