@@ -67,6 +67,7 @@ NOT_FOR_LISTING = (
     "networkx",
     "numba",
     "scipy.optimize",
+    "scipy.spatial",
     "pymoo.algorithms",
     "pymoo.problems",
     "matplotlib",

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import moocore
 import numpy as np
-from scipy.spatial.distance import cdist
 
 __all__ = ["generalized_spread", "hypervolume", "igd_plus", "normalize", "spacing", "spread"]
 
@@ -114,6 +113,8 @@ def generalized_spread(F: np.ndarray, reference: np.ndarray) -> float:
     s = np.unique(s, axis=0)
     if len(s) < 2:
         return float("nan")
+    from scipy.spatial.distance import cdist  # SciPy's import is most of `bench list`'s time
+
     extremes = ref[np.argmax(ref, axis=0)]
     d_ext = cdist(extremes, s).min(axis=1).sum()
     dist = cdist(s, s)
@@ -130,6 +131,8 @@ def spacing(F: np.ndarray) -> float:
     f = _as_set(F)
     if len(f) < 2:
         return 0.0
+    from scipy.spatial.distance import cdist  # (as in generalized_spread)
+
     dist = cdist(f, f, metric="cityblock")
     np.fill_diagonal(dist, np.inf)
     d = dist.min(axis=1)
