@@ -82,7 +82,7 @@ def test_drawn_nodes_are_the_nodes_the_clearance_uses(offset_robot: RobotModel) 
     drawn = robot_figures.arm_node_positions(problem, sim.q)
     assert drawn["E"].shape == (len(sim.t), 3)
 
-    # the rollout's own construction (rollout._ik_point), evaluated here on its own
+    # the rollout's own construction (point.ik_point), evaluated here on its own
     q = ca.SX.sym("q", offset_robot.n_joints)
     cos_q, sin_q = sincos_for(problem.settings.numerics)(q)
     frames = chain_frames(offset_robot, local_rotations(offset_robot, cos_q, sin_q))

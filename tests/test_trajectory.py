@@ -6,7 +6,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from problems.planning.rollout import _target, _trajectory_constants
+from problems.planning.point import target, trajectory_constants
 from problems.planning.settings import PlanningSettings
 
 
@@ -14,9 +14,9 @@ def target_function(settings: PlanningSettings) -> ca.Function:
     """(ξ, t) -> pose (6), rate (6), acceleration (6) with the phase computed directly."""
     xi = ca.SX.sym("xi", 12)
     t = ca.SX.sym("t")
-    consts, _ = _trajectory_constants(settings, xi)
+    consts, _ = trajectory_constants(settings, xi)
     theta = consts[2, :].T * t + xi[6:12]
-    pose, rate = _target(settings, consts, ca.cos(theta), ca.sin(theta))
+    pose, rate = target(settings, consts, ca.cos(theta), ca.sin(theta))
     accel = ca.jacobian(rate, t)
     return ca.Function("target", [xi, t], [pose, rate, accel, ca.jacobian(pose, t)])
 

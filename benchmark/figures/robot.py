@@ -158,7 +158,7 @@ def trajectory_figure(
 @functools.lru_cache(maxsize=16)
 def _node_function(robot: RobotModel, numerics: int) -> ca.Function:
     """``q (n) -> P (3 × n_nodes)``: the collision nodes (base frame, m) in ``robot.nodes``
-    order, built by the rollout's own code (:func:`problems.planning.rollout._ik_point`: the
+    order, built by the rollout's own code (:func:`problems.planning.point.ik_point`: the
     numerics' sin/cos, :func:`forward_kinematics`, :func:`node_positions`),
     so the figure draws the links exactly where the clearance is measured."""
     q = ca.SX.sym("q", robot.n_joints)

@@ -1,7 +1,8 @@
 """Independent NumPy implementation of the planning rollout, vectorised over a population.
 
 This is the baseline of the performance benchmark and an independent cross-check of the CasADi
-product path :mod:`problems.planning.rollout`, whose module docstring fixes every numerical
+product path :mod:`problems.planning.rollout`, whose module docstring and those of
+:mod:`problems.planning.point` and :mod:`problems.planning.step` fix every numerical
 convention reproduced here (docs/spec.md §3–§6). It reads the robot only as data
 (:class:`~problems.robot.model.RobotModel`) and shares no code with ``problems.robot`` or
 ``problems.planning`` beyond the two data classes; nothing in ``problems/`` may import it.

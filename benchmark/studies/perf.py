@@ -15,7 +15,7 @@ trajectory problem it measures:
 5. whether each path's F and G are bit-identical to the scalar C path's (rows compared; NaN
    equals NaN), the NumPy implementation's agreement, the default path and peak memory;
 6. where one time step's arithmetic goes (SX instruction counts of kinematics, Jacobian,
-   clearance, IK solve, RNEA: :func:`problems.planning.rollout.step_operations`), which is
+   clearance, IK solve, RNEA: :func:`problems.planning.point.step_operations`), which is
    what separates two arms on the same code path (the Panda's 13 capsules against 4).
 """
 
@@ -38,8 +38,9 @@ from threadpoolctl import threadpool_limits
 import problems
 from problems.planning import simd
 from problems.planning.compiled import BatchEvaluator
+from problems.planning.point import step_operations
 from problems.planning.problem import TrajectoryProblem
-from problems.planning.rollout import build_rollout, step_operations
+from problems.planning.rollout import build_rollout
 from problems.planning.settings import PlanningSettings
 from problems.robot.model import RobotModel
 
