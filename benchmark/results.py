@@ -35,8 +35,6 @@ from .figures import objectives, output, robot, table
 from .figures.table import NotDrawn, PlotOptions
 from .store import RunCheck, RunConfig, RunStore, StoredRun, StoreError
 
-PICKS = selection.PICKS
-
 
 class Results:
     """The runs of the experiment folder ``directory`` (``out/name``).
@@ -353,8 +351,8 @@ class Results:
         """(run, decision vector) of the ``pick`` (knee, min-f1, min-f2, min-f3) in the front
         of ``algorithm``'s run with ``seed`` (default: its best-median run)."""
         label = self._problem(problem)
-        if pick not in PICKS:
-            raise ValueError(f"pick={pick!r}; use one of {', '.join(PICKS)}")
+        if pick not in table.PICKS:
+            raise ValueError(f"pick={pick!r}; use one of {', '.join(table.PICKS)}")
         candidates = [r for r in self._members(label) if algorithm in (None, algorithm_label(r))]
         algs = sorted({algorithm_label(r) for r in candidates})
         if len(algs) != 1:
@@ -367,8 +365,8 @@ class Results:
             if not found:
                 raise ValueError(f"no run of {algs[0]} with seed {seed} for {label}")
             run = found[0]
-        if not len(run.front):
-            raise ValueError(
+        if not len(run.front):  # NotDrawn: the figures built on it become a note, not a crash
+            raise NotDrawn(
                 f"run {run.key} ({algs[0]}, seed {run.config.seed_index}) has no feasible point"
             )
         ref = self.reference_sets()[label]

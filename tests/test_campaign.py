@@ -273,7 +273,7 @@ def test_robot_problem_run_records_its_counts(tmp_path: Path) -> None:
         (["--budget", "0"], "budget=0 is out of range"),
         (["--seed-list", "1,x"], "seed list '1,x' must be comma-separated integers"),
         (["--pop", "1"], "pop=1 is out of range"),
-        (["--preset", "huge"], "preset='huge' is unknown"),
+        (["--preset", "huge"], "preset='huge' is not allowed; it must be one of 'paper'"),
         (["--name", "a/b"], "name='a/b' is not allowed"),
     ],
 )

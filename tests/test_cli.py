@@ -48,6 +48,7 @@ def _heavy_imports(argv: list[str], heavy: tuple[str, ...] = HEAVY) -> list[str]
         ["run", "--help"],
         ["reproduce", "--help"],
         ["report", "--help"],
+        ["plot", "--help"],
         ["run", "--seeds", "x"],  # an argument error
         ["nonsense"],
     ],
@@ -151,3 +152,18 @@ def test_every_command_has_its_arguments_in_the_full_parser(capsys) -> None:
     with pytest.raises(SystemExit):
         build_parser(only="list").parse_args(["run", "--budget", "3"])
     assert "unrecognized arguments: --budget 3" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv", [["run", "--budget", "0"], ["run", "--pop", "1"]], ids=" ".join)
+def test_a_flag_that_breaks_its_declared_rule_is_refused_before_the_stack_loads(
+    argv: list[str],
+) -> None:
+    # the rule is checked from the declaration (algorithms.core: pymoo's base classes load),
+    # before the registries' problems, the evaluators or the campaign engine
+    assert _heavy_imports(argv, NOT_FOR_LISTING) == []
+    done = subprocess.run(
+        [sys.executable, "-m", "benchmark.cli", *argv], capture_output=True, text=True
+    )
+    assert done.returncode == 2
+    assert done.stderr.startswith(f"bench: error: {argv[1][2:]}=")
+    assert "out of range; it must be an integer in [" in done.stderr

@@ -139,7 +139,7 @@ def test_run_keys_pin_the_urdf_and_leave_the_paper_keys_alone() -> None:
 def test_trajectory_figure_draws_speed_limits_and_roll_on_the_targets_branch(
     panda: TrajectoryProblem,
 ) -> None:
-    from benchmark.figures.plots import trajectory_figure
+    from benchmark.figures.robot import trajectory_figure
 
     x = random_x(panda, 1, seed=15)[0]
     fig = trajectory_figure(panda, x, "t")

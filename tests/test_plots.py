@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from benchmark.figures import objectives, output, plots
+from benchmark.figures import objectives, output
 from benchmark.figures import robot as robot_figures
 from problems.planning.problem import TrajectoryProblem
 from problems.planning.settings import PlanningSettings
@@ -280,10 +280,3 @@ def test_saved_png_is_matplotlibs_tight_crop(
     assert np.abs(ours[:h, :w, :3] - ref[:h, :w, :3]).mean() < 0.02
     assert fig.dpi == Figure().dpi  # the figure is left as it was
     assert not list(tmp_path.glob(".*tmp*"))
-
-
-def test_the_former_module_still_offers_every_figure_function() -> None:
-    """``benchmark.figures.plots`` re-exports the functions that moved (the same objects)."""
-    assert plots.arm_figure is robot_figures.arm_figure and plots.save_figure is output.save_figure
-    assert plots.fronts_figure is objectives.fronts_figure
-    assert all(hasattr(plots, name) for name in plots.__all__)

@@ -75,7 +75,7 @@ def test_every_flight_is_checkpointed_and_the_last_swarm_stored(study) -> None:
         swarm = run.last_batch
         assert swarm is not None and len(swarm) == pop
         # the stored objectives are those of the stored decision vectors (recomputed here)
-        problem = reproduction.plots.problem_of(run)
+        problem = reproduction.robot.problem_of(run)
         x = swarm[[f"x{j}" for j in range(12)]].to_numpy()
         f = problem.evaluate(x[:5], return_values_of=["F"])
         np.testing.assert_array_equal(f, swarm[["f0", "f1", "f2"]].to_numpy()[:5])

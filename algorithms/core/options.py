@@ -117,8 +117,10 @@ def document(cls: type) -> type:
     return cls
 
 
-def rule(meta: Mapping[str, Any]) -> str:
-    """The declared rule in words: "an integer in [1, 10000]", "a finite number > 0", ..."""
+def rule(meta: Mapping[str, Any], *, with_none: bool = True) -> str:
+    """The declared rule in words: "an integer in [1, 10000]", "a finite number > 0", ...;
+    ``with_none=False`` leaves out "or None" (said of a value that is not None, "None" would
+    read as a remedy: on the command line it means "leave the flag out")."""
     text = ""
     if "int" in meta:
         lo, hi = meta["int"]
@@ -133,7 +135,7 @@ def rule(meta: Mapping[str, Any]) -> str:
         text = "one of " + ", ".join(map(repr, meta["choices"]))
     elif meta.get("bool"):
         text = "True or False"
-    if meta.get("none"):
+    if meta.get("none") and with_none:
         text = f"{text} or None" if text else "None"
     return text or "any value"
 
@@ -147,7 +149,9 @@ def check_value(name: str, value: Any, meta: Mapping[str, Any]) -> Any:
     if problem is None:
         return int(value) if "int" in meta else value
     remedy = f"; {meta['remedy']}" if "remedy" in meta else ""
-    raise ValueError(f"{name}={value!r} {problem}; it must be {rule(meta)}{remedy}")
+    raise ValueError(
+        f"{name}={value!r} {problem}; it must be {rule(meta, with_none=False)}{remedy}"
+    )
 
 
 def check(obj: Any, skip: tuple[str, ...] = ()) -> None:

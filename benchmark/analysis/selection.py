@@ -16,13 +16,10 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
+from ..figures.table import PICKS
 from ..indicators import normalize
 from ..store import StoredRun
 from .report import algorithm_label, problem_label
-
-#: the solutions a front can be asked for: the knee (closest to the ideal point after
-#: normalisation) or the minimum of one objective (the paper's S2, S3 are min-f2, min-f3)
-PICKS = ("knee", "min-f1", "min-f2", "min-f3")
 
 #: with more algorithms than this, the EAF differences drawn are those of the best one (by
 #: median hypervolume) against its ``EAFDIFF_RIVALS`` runners-up instead of every pair

@@ -44,17 +44,32 @@ def _configure_run(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress display")
 
 
+def _check_flags(values: dict[str, Any]) -> None:
+    """The declared rules of the values given as flags, before the registries and the
+    evaluators are imported: a bad number is refused at once, with the message the
+    experiment would give (a file's values are checked when the experiment is built)."""
+    from algorithms.core.options import check_value, declared
+    from algorithms.population import check_pop_size
+
+    try:
+        for f in declared(ExperimentOptions):
+            if values.get(f.name) is not None:
+                check_value(f.name, values[f.name], f.metadata)
+        if values.get("pop") is not None:
+            check_pop_size(values["pop"], "pop")
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
 def _run(args: argparse.Namespace) -> int:
+    flags = declared_values(args, ExperimentOptions)
+    _check_flags(flags)
     from ..api import run_experiment
     from ..experiments.campaign import Interrupted, stop_on_sigterm
     from ..experiments.config import build_experiment, load_toml
 
     data = load_toml(Path(args.config)) if args.config else None
-    exp = build_experiment(
-        data,
-        source=args.config or "command line",
-        **declared_values(args, ExperimentOptions),
-    )
+    exp = build_experiment(data, source=args.config or "command line", **flags)
     _warn_broken_plugins()
     scheduler = None
     if args.scheduler:
@@ -186,6 +201,8 @@ def _report(args: argparse.Namespace) -> int:
 
 
 def _configure_plot(p: argparse.ArgumentParser) -> None:
+    from .. import figures  # the table (light: no matplotlib) names the figures and picks
+
     add_store_options(p, "default")
     p.add_argument(
         "--runs",
@@ -196,23 +213,23 @@ def _configure_plot(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--pick",
         action="append",
-        choices=["knee", "min-f1", "min-f2", "min-f3"],
-        help="solutions to decode (default knee, min-f2, min-f3)",
+        choices=figures.PICKS,
+        help=f"solutions to decode (default {', '.join(figures.DEFAULT_PICKS)})",
     )
     p.add_argument(
         "--figure",
         action="append",
         metavar="NAME",
         help="draw only this figure of the figure table (repeatable; default: every figure "
-        "that applies: fronts, anytime, minobj, box, eaf, eafdiff, trajectory, arm, and any "
-        "registered with benchmark.figures.register)",
+        f"that applies: {', '.join(figures.names())}, and any a plug-in registers with "
+        "benchmark.figures.register)",
     )
     _add_skip_damaged(p)
 
 
 def _plot(args: argparse.Namespace) -> int:
     from ..api import open_results
-    from ..figures.table import select
+    from ..figures.table import DEFAULT_PICKS, select
     from ..plugins import load_entry_points
 
     with usage_errors():
@@ -221,9 +238,7 @@ def _plot(args: argparse.Namespace) -> int:
     load_entry_points()  # a plug-in's module may register figures: before the names are checked
     with usage_errors():  # an unknown --figure: the message lists the registered names
         chosen = None if args.figure is None else [e.name for e in select(args.figure)]
-    paths = results.save_plots(
-        args.runs, tuple(args.pick or ("knee", "min-f2", "min-f3")), figures=chosen
-    )
+    paths = results.save_plots(args.runs, tuple(args.pick or DEFAULT_PICKS), figures=chosen)
     for path in paths:
         if path.suffix == ".png":
             print(path)

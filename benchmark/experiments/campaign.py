@@ -25,8 +25,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..store import RunResult, RunStore, jsonable
-from .backends import Backend, RunFuture, open_backend
-from .backends.dask import files_to_ship
+from .backends import Backend, RunFuture, check_cells, open_backend
 from .cells import Cell, plan
 from .config import Experiment
 from .progress import Progress
@@ -91,8 +90,7 @@ def run_campaign(
     ``scheduler`` is a Dask scheduler address or a ``distributed.Client``.
     """
     cells = plan(exp)
-    if scheduler:
-        files_to_ship(cells)  # refuse what cannot reach the workers before anything is written
+    check_cells(cells, scheduler=scheduler)  # before anything is written
     campaign = _Campaign(exp, cells, progress, on_result)
     try:
         execute_cells(

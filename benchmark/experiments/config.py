@@ -106,13 +106,7 @@ class Experiment(ExperimentOptions):
 
     def __post_init__(self) -> None:
         put = functools.partial(object.__setattr__, self)
-        if self.preset is not None and (
-            not isinstance(self.preset, str) or self.preset not in PRESETS
-        ):
-            raise ConfigError(
-                f"preset={self.preset!r} is unknown; valid presets: {', '.join(PRESETS)}"
-            )  # a sharper message than the declared rule's
-        pre = PRESETS.get(self.preset or "", {})
+        pre = PRESETS.get(_checked("preset", self.preset) or "", {})
         if not isinstance(self.name, str) or not _NAME.match(self.name):
             raise ConfigError(f"name={self.name!r} is not allowed; {_meta('name')['remedy']}")
         put("out", results_dir() if self.out is None else Path(self.out))

@@ -9,6 +9,8 @@ curves, boxes), :mod:`.attainment` (EAFs), :mod:`.robot` (trajectories, the arm)
 
 from .builtin import register_builtins
 from .table import (
+    DEFAULT_PICKS,
+    PICKS,
     DrawFunction,
     Drawn,
     FigureEntry,
@@ -25,6 +27,8 @@ from .table import (
 )
 
 __all__ = [
+    "DEFAULT_PICKS",
+    "PICKS",
     "DrawFunction",
     "Drawn",
     "FigureEntry",

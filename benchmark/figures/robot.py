@@ -32,6 +32,7 @@ from problems.robot.trig import sincos_for
 
 from .. import plugins
 from ..store import StoredRun, as_tuples
+from .table import NotDrawn
 
 
 @functools.lru_cache(maxsize=8)
@@ -77,7 +78,8 @@ def _solution_simulation(
     problem: TrajectoryProblem, x: np.ndarray, sim: Simulation | None
 ) -> Simulation:
     if not isinstance(problem, TrajectoryProblem):
-        raise ValueError(f"{problem!r} is not a trajectory problem: no trajectory to draw")
+        # a problem tagged robot that cannot simulate: a note on the page, not a crash
+        raise NotDrawn(f"{problem!r} is not a trajectory problem: no trajectory to draw")
     if sim is None:
         return simulation(problem, x)
     if not np.array_equal(sim.x, np.asarray(x, dtype=float).ravel()):

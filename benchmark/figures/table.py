@@ -30,7 +30,11 @@ if TYPE_CHECKING:
     from ..results import Results
     from ..store import StoredRun
 
-#: the solutions ``bench plot`` decodes by default (see :data:`benchmark.analysis.selection.PICKS`)
+#: the solutions a front can be asked for (:func:`benchmark.analysis.selection.pick_solution`):
+#: the knee (closest to the ideal point after normalisation) or the minimum of one objective
+#: (the paper's S2, S3 are min-f2, min-f3); here, light, because the command line offers them
+PICKS = ("knee", "min-f1", "min-f2", "min-f3")
+#: the solutions ``bench plot`` decodes by default
 DEFAULT_PICKS = ("knee", "min-f2", "min-f3")
 
 
@@ -49,8 +53,6 @@ class PlotOptions:
     picks: tuple[str, ...] = DEFAULT_PICKS
 
     def __post_init__(self) -> None:
-        from ..analysis.selection import PICKS
-
         if self.runs not in ("best", "all"):
             raise ValueError(f"runs={self.runs!r}; use 'best' or 'all'")
         picks = tuple(self.picks)
@@ -240,6 +242,22 @@ def select(only: Iterable[str] | None = None) -> tuple[FigureEntry, ...]:
     return tuple(e for e in table if e.name in wanted)
 
 
+def _load_plugins(results: Results) -> None:
+    """Load what may register figures before the table is read: the installed entry points
+    and the ``module:callable`` plug-ins of the stored runs' problems and algorithms (a name
+    no longer importable here only loses its figures, as :attr:`ProblemRuns.tags` says)."""
+    from .. import plugins
+
+    plugins.load_entry_points()
+    for run in results.runs:
+        for kind, part in (("problems", run.config.problem), ("algorithms", run.config.algorithm)):
+            if ":" in part.name:
+                try:
+                    plugins.resolve(kind, part.name)
+                except ValueError:
+                    pass
+
+
 def draw_problem(
     results: Results,
     problem: str,
@@ -251,8 +269,9 @@ def draw_problem(
     """Every figure of the table (or of ``only``) that applies to ``problem`` in
     ``results``, one at a time; with ``page=True`` only what the page shows (``on_page``,
     at most ``page_limit`` per entry)."""
+    _load_plugins(results)
     data = ProblemRuns(results, problem, options or PlotOptions())
-    tags = data.tags  # first: it loads the plug-ins, whose modules may register figures
+    tags = data.tags
     for entry in select(only):
         if (page and not entry.on_page) or not entry.applies(tags):
             continue
@@ -270,6 +289,7 @@ def draw_all(
     only: Iterable[str] | None = None,
 ) -> Iterator[Rendered]:
     """:func:`draw_problem` for every problem of ``results``, in label order."""
+    _load_plugins(results)
     wanted = None if only is None else [e.name for e in select(only)]  # unknown names fail now
     for problem in results.problems():
         yield from draw_problem(results, problem, options, page=page, only=wanted)

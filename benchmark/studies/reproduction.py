@@ -6,7 +6,7 @@ and 100 flights, an archive checkpoint after every flight) and NSGA-II at the sa
 populations 100 (its default) and 1000, 10 seeds each, on ``paper``. From it:
 
 * the paper's Figs. 6–12 (:mod:`benchmark.figures.paper`; Fig. 9 is
-  :func:`benchmark.figures.plots.arm_figure`);
+  :func:`benchmark.figures.robot.arm_figure`);
 * S2 and S3 as the paper chooses them — the feasible non-dominated solutions with minimum f2
   and minimum f3 — taken from the union of the MOPSO's fronts over all seeds (each seed's own
   S2/S3 enter the claims table, as medians over seeds), beside the paper's Table 2;
@@ -40,8 +40,8 @@ from problems.planning.problem import Simulation, TrajectoryProblem
 from .. import atomic
 from ..analysis.report import algorithm_label
 from ..api import run_experiment
+from ..figures import objectives, robot
 from ..figures import paper as paper_figures
-from ..figures import plots
 from ..paths import docs_dir
 from ..results import Results
 from ..store import StoredRun
@@ -122,7 +122,7 @@ def reproduce(
     runs = results.runs
     mopso_runs = [r for r in runs if r.config.algorithm.name == "mopso"]
     mopso = algorithm_label(mopso_runs[0])
-    problem = plots.problem_of(mopso_runs[0])
+    problem = robot.problem_of(mopso_runs[0])
     if not isinstance(problem, TrajectoryProblem):
         raise TypeError("the reproduction needs the robot problem")
     say("selecting S2 and S3 and decoding their trajectories ...")
@@ -161,7 +161,7 @@ def _figures(
     anytime: pd.DataFrame,
     problem: TrajectoryProblem,
 ) -> dict[str, Figure]:
-    labels = plots.objective_labels(mopso_runs[0], 3)
+    labels = objectives.objective_labels(mopso_runs[0], 3)
     sims = {name: sel.sim for name, sel in rep.selected.items()}
     median = rep.results.best_median_runs().get(rep.mopso, mopso_runs[0])
     swarm = median.last_batch
@@ -189,7 +189,7 @@ def _figures(
         "fig12_joint_velocities": paper_figures.joint_velocities(sims),
     }
     for name, sel in rep.selected.items():
-        figs[f"fig9_arm_{name}"] = plots.arm_figure(problem, sel.x, f"{name}", sim=sel.sim)
+        figs[f"fig9_arm_{name}"] = robot.arm_figure(problem, sel.x, f"{name}", sim=sel.sim)
     figs["anytime_hv"] = rep.results.plot_anytime()
     return figs
 

@@ -5,25 +5,31 @@ echoes all come from these fields. Light (standard library only), so ``bench rep
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
+
+from ..experiments.options import ExperimentOptions
 
 if TYPE_CHECKING:
     from ..experiments.config import Experiment
 
 _COUNT = (1, 10_000_000)
+#: the rules of an experiment's options, which the study's seeds and budget are
+_EXPERIMENT = {f.name: f.metadata for f in fields(ExperimentOptions)}
 
 
 @dataclass(frozen=True)
 class ReproductionConfig:
     """What ``bench reproduce`` runs; the defaults are the paper's study."""
 
-    seeds: int = field(default=10, metadata={"help": "seeds", "int": (1, 100_000)})
+    seeds: int = field(default=10, metadata={"help": "seeds", "int": _EXPERIMENT["seeds"]["int"]})
     budget: int = field(
-        default=101_000, metadata={"help": "evaluations per run", "int": (1, 10**12)}
+        default=101_000,
+        metadata={"help": "evaluations per run", "int": _EXPERIMENT["budget"]["int"]},
     )
-    pop: int = field(default=1000, metadata={"help": "MOPSO swarm n_P", "int": (2, 10_000_000)})
+    # checked by the one pop_size rule (algorithms.population) in __post_init__
+    pop: int = field(default=1000, metadata={"help": "MOPSO swarm n_P"})
     archive: int = field(default=1500, metadata={"help": "MOPSO repository n_R", "int": _COUNT})
     nsga2_pops: tuple[int, ...] = field(
         default=(100, 1000),
@@ -34,9 +40,8 @@ class ReproductionConfig:
             "metavar": "P[,P...]",
         },
     )
-    n_steps: int = field(
-        default=400, metadata={"help": "time steps N", "int": (4, 1_000_000), "flag": "--steps"}
-    )
+    # checked by the problem's own n_steps rule when the experiment is built (before any run)
+    n_steps: int = field(default=400, metadata={"help": "time steps N", "flag": "--steps"})
     out: Path | None = field(default=None, metadata={"help": "results folder", "cli": False})
     name: str = field(default="reproduction", metadata={"help": "experiment name", "cli": False})
     #: None: the checkout's docs/ (see benchmark.paths.docs_dir)
@@ -45,8 +50,10 @@ class ReproductionConfig:
 
     def __post_init__(self) -> None:
         from algorithms.core.options import check
+        from algorithms.population import check_pop_size
 
         check(self)
+        check_pop_size(self.pop, "pop")
         if not self.nsga2_pops or any(
             isinstance(p, bool) or not isinstance(p, int) or p < 1 for p in self.nsga2_pops
         ):

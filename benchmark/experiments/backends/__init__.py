@@ -27,7 +27,7 @@ if TYPE_CHECKING:
     from ...store import RunResult
     from ..cells import Cell
 
-__all__ = ["Backend", "RunFuture", "open_backend"]
+__all__ = ["Backend", "RunFuture", "check_cells", "open_backend"]
 
 
 class RunFuture(Protocol):
@@ -62,6 +62,16 @@ class Backend(Protocol):
     def close(self) -> None:
         """Release the backend's workers and connections."""
         ...
+
+
+def check_cells(cells: Sequence[Cell], *, scheduler: Any = None) -> None:
+    """Refuse, before anything is written, cells the chosen backend could not run: on Dask,
+    a ``module:callable`` plug-in inside a package folder, which cannot be sent to the
+    workers (:class:`~benchmark.plugins.PluginError`). Local backends run every cell."""
+    if scheduler:
+        from .dask import files_to_ship
+
+        files_to_ship(list(cells))
 
 
 def open_backend(cells: Sequence[Cell], *, jobs: int = 1, scheduler: Any = None) -> Backend:
