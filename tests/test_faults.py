@@ -330,13 +330,13 @@ def test_a_cell_whose_worker_always_dies_is_recorded_as_failed_and_the_rest_comp
     monkeypatch.chdir(tmp_path)  # module:callable plug-ins come from the current folder
     exp = crash_experiment(tmp_path)
     summary = campaign.run_campaign(exp, jobs=2)
-    # a broken pool fails every cell it held, so a good cell that kept sharing it with a
-    # crashing one can run out of retries too: it is recorded as failed, and the next run
-    # computes it
-    again = campaign.run_campaign(exp, jobs=2)
-    assert summary.ran == 4 and summary.errors >= 2 and again.errors == 2
+    # a broken pool fails every cell it held; each is then run again alone, so only the cells
+    # whose own process dies use up their retries: every good cell completes in this run
+    assert summary.ran == 4 and summary.errors == 2
     store = RunStore(exp.directory)
-    assert len(store.keys()) == 2  # every good cell, after at most one more run
+    assert len(store.keys()) == 2
+    again = campaign.run_campaign(exp, jobs=2)  # the failed cells are retried, and fail again
+    assert again.ran == 2 and again.errors == 2
     errors = store.errors()
     assert sorted(e["config"]["algorithm"]["options"].get("crash") for e in errors) == [1, 1]
     assert all(f"died {campaign.WORKER_RETRIES + 1} time(s)" in e["error"] for e in errors)

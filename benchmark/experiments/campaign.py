@@ -240,8 +240,11 @@ def execute_cells(
     ``on_result`` receives every result as it arrives.
 
     A cell whose local worker died is submitted again, up to :data:`WORKER_RETRIES` times,
-    then recorded as a failed run. On any exception (a signal among them) the runs in flight
-    are abandoned and released before it propagates.
+    then recorded as a failed run. A dead worker breaks the whole local pool, so every cell in
+    flight fails with it and none can be told from the culprit: each is run again *alone*
+    (nothing else in flight), so that a good cell is never given up on for another cell's
+    crash and only the cell whose own process dies uses up its retries. On any exception (a
+    signal among them) the runs in flight are abandoned and released before it propagates.
     """
     pending = collections.deque(cells)
     with contextlib.closing(open_backend(list(pending), jobs=jobs, scheduler=scheduler)) as backend:
@@ -272,10 +275,12 @@ class _Loop:
         self.on_result = on_result
         self.inflight: dict[RunFuture, tuple[Cell, Release]] = {}
         self.attempts: collections.Counter[str] = collections.Counter()
+        #: cells whose worker died, still claimed, waiting to be run again one at a time
+        self.suspects: collections.deque[tuple[Cell, Release]] = collections.deque()
 
     def run(self, pending: collections.deque[Cell]) -> None:
         try:
-            while pending or self.inflight:
+            while pending or self.inflight or self.suspects:
                 self._fill(pending)
                 if not self.inflight:
                     break
@@ -284,23 +289,30 @@ class _Loop:
         except BaseException:
             # stop: abandon the runs in flight (nothing of theirs is stored yet) and free them
             self.backend.abandon(list(self.inflight))
-            for _, release in self.inflight.values():
+            for _, release in [*self.inflight.values(), *self.suspects]:
                 release()
             raise
 
     def _fill(self, pending: collections.deque[Cell]) -> None:
-        """Claim and submit cells until the backend is full or none are left."""
+        """Claim and submit cells until the backend is full or none are left; while cells
+        whose worker died wait or run, only one of them runs, alone."""
+        if self.suspects or any(self.attempts[c.key] for c, _ in self.inflight.values()):
+            if not self.inflight and self.suspects:
+                self._submit(*self.suspects.popleft())
+            return
         while pending and len(self.inflight) < self.backend.capacity:
             cell = pending.popleft()
-            release = self.claim(cell)
-            if release is None:
-                continue
-            try:
-                fut = self.backend.submit(cell)
-            except BaseException:  # interrupted inside an in-process run
-                release()
-                raise
-            self.inflight[fut] = (cell, release)
+            claimed = self.claim(cell)
+            if claimed is not None:
+                self._submit(cell, claimed)
+
+    def _submit(self, cell: Cell, release: Release) -> None:
+        try:
+            fut = self.backend.submit(cell)
+        except BaseException:  # interrupted inside an in-process run
+            release()
+            raise
+        self.inflight[fut] = (cell, release)
 
     def _finish(self, fut: RunFuture) -> None:
         """Hand on the result of ``fut``, or submit its cell again if its worker died."""
@@ -310,11 +322,7 @@ class _Loop:
         except Exception as exc:  # the worker died (or the pool broke) under it
             self.attempts[cell.key] += 1
             if self.backend.retry_after(exc) and self.attempts[cell.key] <= WORKER_RETRIES:
-                try:
-                    self.inflight[self.backend.submit(cell)] = (cell, release)
-                except BaseException:
-                    release()
-                    raise
+                self.suspects.append((cell, release))  # run again, alone (see execute_cells)
                 return
             result = _worker_failure(cell, exc, self.attempts[cell.key])
         try:
