@@ -83,6 +83,12 @@ def test_list_imports_no_library_an_entry_needs_only_when_built(argv: list[str])
     assert _heavy_imports(argv, NOT_FOR_LISTING) == []
 
 
+def _printed(code: str) -> list[str]:
+    """The words ``code`` prints in a fresh interpreter."""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return out.stdout.split()
+
+
 def test_an_entry_imports_its_libraries_when_built() -> None:
     code = (
         "import sys, algorithms, problems\n"
@@ -91,8 +97,7 @@ def test_an_entry_imports_its_libraries_when_built() -> None:
         "from algorithms import MOPSO\n"
         "print(before, type(alg).__module__, type(prob).__module__, MOPSO.__module__)"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.split() == [
+    assert _printed(code) == [
         "False",
         "algorithms._peers",
         "problems._suite_problems",
@@ -108,8 +113,7 @@ def test_import_benchmark_is_light_and_its_public_names_load_on_use() -> None:
         "print(light, ConfigError.__module__, Experiment.__name__, callable(open_results),\n"
         "      sorted(benchmark.__all__) == sorted(set(dir(benchmark)) & set(benchmark.__all__)))"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.split() == [
+    assert _printed(code) == [
         "True",
         "benchmark.experiments.options",
         "Experiment",

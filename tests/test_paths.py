@@ -61,6 +61,18 @@ def test_results_env_variable_wins(tmp_path: Path) -> None:
     assert Path(seen["directory"]) == tmp_path / "r" / "default"
 
 
+def _pip(cwd: Path, *args: str) -> None:
+    done = subprocess.run(
+        [sys.executable, "-m", "pip", *args, "-q"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=cwd,
+    )
+    if done.returncode != 0:
+        pytest.fail(f"pip {args[0]} failed: {done.stderr[-2000:]}")
+
+
 def test_wheel_install_writes_into_the_user_data_folder(tmp_path: Path) -> None:
     # setuptools builds in the source folder (build/, *.egg-info): build from a copy, so the
     # test leaves the checkout as it found it
@@ -72,46 +84,10 @@ def test_wheel_install_writes_into_the_user_data_folder(tmp_path: Path) -> None:
             ".git", ".venv", "results", "build", "site", "*.egg-info", "__pycache__", ".*_cache"
         ),
     )
-    wheels = tmp_path / "wheels"
-    built = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "pip",
-            "wheel",
-            "--no-deps",
-            "--no-build-isolation",
-            "-q",
-            "-w",
-            str(wheels),
-            str(source),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        cwd=tmp_path,
-    )
-    if built.returncode != 0:
-        pytest.fail(f"building the wheel failed: {built.stderr[-2000:]}")
+    wheels, site = tmp_path / "wheels", tmp_path / "site"
+    _pip(tmp_path, "wheel", "--no-deps", "--no-build-isolation", "-w", str(wheels), str(source))
     (wheel,) = wheels.glob("trajbench-*.whl")
-    site = tmp_path / "site"
-    installed = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "pip",
-            "install",
-            "--no-deps",
-            "-q",
-            "--target",
-            str(site),
-            str(wheel),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert installed.returncode == 0, installed.stderr
+    _pip(tmp_path, "install", "--no-deps", "--target", str(site), str(wheel))
     elsewhere = tmp_path / "work"
     elsewhere.mkdir()
     data = tmp_path / "xdg"

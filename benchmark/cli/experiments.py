@@ -229,15 +229,13 @@ def _configure_plot(p: argparse.ArgumentParser) -> None:
 
 def _plot(args: argparse.Namespace) -> int:
     from ..api import open_results
-    from ..figures.table import DEFAULT_PICKS, select
-    from ..plugins import load_entry_points
+    from ..figures.table import DEFAULT_PICKS, select_for
 
     with usage_errors():
         results = open_results(args.out, args.name, skip_damaged=args.skip_damaged)
     _note_skipped(results)
-    load_entry_points()  # a plug-in's module may register figures: before the names are checked
     with usage_errors():  # an unknown --figure: the message lists the registered names
-        chosen = None if args.figure is None else [e.name for e in select(args.figure)]
+        chosen = None if args.figure is None else [e.name for e in select_for(results, args.figure)]
     paths = results.save_plots(args.runs, tuple(args.pick or DEFAULT_PICKS), figures=chosen)
     for path in paths:
         if path.suffix == ".png":

@@ -242,20 +242,25 @@ def select(only: Iterable[str] | None = None) -> tuple[FigureEntry, ...]:
     return tuple(e for e in table if e.name in wanted)
 
 
-def _load_plugins(results: Results) -> None:
-    """Load what may register figures before the table is read: the installed entry points
-    and the ``module:callable`` plug-ins of the stored runs' problems and algorithms (a name
+def select_for(results: Results, only: Iterable[str] | None = None) -> tuple[FigureEntry, ...]:
+    """:func:`select` once everything that may register figures for ``results`` is loaded:
+    the installed entry points and each ``module:callable`` plug-in the stored runs name (one
     no longer importable here only loses its figures, as :attr:`ProblemRuns.tags` says)."""
     from .. import plugins
 
     plugins.load_entry_points()
-    for run in results.runs:
-        for kind, part in (("problems", run.config.problem), ("algorithms", run.config.algorithm)):
-            if ":" in part.name:
-                try:
-                    plugins.resolve(kind, part.name)
-                except ValueError:
-                    pass
+    paths = {
+        (kind, part.name)
+        for run in results.runs
+        for kind, part in (("problems", run.config.problem), ("algorithms", run.config.algorithm))
+        if ":" in part.name
+    }
+    for kind, name in sorted(paths):
+        try:
+            plugins.resolve(kind, name)
+        except ValueError:
+            pass
+    return select(only)
 
 
 def draw_problem(
@@ -269,16 +274,7 @@ def draw_problem(
     """Every figure of the table (or of ``only``) that applies to ``problem`` in
     ``results``, one at a time; with ``page=True`` only what the page shows (``on_page``,
     at most ``page_limit`` per entry)."""
-    _load_plugins(results)
-    data = ProblemRuns(results, problem, options or PlotOptions())
-    tags = data.tags
-    for entry in select(only):
-        if (page and not entry.on_page) or not entry.applies(tags):
-            continue
-        items: Iterator[Rendered] = entry.drawn(data)
-        if page and entry.page_limit is not None:
-            items = itertools.islice(items, entry.page_limit)
-        yield from items
+    return _draw(results, problem, options, select_for(results, only), page)
 
 
 def draw_all(
@@ -289,7 +285,24 @@ def draw_all(
     only: Iterable[str] | None = None,
 ) -> Iterator[Rendered]:
     """:func:`draw_problem` for every problem of ``results``, in label order."""
-    _load_plugins(results)
-    wanted = None if only is None else [e.name for e in select(only)]  # unknown names fail now
+    chosen = select_for(results, only)  # unknown names fail now, before anything is drawn
     for problem in results.problems():
-        yield from draw_problem(results, problem, options, page=page, only=wanted)
+        yield from _draw(results, problem, options, chosen, page)
+
+
+def _draw(
+    results: Results,
+    problem: str,
+    options: PlotOptions | None,
+    chosen: tuple[FigureEntry, ...],
+    page: bool,
+) -> Iterator[Rendered]:
+    data = ProblemRuns(results, problem, options or PlotOptions())
+    tags = data.tags
+    for entry in chosen:
+        if (page and not entry.on_page) or not entry.applies(tags):
+            continue
+        items: Iterator[Rendered] = entry.drawn(data)
+        if page and entry.page_limit is not None:
+            items = itertools.islice(items, entry.page_limit)
+        yield from items
