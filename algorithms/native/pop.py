@@ -1,0 +1,81 @@
+"""A population as arrays: what pymoo keeps in ``Individual`` objects, kept in one array per
+attribute, so that an algorithm's generation costs numpy calls rather than Python calls per
+individual.
+
+Row ``i`` of every array describes the same individual. ``data`` carries the per-individual
+attributes a survival or selection writes (pymoo's ``ind.set("rank", ...)``), one array of
+length ``n`` per name.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class Pop:
+    """``X`` (n, n_var), ``F`` (n, n_obj), ``G`` (n, n_ieq), ``CV`` (n,) and ``data``
+    (name → (n, ...) array)."""
+
+    X: np.ndarray
+    F: np.ndarray
+    G: np.ndarray
+    CV: np.ndarray
+    data: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return len(self.X)
+
+    @property
+    def feasible(self) -> np.ndarray:
+        """(n,) bool: pymoo's ``FEAS`` (CV ≤ 0, pymoo's default ``cv_eps``)."""
+        return self.CV <= 0.0
+
+    def take(self, index: np.ndarray | list[int]) -> Pop:
+        """The rows ``index`` (in that order), as pymoo's ``pop[index]``; ``data`` follows."""
+        idx = np.asarray(index, dtype=np.intp).reshape(-1)
+        return Pop(
+            self.X[idx],
+            self.F[idx],
+            self.G[idx],
+            self.CV[idx],
+            {k: v[idx] for k, v in self.data.items()},
+        )
+
+    @staticmethod
+    def merge(a: Pop, b: Pop) -> Pop:
+        """``a``'s rows, then ``b``'s (pymoo's ``Population.merge``). An attribute that only
+        one side has is filled with NaN on the other (pymoo's ``ind.get`` gives None)."""
+        data: dict[str, np.ndarray] = {}
+        for name in a.data.keys() | b.data.keys():
+            parts = []
+            for side in (a, b):
+                v = side.data.get(name)
+                if v is None:
+                    other = a.data.get(name, b.data.get(name))
+                    assert other is not None
+                    v = np.full((len(side),) + other.shape[1:], np.nan)
+                parts.append(v)
+            data[name] = np.concatenate(parts)
+        return Pop(
+            np.concatenate([a.X, b.X]),
+            np.concatenate([a.F, b.F]),
+            np.concatenate([a.G, b.G]),
+            np.concatenate([a.CV, b.CV]),
+            data,
+        )
+
+    @staticmethod
+    def empty(n_var: int, n_obj: int, n_ieq: int) -> Pop:
+        return Pop(np.empty((0, n_var)), np.empty((0, n_obj)), np.empty((0, n_ieq)), np.empty(0))
+
+
+def split_by_feasibility(pop: Pop) -> tuple[np.ndarray, np.ndarray]:
+    """(feasible rows, infeasible rows sorted by CV), as pymoo's ``split_by_feasibility`` with
+    ``sort_infeas_by_cv=True`` (numpy's default quicksort, as pymoo calls it)."""
+    feas = pop.feasible
+    feasible = np.flatnonzero(feas)
+    infeasible = np.flatnonzero(~feas)
+    return feasible, infeasible[np.argsort(pop.CV[infeasible])]
