@@ -28,7 +28,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 from ._builtins import register_builtins
-from ._registry import AlgorithmEntry, create, describe, names, register
+from ._registry import AlgorithmEntry, create, create_reference, describe, names, register
 from .mopso.config import PAPER, MOPSOConfig
 
 if TYPE_CHECKING:
@@ -40,6 +40,7 @@ __all__ = [
     "AlgorithmEntry",
     "MOPSOConfig",
     "create",
+    "create_reference",
     "describe",
     "names",
     "register",

@@ -35,7 +35,9 @@ class AlgorithmEntry:
     ``options`` maps every option name to its default (from the factory's signature);
     ``execution_options`` are options that change how, not what, is computed (not hashed into
     run keys); ``tags`` are labels such as ``paper-scale`` (skipped by default sweeps);
-    ``origin`` is ``built-in``, or where a plug-in came from.
+    ``origin`` is ``built-in``, or where a plug-in came from. ``reference`` is the factory
+    of the pymoo flow an array-native entry reproduces (same options, same runs for the same
+    seed; tested), or None when the entry is its own reference.
     """
 
     name: str
@@ -46,6 +48,7 @@ class AlgorithmEntry:
     execution_options: frozenset[str] = frozenset()
     tags: frozenset[str] = frozenset()
     origin: str = BUILTIN
+    reference: Factory | None = None
 
 
 #: every optimiser entry, built-ins and plug-ins
@@ -62,6 +65,7 @@ def register(
     execution_options: Iterable[str] = (),
     origin: str = BUILTIN,
     replace: bool = False,
+    reference: Factory | None = None,
 ) -> AlgorithmEntry:
     """Add ``factory`` under ``name`` and return its entry.
 
@@ -99,6 +103,7 @@ def register(
         execution_options=execution,
         tags=frozenset(tags),
         origin=origin,
+        reference=reference,
     )
     return REGISTRY.add(entry, replace=replace)
 
@@ -122,17 +127,30 @@ def create(name: str, **options: Any) -> Algorithm:
     values outside their allowed range, and ``TypeError`` when the factory returns something
     that is not a pymoo ``Algorithm``.
     """
-    entry = describe(name)
+    return _build(describe(name), options, reference=False)
+
+
+def create_reference(name: str, **options: Any) -> Algorithm:
+    """The reference implementation of ``name`` with ``options``: pymoo's own flow for an
+    entry that is computed on arrays (its runs equal this one's for the same seed), else the
+    same algorithm :func:`create` builds. ``bench overhead --reference`` and the equality
+    tests use it; the errors are :func:`create`'s."""
+    return _build(describe(name), options, reference=True)
+
+
+def _build(entry: AlgorithmEntry, options: Mapping[str, Any], *, reference: bool) -> Algorithm:
+    name = entry.name
     unknown = sorted(set(options) - set(entry.options))
     if unknown:
         raise ValueError(
             f"algorithm {name!r} has no option(s) {', '.join(map(repr, unknown))}; "
             f"valid options: {', '.join(entry.options) or '(none)'}"
         )
-    built = entry.factory(**options)
+    factory = entry.reference if reference and entry.reference is not None else entry.factory
+    built = factory(**options)
     if not isinstance(built, Algorithm):
         raise TypeError(
-            f"algorithm {name!r}: factory {qualname(entry.factory)} returned "
+            f"algorithm {name!r}: factory {qualname(factory)} returned "
             f"{type(built).__name__}, not a pymoo Algorithm"
         )
     return built

@@ -56,7 +56,7 @@ class Pop:
                 if v is None:
                     other = a.data.get(name, b.data.get(name))
                     assert other is not None
-                    v = np.full((len(side),) + other.shape[1:], np.nan)
+                    v = np.full((len(side), *other.shape[1:]), np.nan)
                 parts.append(v)
             data[name] = np.concatenate(parts)
         return Pop(
