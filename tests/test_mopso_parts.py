@@ -234,7 +234,7 @@ def test_array_evaluator_path_gives_the_same_runs_as_reading_individuals() -> No
 def test_vectorised_constraint_violation_equals_pymoos() -> None:
     from pymoo.core.individual import calc_cv
 
-    from algorithms.mopso.algorithm import constraint_violation
+    from algorithms.native.evaluator import constraint_violation
 
     rng = np.random.default_rng(1)
     g = rng.normal(size=(200, 3))

@@ -16,14 +16,13 @@ from typing import Any
 
 import numpy as np
 from pymoo.core.algorithm import Algorithm
-from pymoo.core.evaluator import Evaluator
-from pymoo.core.individual import Individual, calc_cv
 from pymoo.core.population import Population
 from pymoo.core.problem import Problem
 from pymoo.core.sampling import Sampling
 from pymoo.operators.sampling.rnd import FloatRandomSampling
 from pymoo.termination.max_eval import MaximumFunctionCallTermination
 
+from ..native.evaluator import ArrayEvaluator
 from .config import MOPSOConfig
 from .repository import Repository
 
@@ -39,46 +38,6 @@ def constrained_dominates(
     feas_a, feas_b = cv_a <= 0, cv_b <= 0
     pareto = np.all(f_a <= f_b, axis=1) & np.any(f_a < f_b, axis=1)
     return (feas_a & ~feas_b) | (~feas_a & ~feas_b & (cv_a < cv_b)) | (feas_a & feas_b & pareto)
-
-
-class ArrayEvaluator(Evaluator):
-    """pymoo's ``Evaluator`` with an array interface: :meth:`eval_arrays` evaluates an
-    (n, n_var) array of positions in one ``problem.evaluate`` call and counts the evaluations,
-    without a Population of Individual objects.
-
-    With this evaluator (the default) the MOPSO iterates on arrays; its per-Individual
-    bookkeeping cost 17 ms per iteration at n_P = 1000 against 2.4 ms of the MOPSO's own
-    arithmetic. Any other evaluator runs pymoo's ``infill → evaluate → advance`` flow through
-    Populations, which gives bit-identical runs (tested) and stays as the reference.
-    """
-
-    def eval_arrays(
-        self, problem: Problem, x: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(F (n, n_obj), G (n, n_ieq), CV (n,)) of the positions ``x`` (n, n_var)."""
-        out = problem.evaluate(
-            x, return_values_of=self.evaluate_values_of, return_as_dictionary=True
-        )
-        self.n_eval += len(x)
-        f = np.asarray(out["F"], dtype=float).reshape(len(x), -1)
-        g = out.get("G")
-        g = np.zeros((len(x), 0)) if g is None else np.asarray(g, dtype=float).reshape(len(x), -1)
-        h = out.get("H")
-        h = None if h is None or not np.size(h) else np.asarray(h, dtype=float).reshape(len(x), -1)
-        return f, g, constraint_violation(g, h)
-
-
-def constraint_violation(g: np.ndarray, h: np.ndarray | None = None) -> np.ndarray:
-    """pymoo's constraint violation (``Individual.CV``) of each row of G (n, k) and H (n, l),
-    (n,); vectorised for pymoo's default scoring (the sum of max(0, g_j)), else row by row."""
-    ieq = Individual.default_config()["cv_ieq"]
-    if h is None and ieq == {"scale": None, "eps": 0.0, "pow": None, "func": np.sum}:
-        if g.shape[1] == 0:
-            return np.zeros(len(g))
-        # as pymoo: the inequality part plus the (empty) equality part 0.0
-        return np.sum(np.maximum(0.0, g), axis=1) + 0.0
-    rows = [calc_cv(G=g[i], H=None if h is None else h[i]) for i in range(len(g))]
-    return np.asarray(rows, dtype=float).reshape(-1)
 
 
 class MOPSO(Algorithm):
