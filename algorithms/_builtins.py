@@ -23,6 +23,7 @@ if TYPE_CHECKING:
     from . import _peers
     from .moead import ConstrainedParallelMOEAD
     from .mopso.algorithm import MOPSO
+    from .native.nsga2 import NSGA2 as NativeNSGA2
     from .random_search import RandomSearch
 
 
@@ -55,7 +56,15 @@ def mopso(
     return _mopso(locals())
 
 
-def nsga2(*, pop_size: int = 100) -> _peers.NSGA2:
+def nsga2(*, pop_size: int = 100) -> NativeNSGA2:
+    size = _pop(pop_size)
+    from .native.nsga2 import NSGA2
+
+    return NSGA2(pop_size=size)
+
+
+def nsga2_reference(*, pop_size: int = 100) -> _peers.NSGA2:
+    """pymoo's NSGA-II flow, which :func:`nsga2`'s array-native class reproduces."""
     size = _pop(pop_size)
     from . import _peers
 
@@ -148,8 +157,9 @@ def register_builtins() -> None:
     register(
         "nsga2",
         nsga2,
-        description="NSGA-II (pymoo defaults: SBX η=15, PM η=20)",
+        description="NSGA-II (pymoo defaults: SBX η=15, PM η=20), on arrays",
         constraints="constrained domination in survival and tournaments",
+        reference=nsga2_reference,
     )
     register(
         "nsga3",
