@@ -35,6 +35,7 @@ from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 from scipy.spatial.distance import cdist
 
 from .evaluator import ArrayEvaluator
+from .operators import PM_CLASSES, SBX_CLASSES, pm, sbx
 from .pop import Pop, split_by_feasibility
 
 
@@ -87,7 +88,10 @@ def crossover_arrays(
     prob = get(crossover.prob, size=n_matings)
     cross = rng.random(n_matings) < prob
     if np.any(cross):
-        q = crossover._do(problem, x, random_state=rng)
+        if type(crossover) in SBX_CLASSES:
+            q = sbx(crossover, problem, x, rng)
+        else:
+            q = crossover._do(problem, x, random_state=rng)
         out[:, cross] = q[:, cross]
     for k in np.flatnonzero(~cross):
         if n_offsprings < n_parents:
@@ -107,7 +111,10 @@ def mutation_arrays(
     mutation: Mutation, problem: Problem, x: np.ndarray, rng: np.random.Generator
 ) -> np.ndarray:
     """pymoo's ``Mutation.do`` on positions ``x`` (n, n_var): the mutated copy (n, n_var)."""
-    mutated = mutation._do(problem, x, random_state=rng)
+    if type(mutation) in PM_CLASSES:
+        mutated = pm(mutation, problem, x, rng)
+    else:
+        mutated = mutation._do(problem, x, random_state=rng)
     prob = get(mutation.prob, size=len(x))
     hit = rng.random(size=len(x)) <= prob
     out = np.array(x, dtype=float if x.dtype == object else x.dtype)

@@ -1,0 +1,58 @@
+"""The array kernels of ``algorithms.native`` give pymoo's offspring bit for bit and leave the
+generator where pymoo leaves it."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pymoo.core.problem import Problem
+from pymoo.operators.crossover.sbx import SBX
+from pymoo.operators.mutation.pm import PM
+
+from algorithms.native.operators import pm, sbx
+
+
+def _problem(n_var: int, fixed: int | None = None) -> Problem:
+    xl = np.linspace(-2.0, 0.0, n_var)
+    xu = xl + np.linspace(0.5, 3.0, n_var)
+    if fixed is not None:
+        xu[fixed] = xl[fixed]  # a variable with xl == xu is never crossed or mutated
+    return Problem(n_var=n_var, n_obj=2, xl=xl, xu=xu)
+
+
+def _parents(problem: Problem, n_matings: int, seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    xl, xu = problem.xl, problem.xu
+    x = xl + rng.random((2, n_matings, problem.n_var)) * (xu - xl)
+    x[:, :3] = np.where(rng.random((2, 3, problem.n_var)) < 0.5, xl, xu)  # on the bounds
+    x[1, 3] = x[0, 3]  # identical parents
+    x[1, 4, ::2] = x[0, 4, ::2] + 1e-15  # closer than SBX's eps in half the variables
+    return x
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize(
+    "crossover",
+    [SBX(eta=15, prob=0.9), SBX(eta=3, prob_var=0.9, prob_exch=0.5), SBX(n_offsprings=1)],
+)
+def test_sbx_equals_pymoo(seed: int, crossover: SBX) -> None:
+    problem = _problem(7, fixed=2)
+    x = _parents(problem, 40, seed)
+    want_rng, got_rng = np.random.default_rng(seed), np.random.default_rng(seed)
+    want = crossover._do(problem, x.copy(), random_state=want_rng)
+    got = sbx(crossover, problem, x.copy(), got_rng)
+    assert got.shape == want.shape
+    assert np.array_equal(got, want, equal_nan=True)
+    assert got_rng.bit_generator.state == want_rng.bit_generator.state
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("mutation", [PM(eta=20), PM(eta=5, prob_var=0.6), PM(at_least_once=True)])
+def test_pm_equals_pymoo(seed: int, mutation: PM) -> None:
+    problem = _problem(9, fixed=4)
+    x = _parents(problem, 50, seed)[0]
+    want_rng, got_rng = np.random.default_rng(seed), np.random.default_rng(seed)
+    want = mutation._do(problem, x.copy(), random_state=want_rng)
+    got = pm(mutation, problem, x.copy(), got_rng)
+    assert np.array_equal(got, want, equal_nan=True)
+    assert got_rng.bit_generator.state == want_rng.bit_generator.state
