@@ -56,3 +56,37 @@ def test_pm_equals_pymoo(seed: int, mutation: PM) -> None:
     got = pm(mutation, problem, x.copy(), got_rng)
     assert np.array_equal(got, want, equal_nan=True)
     assert got_rng.bit_generator.state == want_rng.bit_generator.state
+
+
+def _crowd(seed: int, n: int, n_var: int) -> np.ndarray:
+    """Rows with exact copies, copies shifted by 1e-17 … 1e-15 in one or all coordinates, a
+    NaN row and a constant column: every case pymoo's ε = 1e-16 test has to decide."""
+    rng = np.random.default_rng(seed)
+    x = rng.random((n, n_var))
+    x[:, 1] = 0.25
+    k = n // 6
+    x[k : 2 * k] = x[:k]
+    for j, shift in enumerate((1e-17, 5e-17, 1e-16, 2e-16, 1e-15)):
+        x[2 * k + j] = x[j]
+        x[2 * k + j, j % n_var] += shift
+    x[3 * k] = x[0] + 6e-17  # all coordinates: distance above ε although each shift is below
+    x[3 * k + 1] = np.nan
+    return x
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_duplicate_elimination_equals_pymoo(seed: int) -> None:
+    from pymoo.core.duplicate import DefaultDuplicateElimination
+    from pymoo.core.population import Population
+
+    from algorithms.native.ga import eliminate_duplicates
+
+    x = _crowd(seed, 60, 5)
+    other = np.vstack([_crowd(seed + 100, 30, 5), x[5:9] + np.array([0, 0, 0, 0, 1e-17])])
+    more = x[20:24]
+    want = DefaultDuplicateElimination().do(
+        Population.new(X=x), Population.new(X=other), Population.new(X=more)
+    )
+    got = eliminate_duplicates(x, other, more)
+    assert np.array_equal(got, want.get("X"), equal_nan=True)
+    assert len(got) < len(x) - 10  # the crowd has duplicates to remove

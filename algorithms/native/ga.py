@@ -124,18 +124,42 @@ def mutation_arrays(
 
 def duplicates_within(x: np.ndarray, epsilon: float) -> np.ndarray:
     """(n,) bool: row i lies within ``epsilon`` of an earlier row (pymoo's default
-    duplicate elimination against itself)."""
-    d = cdist(x.astype(float), x.astype(float))
-    d[np.triu_indices(len(x))] = np.inf
-    d[np.isnan(d)] = np.inf
-    return np.any(d <= epsilon, axis=1)
+    duplicate elimination against itself: scipy's ``cdist``, NaN distances never close)."""
+    dup = np.zeros(len(x), dtype=bool)
+    rows = _candidates(x, x, epsilon, itself=True)
+    if len(rows) > 1:
+        sub = x[rows].astype(float)
+        d = cdist(sub, sub)
+        d[np.triu_indices(len(sub))] = np.inf
+        d[np.isnan(d)] = np.inf
+        dup[rows] = np.any(d <= epsilon, axis=1)
+    return dup
 
 
 def duplicates_of(x: np.ndarray, other: np.ndarray, epsilon: float) -> np.ndarray:
     """(n,) bool: row i of ``x`` lies within ``epsilon`` of a row of ``other``."""
-    d = cdist(x.astype(float), other.astype(float))
-    d[np.isnan(d)] = np.inf
-    return np.any(d <= epsilon, axis=1)
+    dup = np.zeros(len(x), dtype=bool)
+    rows = _candidates(x, other, epsilon, itself=False)
+    if len(rows):
+        d = cdist(x[rows].astype(float), other.astype(float))
+        d[np.isnan(d)] = np.inf
+        dup[rows] = np.any(d <= epsilon, axis=1)
+    return dup
+
+
+def _candidates(x: np.ndarray, other: np.ndarray, epsilon: float, *, itself: bool) -> np.ndarray:
+    """Rows of ``x`` that have a row of ``other`` (another row, when ``other`` is ``x``) within
+    a little more than ``epsilon`` in one coordinate: only they can lie within ``epsilon`` in
+    distance, so pymoo's all-pairs ``cdist`` is computed for them alone (the same per-pair
+    values, a fraction of the pairs). The slack covers the rounding of the squared terms."""
+    if len(x) == 0 or len(other) == 0:
+        return np.empty(0, dtype=np.intp)
+    col = int(np.argmax(np.ptp(other, axis=0))) if len(other) > 1 else 0
+    ref = np.sort(other[:, col].astype(float))
+    v = x[:, col].astype(float)
+    tol = 16.0 * epsilon + 1e-300
+    hits = np.searchsorted(ref, v + tol, side="right") - np.searchsorted(ref, v - tol, side="left")
+    return np.flatnonzero(hits > (1 if itself else 0))
 
 
 def eliminate_duplicates(x: np.ndarray, *others: np.ndarray, epsilon: float = 1e-16) -> np.ndarray:
