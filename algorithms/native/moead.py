@@ -32,8 +32,7 @@ from .._adapters import das_dennis
 from .ga import ArrayGA, ArraySurvival, crossover_arrays, mutation_arrays
 from .pop import Pop
 
-# Floyd's draws behind ``Generator.choice(n, 2, replace=False)`` for n ≥ 2 (see
-# ``_neighbour_pair``): the bounds of two Lemire draws and the raw 32-bit word of the shuffle.
+# ``integers(0, 2**32, dtype=uint64)`` returns the generator's 32-bit words unchanged
 _RAW32 = 2**32
 
 
@@ -113,7 +112,9 @@ class MOEAD(ArrayGA):
         n_nbr = neighbors.shape[1]
         for k in range(n):
             if random() < prob:
-                parents[k] = neighbors[indices[k]][_neighbour_pair(rng, n_nbr)]
+                a, b = _neighbour_pair(rng, n_nbr)
+                row = neighbors[indices[k]]
+                parents[k] = row[a], row[b]
             else:
                 parents[k] = permutation(n_pop)[:2]
         return parents
@@ -151,11 +152,10 @@ class MOEAD(ArrayGA):
         n_off, n_nbr = nbrs.shape
         slots = nbrs.reshape(-1)
         n_pop = len(pop)
-        fv = np.concatenate(
-            [
-                self._decomposed(pop.F, self.ref_dirs),
-                self._decomposed(np.repeat(off.F, n_nbr, axis=0), self.ref_dirs[slots]),
-            ]
+        # the occupants' and the candidates' values in one call (the kernel works row by row)
+        fv = self._decomposed(
+            np.concatenate([pop.F, np.repeat(off.F, n_nbr, axis=0)]),
+            np.concatenate([self.ref_dirs, self.ref_dirs[slots]]),
         )
         cv = np.concatenate([pop.CV, np.repeat(off.CV, n_nbr)])
         feasible = cv <= 0
@@ -190,9 +190,37 @@ class MOEAD(ArrayGA):
         return winner
 
 
-def _neighbour_pair(rng: np.random.Generator, n: int) -> np.ndarray:
-    """``rng.choice(n, 2, replace=False)`` (n ≥ 2) with the same draws: numpy's Floyd
-    sampling (a Lemire draw in [0, n − 2], one in [0, n − 1], the latter replaced by n − 1 when
-    it repeats the first) and its shuffle of the pair (one 32-bit word, lowest bit), taken in
-    one ``integers`` call."""
-    return rng.choice(n, 2, replace=False)
+def _neighbour_pair(rng: np.random.Generator, n: int) -> tuple[int, int]:
+    """``rng.choice(n, 2, replace=False)`` with the same draws, for a third of its cost.
+
+    numpy samples the pair by Floyd's method (a Lemire draw in [0, n − 2], one in [0, n − 1]
+    that becomes n − 1 when it repeats the first) and then shuffles it (a Lemire draw in
+    [0, 1]). Each Lemire draw takes one 32-bit word, and another only on a rejection (chance
+    below n / 2³²), so the three words are drawn in one call and the rare extra ones after.
+    """
+    if n <= 2:  # the first Floyd draw has a single value and takes no word
+        a, b = rng.choice(n, 2, replace=False)
+        return int(a), int(b)
+    words = rng.integers(0, _RAW32, size=3, dtype=np.uint64).tolist()
+    words.reverse()
+
+    def lemire(n_values: int) -> int:
+        m = (words.pop() if words else _word(rng)) * n_values
+        leftover = m & 0xFFFFFFFF
+        if leftover < n_values:
+            threshold = (_RAW32 - n_values) % n_values
+            while leftover < threshold:
+                m = (words.pop() if words else _word(rng)) * n_values
+                leftover = m & 0xFFFFFFFF
+        return m >> 32
+
+    first = lemire(n - 1)
+    second = lemire(n)
+    if second == first:
+        second = n - 1
+    return (second, first) if lemire(2) == 0 else (first, second)
+
+
+def _word(rng: np.random.Generator) -> int:
+    """The generator's next 32-bit word (numpy's ``next_uint32``)."""
+    return int(rng.integers(0, _RAW32, dtype=np.uint64))
