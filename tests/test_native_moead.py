@@ -26,6 +26,4 @@ def test_native_moead_equals_reference(problem: str, budget: int) -> None:
 
 
 def test_native_moead_defaults_equal_reference() -> None:
-    assert_same_runs(
-        lambda: _builtins.moead(), lambda: MOEAD(), "dtlz2", seeds=(3,), budget=1500
-    )
+    assert_same_runs(lambda: _builtins.moead(), lambda: MOEAD(), "dtlz2", seeds=(3,), budget=1500)

@@ -182,9 +182,7 @@ class MOEAD(ArrayGA):
             fv = self._decomposed(f[nbrs], weights)
             off_fv = self._decomposed(np.repeat(off.F[i : i + 1], len(nbrs), axis=0), weights)
             off_cv = off.CV[i]
-            better = np.where(
-                (cv[nbrs] <= 0) & (off_cv <= 0), off_fv < fv, off_cv < cv[nbrs]
-            )
+            better = np.where((cv[nbrs] <= 0) & (off_cv <= 0), off_fv < fv, off_cv < cv[nbrs])
             hit = nbrs[better]
             f[hit], cv[hit], winner[hit] = off.F[i], off_cv, i
         return winner
