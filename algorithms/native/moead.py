@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 from pymoo.algorithms.moo.moead import default_decomp
 from pymoo.core.problem import Problem
+from pymoo.decomposition.pbi import PBI
 from pymoo.operators.crossover.sbx import SBX
 from pymoo.operators.mutation.pm import PM
 from scipy.spatial.distance import cdist
@@ -31,9 +32,6 @@ from scipy.spatial.distance import cdist
 from .._adapters import das_dennis
 from .ga import ArrayGA, ArraySurvival, crossover_arrays, mutation_arrays
 from .pop import Pop
-
-# ``integers(0, 2**32, dtype=uint64)`` returns the generator's 32-bit words unchanged
-_RAW32 = 2**32
 
 
 class _NoSurvival(ArraySurvival):
@@ -90,7 +88,7 @@ class MOEAD(ArrayGA):
         pop = self.arrays
         assert pop is not None and self.neighbors is not None
         indices = rng.permutation(len(pop))[:n_offsprings]
-        parents = self._select(indices, len(pop), rng)
+        parents = self._parents(indices, len(pop), rng)
         x = crossover_arrays(self.crossover, self.problem, pop.X[parents.T], rng)
         x = mutation_arrays(self.mutation, self.problem, x, rng)
         # pymoo pools consecutive rows of the flattened (children × matings) array, two by two
@@ -100,7 +98,7 @@ class MOEAD(ArrayGA):
         self.indices = indices
         return pools[np.arange(n_offsprings), pick]
 
-    def _select(self, indices: np.ndarray, n_pop: int, rng: np.random.Generator) -> np.ndarray:
+    def _parents(self, indices: np.ndarray, n_pop: int, rng: np.random.Generator) -> np.ndarray:
         """pymoo's ``NeighborhoodSelection`` for the weights ``indices``: parents' rows
         (n, 2)."""
         assert self.neighbors is not None
@@ -140,8 +138,11 @@ class MOEAD(ArrayGA):
     def _decomposed(self, f: np.ndarray, weights: np.ndarray) -> np.ndarray:
         """The decomposed value of each row of ``f`` (n, m) for the matching row of
         ``weights`` (n, m) at the current ideal point, (n,)."""
+        dec = self.decomposition
+        if type(dec) is PBI:
+            return pbi(f, weights, self.ideal - dec.eps, dec.theta)
         return np.asarray(
-            self.decomposition.do(f, weights=weights, _type="one_to_one", ideal_point=self.ideal)
+            dec.do(f, weights=weights, _type="one_to_one", ideal_point=self.ideal)
         ).reshape(-1)
 
     def _winners(self, pop: Pop, off: Pop, indices: np.ndarray) -> np.ndarray | None:
@@ -149,7 +150,7 @@ class MOEAD(ArrayGA):
         when a NaN key leaves no total order."""
         assert self.neighbors is not None
         nbrs = self.neighbors[indices]
-        n_off, n_nbr = nbrs.shape
+        n_nbr = nbrs.shape[1]
         slots = nbrs.reshape(-1)
         n_pop = len(pop)
         # the occupants' and the candidates' values in one call (the kernel works row by row)
@@ -163,12 +164,18 @@ class MOEAD(ArrayGA):
         by_fv = np.where(feasible, fv, 0.0)
         if np.isnan(by_cv).any() or np.isnan(by_fv).any():
             return None
+        # entries: the occupants first, then the candidates in offspring order, so the first
+        # entry of a slot that reaches its minimum is the one the sequential rule keeps
         slot = np.concatenate([np.arange(n_pop), slots])
-        # the occupant comes before every offspring, so it keeps its slot on a tie
-        turn = np.concatenate([np.full(n_pop, -1), np.repeat(np.arange(n_off), n_nbr)])
-        order = np.lexsort((turn, by_fv, by_cv, slot))
-        first = np.flatnonzero(np.r_[True, np.diff(slot[order]) != 0])
-        return turn[order[first]]
+        least_cv = np.full(n_pop, np.inf)
+        np.minimum.at(least_cv, slot, by_cv)
+        tied = by_cv == least_cv[slot]
+        least_fv = np.full(n_pop, np.inf)
+        np.minimum.at(least_fv, slot[tied], by_fv[tied])
+        best = np.flatnonzero(tied & (by_fv == least_fv[slot]))
+        first = np.full(n_pop, len(slot))
+        np.minimum.at(first, slot[best], best)
+        return np.where(first < n_pop, -1, (first - n_pop) // max(n_nbr, 1))
 
     def _winners_in_turn(self, pop: Pop, off: Pop, indices: np.ndarray) -> np.ndarray:
         """The reference's replacement, one offspring after the other: (n_pop,) as
@@ -189,36 +196,36 @@ class MOEAD(ArrayGA):
 
 
 def _neighbour_pair(rng: np.random.Generator, n: int) -> tuple[int, int]:
-    """``rng.choice(n, 2, replace=False)`` with the same draws, for a third of its cost.
+    """``rng.choice(n, 2, replace=False)`` (n ≥ 2) with the same draws, for half its cost.
 
-    numpy samples the pair by Floyd's method (a Lemire draw in [0, n − 2], one in [0, n − 1]
-    that becomes n − 1 when it repeats the first) and then shuffles it (a Lemire draw in
-    [0, 1]). Each Lemire draw takes one 32-bit word, and another only on a rejection (chance
-    below n / 2³²), so the three words are drawn in one call and the rare extra ones after.
+    numpy samples the pair by Floyd's method, a bounded draw in [0, n − 2] and one in
+    [0, n − 1] that becomes n − 1 when it repeats the first, and then shuffles it with a
+    bounded draw in [0, 1]; ``integers`` makes the same bounded draws (32-bit Lemire).
     """
-    if n <= 2:  # the first Floyd draw has a single value and takes no word
-        a, b = rng.choice(n, 2, replace=False)
-        return int(a), int(b)
-    words = rng.integers(0, _RAW32, size=3, dtype=np.uint64).tolist()
-    words.reverse()
-
-    def lemire(n_values: int) -> int:
-        m = (words.pop() if words else _word(rng)) * n_values
-        leftover = m & 0xFFFFFFFF
-        if leftover < n_values:
-            threshold = (_RAW32 - n_values) % n_values
-            while leftover < threshold:
-                m = (words.pop() if words else _word(rng)) * n_values
-                leftover = m & 0xFFFFFFFF
-        return m >> 32
-
-    first = lemire(n - 1)
-    second = lemire(n)
+    integers = rng.integers
+    first = int(integers(0, n - 1))
+    second = int(integers(0, n))
     if second == first:
         second = n - 1
-    return (second, first) if lemire(2) == 0 else (first, second)
+    return (second, first) if integers(0, 2) == 0 else (first, second)
 
 
-def _word(rng: np.random.Generator) -> int:
-    """The generator's next 32-bit word (numpy's ``next_uint32``)."""
-    return int(rng.integers(0, _RAW32, dtype=np.uint64))
+def pbi(f: np.ndarray, weights: np.ndarray, utopian: np.ndarray, theta: float) -> np.ndarray:
+    """pymoo's PBI value of each row of ``f`` (n, m) for the matching row of ``weights``
+    (n, m), (n,): d1 + θ·d2 with d1 the projection on the weight and d2 the distance to it.
+
+    The same operations in the same order as pymoo's compiled ``calc_distance_to_weights``
+    (sums over the objectives from the first, ``d1 · w / ‖w‖`` left to right), so the values
+    are equal bit for bit, at a third of its cost.
+    """
+    norm = np.linalg.norm(weights, axis=1)
+    fs = f - utopian
+    acc = fs[:, 0] * weights[:, 0]
+    for j in range(1, f.shape[1]):
+        acc = acc + fs[:, j] * weights[:, j]
+    d1 = acc / norm
+    sq = np.zeros(len(f))
+    for j in range(f.shape[1]):
+        t = fs[:, j] - d1 * weights[:, j] / norm
+        sq = sq + t * t
+    return d1 + theta * np.sqrt(sq)
