@@ -76,6 +76,7 @@ class MOEAD(ArrayGA):
         # the reference's neighbourhoods: itself first, then by distance (quicksort ties)
         order = np.argsort(cdist(self.ref_dirs, self.ref_dirs), axis=1, kind="quicksort")
         self.neighbors = order[:, : self.n_neighbors]
+        self._neighbor_lists: list[list[int]] = self.neighbors.tolist()
         self.decomposition = default_decomp(problem)
 
     def _initialize_arrays(self, infills: Pop, rng: np.random.Generator) -> None:
@@ -102,20 +103,20 @@ class MOEAD(ArrayGA):
         """pymoo's ``NeighborhoodSelection`` for the weights ``indices``: parents' rows
         (n, 2)."""
         assert self.neighbors is not None
-        n = len(indices)
-        parents = np.empty((n, 2), dtype=np.intp)
         prob = self.prob_neighbor_mating
         random, permutation = rng.random, rng.permutation
-        neighbors = self.neighbors
-        n_nbr = neighbors.shape[1]
-        for k in range(n):
+        neighbors = self._neighbor_lists
+        n_nbr = self.neighbors.shape[1]
+        parents: list[Any] = []
+        # plain Python lists: per-element numpy indexing would cost more than the draws
+        for k in indices.tolist():
             if random() < prob:
-                a, b = _neighbour_pair(rng, n_nbr)
-                row = neighbors[indices[k]]
-                parents[k] = row[a], row[b]
+                first, second = _neighbour_pair(rng, n_nbr)
+                row = neighbors[k]
+                parents.append((row[first], row[second]))
             else:
-                parents[k] = permutation(n_pop)[:2]
-        return parents
+                parents.append(permutation(n_pop)[:2].tolist())
+        return np.array(parents, dtype=np.intp).reshape(len(indices), 2)
 
     # --- replacement -------------------------------------------------------------------
     def _advance_arrays(self, infills: Pop | None, rng: np.random.Generator) -> None:
