@@ -13,8 +13,10 @@ assignments per offspring). It is sequential, but each weight's slot evolves on 
 offspring replaces the slot's current occupant when it is strictly better under Deb's rules,
 which order solutions totally by (CV, decomposed value if feasible). A slot therefore ends
 with the first minimum of that key over its occupant and its candidates in offspring order,
-which one ``lexsort`` finds for every slot at once. Should a key be NaN (no total order) the
-replacement runs one offspring at a time as the reference does.
+which a few unbuffered minimum reductions (``np.minimum.at``) find for every slot at once.
+Should a key be NaN (no total order) the replacement runs one offspring at a time as the
+reference does. PBI is computed on numpy in the order of pymoo's compiled kernel (equal bit
+for bit, a third of its cost).
 """
 
 from __future__ import annotations
