@@ -20,11 +20,10 @@ from .mopso.config import MOPSOConfig
 from .population import check_pop_size
 
 if TYPE_CHECKING:
+    from pymoo.core.algorithm import Algorithm
+
     from . import _peers
-    from .moead import ConstrainedParallelMOEAD
     from .mopso.algorithm import MOPSO
-    from .native.nsga2 import NSGA2 as NativeNSGA2
-    from .random_search import RandomSearch
 
 
 def _pop(pop_size: Any) -> int:
@@ -56,19 +55,19 @@ def mopso(
     return _mopso(locals())
 
 
-def nsga2(*, pop_size: int = 100) -> NativeNSGA2:
+def _nsga2(native: bool, *, pop_size: int) -> Algorithm:
     size = _pop(pop_size)
-    from .native.nsga2 import NSGA2
+    if native:
+        from .native.nsga2 import NSGA2
 
-    return NSGA2(pop_size=size)
-
-
-def nsga2_reference(*, pop_size: int = 100) -> _peers.NSGA2:
-    """pymoo's NSGA-II flow, which :func:`nsga2`'s array-native class reproduces."""
-    size = _pop(pop_size)
+        return NSGA2(pop_size=size)
     from . import _peers
 
     return _peers.NSGA2(pop_size=size)
+
+
+def nsga2(*, pop_size: int = 100) -> Algorithm:
+    return _nsga2(True, pop_size=pop_size)
 
 
 def nsga3(*, pop_size: int = 100) -> _peers.NSGA3:
@@ -78,16 +77,29 @@ def nsga3(*, pop_size: int = 100) -> _peers.NSGA3:
     return _peers.NSGA3(size)
 
 
-def moead(
-    *, pop_size: int = 100, n_neighbors: int = 15, prob_neighbor_mating: float = 0.7
-) -> ConstrainedParallelMOEAD:
+def _moead(
+    native: bool, *, pop_size: int, n_neighbors: int, prob_neighbor_mating: float
+) -> Algorithm:
     if isinstance(n_neighbors, bool) or not isinstance(n_neighbors, int) or n_neighbors < 2:
         raise ValueError(f"n_neighbors={n_neighbors!r} must be an integer >= 2")
     if not 0.0 <= float(prob_neighbor_mating) <= 1.0:
         raise ValueError(f"prob_neighbor_mating={prob_neighbor_mating!r} must lie in [0, 1]")
+    size, p_nb = _pop(pop_size), float(prob_neighbor_mating)
+    if native:
+        from .native.moead import MOEAD
+
+        return MOEAD(size, n_neighbors, p_nb)
     from .moead import ConstrainedParallelMOEAD
 
-    return ConstrainedParallelMOEAD(_pop(pop_size), n_neighbors, float(prob_neighbor_mating))
+    return ConstrainedParallelMOEAD(size, n_neighbors, p_nb)
+
+
+def moead(
+    *, pop_size: int = 100, n_neighbors: int = 15, prob_neighbor_mating: float = 0.7
+) -> Algorithm:
+    return _moead(
+        True, pop_size=pop_size, n_neighbors=n_neighbors, prob_neighbor_mating=prob_neighbor_mating
+    )
 
 
 def smsemoa(*, pop_size: int = 100) -> _peers.SMSEMOA:
@@ -126,11 +138,19 @@ def cmopso(*, pop_size: int = 100) -> _peers.CMOPSO:
     return _peers.CMOPSO(pop_size=size)
 
 
-def random_search(*, pop_size: int = 100) -> RandomSearch:
+def _random_search(native: bool, *, pop_size: int) -> Algorithm:
     size = _pop(pop_size)
+    if native:
+        from .native.random_search import RandomSearch as NativeRandomSearch
+
+        return NativeRandomSearch(pop_size=size)
     from .random_search import RandomSearch
 
     return RandomSearch(pop_size=size)
+
+
+def random_search(*, pop_size: int = 100) -> Algorithm:
+    return _random_search(True, pop_size=pop_size)
 
 
 def register_builtins() -> None:
@@ -159,7 +179,7 @@ def register_builtins() -> None:
         nsga2,
         description="NSGA-II (pymoo defaults: SBX η=15, PM η=20), on arrays",
         constraints="constrained domination in survival and tournaments",
-        reference=nsga2_reference,
+        reference=functools.partial(_nsga2, False),
     )
     register(
         "nsga3",
@@ -172,6 +192,7 @@ def register_builtins() -> None:
         moead,
         description="batched MOEA/D (one offspring per weight, one evaluate call per generation), 15 neighbours, p_nb = 0.7",
         constraints="Deb's feasibility rules in the neighbour replacement (our addition)",
+        reference=functools.partial(_moead, False),
     )
     register(
         "smsemoa",
@@ -208,4 +229,5 @@ def register_builtins() -> None:
         random_search,
         description="uniform random search in the bounds (the floor)",
         constraints="feasible non-dominated archive of all samples",
+        reference=functools.partial(_random_search, False),
     )

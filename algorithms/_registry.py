@@ -146,8 +146,11 @@ def _build(entry: AlgorithmEntry, options: Mapping[str, Any], *, reference: bool
             f"algorithm {name!r} has no option(s) {', '.join(map(repr, unknown))}; "
             f"valid options: {', '.join(entry.options) or '(none)'}"
         )
-    factory = entry.reference if reference and entry.reference is not None else entry.factory
-    built = factory(**options)
+    if reference and entry.reference is not None:
+        # the reference takes the same options; it gets the factory's defaults for those not given
+        factory, built = entry.reference, entry.reference(**{**entry.options, **options})
+    else:
+        factory, built = entry.factory, entry.factory(**options)
     if not isinstance(built, Algorithm):
         raise TypeError(
             f"algorithm {name!r}: factory {qualname(factory)} returned "

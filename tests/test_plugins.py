@@ -575,7 +575,7 @@ def test_the_trajbench_info_keys_are_the_register_keywords_and_entry_fields() ->
     from benchmark import plugins
 
     assert plugins.facts("algorithms") == ("description", "constraints", "tags",
-                                           "execution_options")  # fmt: skip
+                                           "execution_options", "reference")  # fmt: skip
     entry_types = {"algorithms": algorithms.AlgorithmEntry, "problems": problems.ProblemEntry,
                    "indicators": indicators.IndicatorEntry}  # fmt: skip
     registers = {"algorithms": algorithms.register, "problems": problems.register,
