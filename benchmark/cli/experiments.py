@@ -310,6 +310,10 @@ def _list(args: argparse.Namespace) -> int:
             values = {f.name: getattr(entry, f.name) for f in dataclasses.fields(entry)}
             options = values.pop("options", {})
             execution = values.pop("execution_options", frozenset())
+            reference = values.pop("reference", None)
+            if reference is not None:
+                # an array-native entry names the pymoo flow its runs are tested to equal
+                print("      implementation: native (arrays); reference: pymoo's flow, equal runs")
             for field, value in values.items():
                 if field in heading or callable(value) or value in ((), frozenset()):
                     continue
