@@ -127,9 +127,7 @@ def coin_flips(rng: np.random.Generator, k: int) -> np.ndarray:
         words.append(halves[:need])
         uinteger = int(raw[-1] >> np.uint64(32))
         has_uint32 = need % 2
-    state = bg.state
-    state["has_uint32"], state["uinteger"] = has_uint32, uinteger
-    bg.state = state
+    bg.state = {**bg.state, "has_uint32": has_uint32, "uinteger": uinteger}
     return (np.concatenate(words) >> np.uint64(31)).astype(np.intp)
 
 
