@@ -1,0 +1,70 @@
+"""The array-native SPEA2 reproduces pymoo's SPEA2 run for run."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pymoo.algorithms.moo.spea2 import _truncation_candidate
+from pymoo.util.dominator import Dominator
+from pymoo.util.misc import vectorized_cdist
+
+from algorithms import _peers
+from algorithms.native.spea2 import SPEA2, domination, pairwise_distances, truncate
+
+from .native_runs import assert_same_runs
+
+# two and three objectives, three constrained problems; budgets that end in a cut generation
+CASES = [("zdt1", 3050), ("dtlz2", 2040), ("bnh", 2010), ("tnk", 2000), ("osy", 2030)]
+
+
+@pytest.mark.parametrize(("problem", "budget"), CASES)
+def test_native_spea2_equals_pymoo(problem: str, budget: int) -> None:
+    assert_same_runs(
+        lambda: _peers.SPEA2(pop_size=60),
+        lambda: SPEA2(pop_size=60),
+        problem,
+        seeds=(0, 1, 7),
+        budget=budget,
+    )
+
+
+def test_native_spea2_equals_pymoo_with_fewer_offspring() -> None:
+    assert_same_runs(
+        lambda: _peers.SPEA2(pop_size=40, n_offsprings=7),
+        lambda: SPEA2(pop_size=40, n_offsprings=7),
+        "dtlz2",
+        seeds=(3,),
+        budget=1004,
+    )
+
+
+@pytest.mark.parametrize("n_obj", [1, 2, 3, 5, 9])
+def test_distances_and_domination_are_pymoo_s(n_obj: int) -> None:
+    rng = np.random.default_rng(n_obj)
+    a = rng.random((50, n_obj)) * rng.random(n_obj) * 100
+    a[::7] = np.round(a[::7])  # some equal coordinates
+    b = rng.random((13, n_obj))
+    assert np.array_equal(pairwise_distances(a, b), vectorized_cdist(a, b))
+    assert np.array_equal(pairwise_distances(a, a), vectorized_cdist(a, a))
+    assert np.array_equal(domination(a), Dominator.calc_domination_matrix(a) == 1)
+
+
+def _pymoo_truncation(dists: np.ndarray, n_keep: int) -> list[int]:
+    kept = list(range(len(dists)))
+    while len(kept) > n_keep:
+        i = _truncation_candidate(dists, kept)
+        kept = [kept[j] for j in range(len(kept)) if j != i]
+    return kept
+
+
+@pytest.mark.parametrize("seed", range(9))
+def test_truncation_removes_what_pymoo_removes(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    # a lattice has many exactly equal distances: ties at every depth; repeated points have
+    # equal rows to the end
+    f = rng.integers(0, 6, size=(70, 3)).astype(float) if seed % 3 else rng.random((70, 3))
+    if seed % 3 == 1:
+        f = np.unique(f, axis=0)
+    d = vectorized_cdist(f, f, fill_diag_with_inf=True)
+    for n_keep in (1, 10, len(f) // 2, len(f) - 1):
+        assert truncate(d, n_keep).tolist() == _pymoo_truncation(d, n_keep)
