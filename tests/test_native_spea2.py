@@ -9,7 +9,13 @@ from pymoo.util.dominator import Dominator
 from pymoo.util.misc import vectorized_cdist
 
 from algorithms import _peers
-from algorithms.native.spea2 import SPEA2, domination, pairwise_distances, truncate
+from algorithms.native.spea2 import (
+    SPEA2,
+    domination,
+    pairwise_distances,
+    squared_distances,
+    truncate,
+)
 
 from .native_runs import assert_same_runs
 
@@ -66,5 +72,7 @@ def test_truncation_removes_what_pymoo_removes(seed: int) -> None:
     if seed % 3 == 1:
         f = np.unique(f, axis=0)
     d = vectorized_cdist(f, f, fill_diag_with_inf=True)
+    squared = squared_distances(f, f)
+    np.fill_diagonal(squared, np.inf)
     for n_keep in (1, 10, len(f) // 2, len(f) - 1):
-        assert truncate(d, n_keep).tolist() == _pymoo_truncation(d, n_keep)
+        assert truncate(squared, n_keep).tolist() == _pymoo_truncation(d, n_keep)

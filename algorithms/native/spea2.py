@@ -12,6 +12,7 @@ heap as members leave, which selects the same member each time (same values, sam
 from __future__ import annotations
 
 import heapq
+import math
 from typing import Any
 
 import numpy as np
@@ -21,106 +22,116 @@ from pymoo.core.problem import Problem
 from pymoo.operators.crossover.sbx import SBX
 from pymoo.operators.mutation.pm import PM
 from pymoo.termination.default import DefaultMultiObjectiveTermination
-from pymoo.util.misc import vectorized_cdist
 
 from .ga import ArrayGA, ArraySurvival, tournament_pairs
 from .pop import Pop
 from .smsemoa import coin_flips
 
 
-def pairwise_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """pymoo's ``vectorized_cdist(a, b)`` (Euclidean), (n, k) for a (n, m) and b (k, m), to the
-    bit: the squares are summed in column order, which is what numpy's row sum does for fewer
-    than eight columns (from eight on it sums pairwise, so pymoo's own function is used)."""
+def squared_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The squared Euclidean distances (n, k) of a (n, m) and b (k, m) that pymoo's
+    ``vectorized_cdist(a, b)`` takes the root of, to the bit: the squares are summed in column
+    order, which is what numpy's row sum does for fewer than eight columns (from eight on it
+    sums pairwise, and pymoo's own expression is used)."""
     if a.shape[1] >= 8 or a.shape[1] == 0:
-        return np.asarray(vectorized_cdist(a, b))
+        u, v = np.repeat(a, len(b), axis=0), np.tile(b, (len(a), 1))
+        return np.reshape(((u - v) ** 2).sum(axis=1), (len(a), len(b)))
     d = a[:, None, 0] - b[None, :, 0]
     total = d * d
     for j in range(1, a.shape[1]):
         d = a[:, None, j] - b[None, :, j]
         total += d * d
-    return np.sqrt(total, out=total)
+    return total
+
+
+def pairwise_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """pymoo's ``vectorized_cdist(a, b)`` (Euclidean), (n, k), to the bit."""
+    return np.sqrt(squared_distances(a, b))
 
 
 def domination(f: np.ndarray) -> np.ndarray:
     """(n, n) bool: row i dominates row j (pymoo's ``calc_domination_matrix(f) == 1``)."""
     smaller = f[:, None, 0] < f[None, :, 0]
-    larger = f[:, None, 0] > f[None, :, 0]
     for j in range(1, f.shape[1]):
         smaller |= f[:, None, j] < f[None, :, j]
-        larger |= f[:, None, j] > f[None, :, j]
-    return smaller & ~larger
+    # i is larger somewhere than j exactly where j is smaller somewhere than i
+    return smaller & ~smaller.T
 
 
-def truncate(dists: np.ndarray, n_keep: int) -> np.ndarray:
-    """pymoo's SPEA2 truncation of the members whose distances (m, m) (diagonal ∞) are given:
-    while more than ``n_keep`` are left, remove the one whose sorted distances to those left
-    are lexicographically smallest (the first of equal ones). Returns the kept positions
-    (n_keep,), ascending."""
-    m = len(dists)
+def truncate(squared: np.ndarray, n_keep: int) -> np.ndarray:
+    """pymoo's SPEA2 truncation of the members whose squared distances (m, m) (diagonal ∞) are
+    given: while more than ``n_keep`` are left, remove the one whose sorted distances to those
+    left are lexicographically smallest (the first of equal ones). Returns the kept positions
+    (n_keep,), ascending.
+
+    The rows are ordered by squared distance, an order of the distances too (the root is
+    monotone); the distances themselves, which decide what is equal, are taken where needed."""
+    m = len(squared)
     if m <= n_keep:
         return np.arange(m)
-    if np.isnan(dists).any():  # NaN breaks the value order: do exactly what pymoo does
+    if np.isnan(squared).any():  # NaN breaks the value order: do exactly what pymoo does
+        dists = np.sqrt(squared)
         kept = list(range(m))
         while len(kept) > n_keep:
             i = _truncation_candidate(dists, kept)
             kept = kept[:i] + kept[i + 1 :]
         return np.asarray(kept, dtype=np.intp)
-    order = np.argsort(dists, axis=1)
-    values = np.take_along_axis(dists, order, axis=1)
+    order = np.argsort(squared, axis=1)
+    neighbour, entry, root = order.item, squared.item, math.sqrt
     alive = [True] * m
     ptr = [0] * m  # position in ``order[p]`` of p's nearest member still alive
     nearest = order[:, 0].tolist()
-    version = [0] * m
-    watchers: list[set[int]] = [set() for _ in range(m)]  # p ∈ watchers[q]: q is p's nearest
+    first = np.sqrt(squared[np.arange(m), nearest]).tolist()  # the first key of p's row
+    watchers: list[list[int]] = [[] for _ in range(m)]  # p ∈ watchers[q]: q is p's nearest
     for p, q in enumerate(nearest):
-        watchers[q].add(p)
-    heap = [(v, p, 0) for p, v in enumerate(values[:, 0].tolist())]
+        watchers[q].append(p)
+    # one entry per member and value of ``first``: an entry is stale once its member is
+    # removed or its first key has grown
+    heap = list(zip(first, range(m), strict=True))
     heapq.heapify(heap)
-
-    def next_alive(p: int, t: int) -> int:
-        while t < m and not alive[order.item(p, t)]:
-            t += 1
-        return t
-
+    pop, push = heapq.heappop, heapq.heappush
     for _ in range(m - n_keep):
-        while True:  # drop entries of removed members and superseded ones
-            v, p, ver = heap[0]
-            if alive[p] and version[p] == ver:
+        while True:
+            v, p = pop(heap)
+            if alive[p] and first[p] == v:
                 break
-            heapq.heappop(heap)
-        tied = []
+        tied = [p]
         while heap and heap[0][0] == v:
-            entry = heapq.heappop(heap)
-            if alive[entry[1]] and version[entry[1]] == entry[2]:
-                tied.append(entry)
-        group = [e[1] for e in tied]  # ascending: the heap orders equal values by position
-        pos = {p: ptr[p] for p in group}
-        while len(group) > 1:  # compare the next distances of the rows still equal
-            nxt = {p: next_alive(p, pos[p] + 1) for p in group}
-            if nxt[group[0]] >= m:
+            p = pop(heap)[1]
+            if alive[p] and first[p] == v:
+                tied.append(p)
+        group, pos = tied, [ptr[p] for p in tied]  # ascending: equal values pop by position
+        while len(group) > 1:  # the rows still equal: compare their next distances
+            for i, p in enumerate(group):
+                t = pos[i] + 1
+                while t < m and not alive[neighbour(p, t)]:
+                    t += 1
+                pos[i] = t
+            if pos[0] >= m:
                 break  # equal to the end: the first one
-            pos = nxt
-            vals = [values.item(p, pos[p]) for p in group]
-            least = min(vals)
-            group = [p for p, x in zip(group, vals, strict=True) if x == least]
+            keys = [root(entry(p, neighbour(p, t))) for p, t in zip(group, pos, strict=True)]
+            least = min(keys)
+            if keys.count(least) < len(keys):
+                kept = [i for i, x in enumerate(keys) if x == least]
+                group, pos = [group[i] for i in kept], [pos[i] for i in kept]
         j = group[0]
-        for entry in tied:
-            if entry[1] != j:
-                heapq.heappush(heap, entry)
+        for p in tied:
+            if p != j:
+                push(heap, (v, p))
         alive[j] = False
-        watchers[nearest[j]].discard(j)
         for p in watchers[j]:
-            if not alive[p]:
-                continue
-            t = next_alive(p, ptr[p] + 1)
+            if not alive[p] or nearest[p] != j:
+                continue  # an old registration
+            t = ptr[p] + 1
+            while not alive[neighbour(p, t)]:
+                t += 1
             ptr[p] = t
-            q = order.item(p, t)
-            nearest[p] = q
-            version[p] += 1
-            watchers[q].add(p)
-            heapq.heappush(heap, (values.item(p, t), p, version[p]))
-        watchers[j] = set()
+            q = nearest[p] = neighbour(p, t)
+            watchers[q].append(p)
+            x = root(entry(p, q))
+            if x != first[p]:
+                first[p] = x
+                push(heap, (x, p))
     return np.flatnonzero(alive)
 
 
@@ -154,12 +165,13 @@ class SPEA2Survival(ArraySurvival):
             scaled = (f - ideal) / (nadir - ideal)
         else:
             scaled = f
-        dists = pairwise_distances(scaled, scaled)
-        np.fill_diagonal(dists, np.inf)
-        if np.isnan(dists).any():
-            kth = np.sort(dists, axis=1)[:, k]
+        squared = squared_distances(scaled, scaled)
+        np.fill_diagonal(squared, np.inf)
+        # the k-th smallest distance is the root of the k-th smallest square (NaN aside)
+        if np.isnan(squared).any():
+            kth = np.sort(np.sqrt(squared), axis=1)[:, k]
         else:
-            kth = np.partition(dists, k, axis=1)[:, k]
+            kth = np.sqrt(np.partition(squared, k, axis=1)[:, k])
         density = 1 / (kth + 2)
         fitness = raw + density
         nondominated = np.flatnonzero(~dom.any(axis=0))
@@ -173,7 +185,7 @@ class SPEA2Survival(ArraySurvival):
             rest = rest[fitness[rest].argsort()]
             rows = np.concatenate([nondominated, rest[: n_survive - len(nondominated)]])
         elif len(nondominated) > n_survive:
-            sub = dists[np.ix_(nondominated, nondominated)]
+            sub = squared[nondominated][:, nondominated]
             rows = nondominated[truncate(sub, n_survive)]
         else:
             rows = nondominated
