@@ -11,6 +11,8 @@ from pymoo.util.misc import vectorized_cdist
 from algorithms import _peers
 from algorithms.native.spea2 import (
     SPEA2,
+    _column_order_squares,
+    _scipy_sums_in_column_order,
     domination,
     pairwise_distances,
     squared_distances,
@@ -53,6 +55,14 @@ def test_distances_and_domination_are_pymoo_s(n_obj: int) -> None:
     assert np.array_equal(pairwise_distances(a, b), vectorized_cdist(a, b))
     assert np.array_equal(pairwise_distances(a, a), vectorized_cdist(a, a))
     assert np.array_equal(domination(a), Dominator.calc_domination_matrix(a) == 1)
+
+
+def test_scipy_squares_in_numpy_s_order() -> None:
+    assert _scipy_sums_in_column_order()
+    rng = np.random.default_rng(4)
+    for m in range(1, 8):
+        a, b = rng.normal(size=(300, m)), rng.normal(size=(200, m)) * 1e3
+        assert np.array_equal(squared_distances(a, b), _column_order_squares(a, b))
 
 
 def _pymoo_truncation(dists: np.ndarray, n_keep: int) -> list[int]:

@@ -11,6 +11,7 @@ heap as members leave, which selects the same member each time (same values, sam
 
 from __future__ import annotations
 
+import functools
 import heapq
 import math
 from typing import Any
@@ -22,6 +23,7 @@ from pymoo.core.problem import Problem
 from pymoo.operators.crossover.sbx import SBX
 from pymoo.operators.mutation.pm import PM
 from pymoo.termination.default import DefaultMultiObjectiveTermination
+from scipy.spatial.distance import cdist
 
 from .ga import ArrayGA, ArraySurvival, tournament_pairs
 from .pop import Pop
@@ -30,18 +32,39 @@ from .smsemoa import coin_flips
 
 def squared_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """The squared Euclidean distances (n, k) of a (n, m) and b (k, m) that pymoo's
-    ``vectorized_cdist(a, b)`` takes the root of, to the bit: the squares are summed in column
-    order, which is what numpy's row sum does for fewer than eight columns (from eight on it
-    sums pairwise, and pymoo's own expression is used)."""
-    if a.shape[1] >= 8 or a.shape[1] == 0:
+    ``vectorized_cdist(a, b)`` takes the root of, to the bit: for fewer than eight columns
+    numpy's row sum adds the squares in column order (from eight on it sums pairwise, and
+    pymoo's own expression is used). scipy's ``sqeuclidean`` adds them in the same order and is
+    used when a check on awkward values finds it equal (it would not be if built to fuse the
+    multiply-adds)."""
+    m = a.shape[1]
+    if m >= 8 or m == 0:
         u, v = np.repeat(a, len(b), axis=0), np.tile(b, (len(a), 1))
         return np.reshape(((u - v) ** 2).sum(axis=1), (len(a), len(b)))
+    a, b = a.astype(float, copy=False), b.astype(float, copy=False)
+    if _scipy_sums_in_column_order():
+        return np.asarray(cdist(a, b, "sqeuclidean"))
+    return _column_order_squares(a, b)
+
+
+def _column_order_squares(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     d = a[:, None, 0] - b[None, :, 0]
     total = d * d
     for j in range(1, a.shape[1]):
         d = a[:, None, j] - b[None, :, j]
         total += d * d
     return total
+
+
+@functools.cache
+def _scipy_sums_in_column_order() -> bool:
+    rng = np.random.default_rng(0)
+    for m in range(1, 8):
+        a = rng.normal(size=(64, m)) * 10.0 ** rng.integers(-8, 8, size=(64, m))
+        b = rng.normal(size=(64, m)) * 10.0 ** rng.integers(-8, 8, size=(64, m))
+        if not np.array_equal(cdist(a, b, "sqeuclidean"), _column_order_squares(a, b)):
+            return False
+    return True
 
 
 def pairwise_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
