@@ -14,6 +14,8 @@ from typing import Any
 
 import numpy as np
 from moocore import hv_contributions
+from pymoo.core.crossover import Crossover
+from pymoo.core.mutation import Mutation
 from pymoo.core.problem import Problem
 from pymoo.operators.crossover.sbx import SBX
 from pymoo.operators.mutation.pm import PM
@@ -53,13 +55,10 @@ def least_contributor_removal(f: np.ndarray, ref: np.ndarray, n_remove: int) -> 
     points_p = _ffi.from_buffer("double []", points)
     ref = np.ascontiguousarray(ref, dtype=float)
     ref_p = _ffi.from_buffer("double []", ref)
-    nobj = _ffi.cast("uint_fast8_t", m)
-    ignore_dominated = _ffi.cast("bool", True)
+    kernel = _lib.hv_contributions
     for _ in range(n_remove):
-        _lib.hv_contributions(
-            hvc_p, points_p, _ffi.cast("size_t", n), nobj, ref_p, ignore_dominated
-        )
-        i = int(np.argmin(hvc[:n]))
+        kernel(hvc_p, points_p, n, m, ref_p, True)
+        i = int(hvc[:n].argmin())
         points[i : n - 1] = points[i + 1 : n]
         keep[i : n - 1] = keep[i + 1 : n]
         n -= 1
@@ -70,7 +69,7 @@ class LeastHypervolumeContributionSurvival(ArraySurvival):
     """pymoo's ``LeastHypervolumeContributionSurvival``: whole fronts while they fit; the front
     that does not is normalised by ``ideal``/``nadir`` and loses its least contributor (reference
     point 1 + ``eps`` in every objective) until it fits. ``ideal``/``nadir`` are the
-    algorithm's ``bounds`` when it sets them, else those of the rows given. Writes ``rank``."""
+    algorithm's ``survival_bounds`` when it sets them, else those of the rows given. Writes ``rank``."""
 
     def __init__(self, eps: float = 10.0) -> None:
         self.eps = eps
@@ -80,7 +79,7 @@ class LeastHypervolumeContributionSurvival(ArraySurvival):
         self, problem: Problem, pop: Pop, n_survive: int, rng: np.random.Generator, algorithm: Any
     ) -> Pop:
         f = pop.F.astype(float, copy=False)
-        bounds = getattr(algorithm, "bounds", None)
+        bounds = getattr(algorithm, "survival_bounds", None)
         ideal, nadir = (f.min(axis=0), f.max(axis=0)) if bounds is None else bounds
         rank = np.full(len(pop), np.nan)
         survivors: list[np.ndarray] = []
@@ -109,7 +108,7 @@ def coin_flips(rng: np.random.Generator, k: int) -> np.ndarray:
     bg = rng.bit_generator
     if k == 0:
         return np.empty(0, dtype=np.intp)
-    if type(bg).__name__ != "PCG64":
+    if type(bg) is not np.random.PCG64:
         return np.array([rng.choice([0, 1]) for _ in range(k)], dtype=np.intp)
     state = bg.state
     words: list[np.ndarray] = []
@@ -153,13 +152,17 @@ def cv_and_dom_tournament(pop: Pop, pairs: np.ndarray, rng: np.random.Generator)
 
 
 class SMSEMOA(ArrayGA):
-    """pymoo's ``SMSEMOA(pop_size, n_offsprings=None, normalize=True, eps=10.0)`` with its
-    default operators, on arrays; ``eps`` is the survival's reference-point offset."""
+    """pymoo's ``SMSEMOA(pop_size, crossover=SBX(), mutation=PM(), n_offsprings=None,
+    normalize=True)`` on arrays; ``eps`` is the survival's reference-point offset (pymoo's
+    ``LeastHypervolumeContributionSurvival(eps)``); other keywords go to :class:`ArrayGA`
+    (``sampling``, ``eliminate_duplicates``, pymoo's ``Algorithm`` options)."""
 
     def __init__(
         self,
         pop_size: int = 100,
         *,
+        crossover: Crossover | None = None,
+        mutation: Mutation | None = None,
         n_offsprings: int | None = None,
         normalize: bool = True,
         eps: float = 10.0,
@@ -168,15 +171,15 @@ class SMSEMOA(ArrayGA):
         super().__init__(
             pop_size,
             LeastHypervolumeContributionSurvival(eps),
-            crossover=SBX(),
-            mutation=PM(),
+            crossover=SBX() if crossover is None else crossover,
+            mutation=PM() if mutation is None else mutation,
             n_offsprings=n_offsprings,
             advance_after_initial_infill=True,
             **kwargs,
         )
         self.normalize = normalize
         #: (ideal, nadir) for the survival, None → from the rows it is given
-        self.bounds: tuple[np.ndarray, np.ndarray] | None = None
+        self.survival_bounds: tuple[np.ndarray, np.ndarray] | None = None
 
     def _advance_arrays(self, infills: Pop | None, rng: np.random.Generator) -> None:
         # pymoo estimates the bounds on the parents (all of them, infeasible too), not on the
@@ -184,11 +187,11 @@ class SMSEMOA(ArrayGA):
         assert self.arrays is not None
         if self.normalize:
             f = self.arrays.F
-            self.bounds = (f.min(axis=0), f.max(axis=0) + 1e-32)
+            self.survival_bounds = (f.min(axis=0), f.max(axis=0) + 1e-32)
         try:
             super()._advance_arrays(infills, rng)
         finally:
-            self.bounds = None
+            self.survival_bounds = None
 
     def _select(
         self, pop: Pop, n_select: int, n_parents: int, rng: np.random.Generator

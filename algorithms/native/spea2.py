@@ -19,6 +19,8 @@ from typing import Any
 import numpy as np
 from pymoo.algorithms.moo.nsga3 import HyperplaneNormalization
 from pymoo.algorithms.moo.spea2 import _truncation_candidate
+from pymoo.core.crossover import Crossover
+from pymoo.core.mutation import Mutation
 from pymoo.core.problem import Problem
 from pymoo.operators.crossover.sbx import SBX
 from pymoo.operators.mutation.pm import PM
@@ -238,15 +240,24 @@ def spea_binary_tournament(pop: Pop, pairs: np.ndarray, rng: np.random.Generator
 
 
 class SPEA2(ArrayGA):
-    """pymoo's ``SPEA2(pop_size, n_offsprings=None)`` with its default operators and survival
-    (``SPEA2Survival(normalize=True)``), on arrays."""
+    """pymoo's ``SPEA2(pop_size, crossover=SBX(), mutation=PM(), n_offsprings=None)`` with its
+    survival ``SPEA2Survival(normalize=True)``, on arrays; other keywords go to
+    :class:`ArrayGA` (``sampling``, ``eliminate_duplicates``, pymoo's ``Algorithm`` options)."""
 
-    def __init__(self, pop_size: int = 100, *, n_offsprings: int | None = None, **kwargs: Any):
+    def __init__(
+        self,
+        pop_size: int = 100,
+        *,
+        crossover: Crossover | None = None,
+        mutation: Mutation | None = None,
+        n_offsprings: int | None = None,
+        **kwargs: Any,
+    ) -> None:
         super().__init__(
             pop_size,
             SPEA2Survival(normalize=True),
-            crossover=SBX(),
-            mutation=PM(),
+            crossover=SBX() if crossover is None else crossover,
+            mutation=PM() if mutation is None else mutation,
             n_offsprings=n_offsprings,
             advance_after_initial_infill=True,
             **kwargs,
