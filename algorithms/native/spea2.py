@@ -1,12 +1,16 @@
 """SPEA2 on arrays: pymoo's ``SPEA2`` (binary tournament by constraint violation, then by SPEA2
-fitness; SBX η = 15, p = 0.9; PM η = 20; the archive is the population; survival by strength,
-density and, when too many members are non-dominated, nearest-neighbour truncation in
-objectives normalised by a hyperplane, whose extreme points are always kept) with the same
-random draws, so a run equals pymoo's for the same seed.
+fitness; SBX η = 15, p = 0.9; PM η = 20; the archive is the population; survival by strength
+and density, topped up by fitness or cut by nearest-neighbour truncation, in objectives
+normalised by pymoo's ``HyperplaneNormalization``, whose extreme points' nearest members get
+the best fitness) with the same random draws, so a run equals pymoo's for the same seed.
 
 pymoo's truncation sorts the distance matrix of the remaining members again for every member it
 removes; here each row is sorted once and the lexicographically smallest row is tracked with a
 heap as members leave, which selects the same member each time (same values, same ties).
+
+The normalisation's state (ideal, worst and extreme points so far) lives in the survival, one
+per algorithm. pymoo's ``SPEA2`` takes its survival from a default argument, one object shared
+by every instance: only the deep copy ``minimize`` makes keeps its runs apart.
 """
 
 from __future__ import annotations
