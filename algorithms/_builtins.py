@@ -102,18 +102,34 @@ def moead(
     )
 
 
-def smsemoa(*, pop_size: int = 100) -> _peers.SMSEMOA:
+def _smsemoa(native: bool, *, pop_size: int) -> Algorithm:
     size = _pop(pop_size)
+    if native:
+        from .native.smsemoa import SMSEMOA as Native
+
+        return Native(pop_size=size)
     from . import _peers
 
     return _peers.SMSEMOA(pop_size=size)
 
 
-def spea2(*, pop_size: int = 100) -> _peers.SPEA2:
+def smsemoa(*, pop_size: int = 100) -> Algorithm:
+    return _smsemoa(True, pop_size=pop_size)
+
+
+def _spea2(native: bool, *, pop_size: int) -> Algorithm:
     size = _pop(pop_size)
+    if native:
+        from .native.spea2 import SPEA2 as Native
+
+        return Native(pop_size=size)
     from . import _peers
 
     return _peers.SPEA2(pop_size=size)
+
+
+def spea2(*, pop_size: int = 100) -> Algorithm:
+    return _spea2(True, pop_size=pop_size)
 
 
 def agemoea(*, pop_size: int = 100) -> Any:
@@ -197,14 +213,16 @@ def register_builtins() -> None:
     register(
         "smsemoa",
         smsemoa,
-        description="SMS-EMOA, generational: pop_size offspring per generation",
+        description="SMS-EMOA, generational: pop_size offspring per generation, on arrays",
         constraints="constrained domination in survival",
+        reference=functools.partial(_smsemoa, False),
     )
     register(
         "spea2",
         spea2,
-        description="SPEA2 (archive = population)",
+        description="SPEA2 (archive = population), on arrays",
         constraints="infeasible solutions filtered first in survival",
+        reference=functools.partial(_spea2, False),
     )
     register(
         "agemoea",

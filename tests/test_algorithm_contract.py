@@ -37,8 +37,6 @@ KNOWN_UNPICKLABLE = {
     "local lambda) as random_state until setup",
     "nsga3": "pymoo 0.6.2's @default_random_state turns the tournament comparison "
     "function into a local 'wrapper' that pickle cannot find",
-    "smsemoa": "pymoo 0.6.2's @default_random_state turns the tournament comparison "
-    "function into a local 'wrapper' that pickle cannot find",
 }
 
 
