@@ -14,7 +14,11 @@ members of a tournament are infeasible with exactly equal violations, pymoo's
 ``default_random_state`` then draws from a fresh, OS-seeded ``np.random.default_rng()``. The
 seeded generator is untouched either way, so the two runs only part when such a tie is
 between two distinct members (a member paired with itself wins either way); we draw from a
-fresh generator there too (:meth:`NSGA3._unseeded_choice`), as pymoo does.
+fresh generator there too (:meth:`NSGA3._unseeded_choice`), as pymoo does. It is not rare:
+OSY's violations tie between distinct members in 4 of 12 seeds at pop 60 within 2,030
+evaluations, and pymoo's own runs of such a seed then differ from one another.
+``NSGA3(seeded_ties=True)`` draws those ties from the run's generator instead, in pair order
+with the others (what pymoo does once its ``compare`` is handed ``random_state``).
 """
 
 from __future__ import annotations
@@ -92,51 +96,76 @@ def niching(
     """pymoo's NSGA-III ``niching``: ``n_remaining`` positions in the last front (whose
     members' niches and distances are ``niche_of``, ``dist_to_niche``, (n,)), drawn with the
     same ``permutation`` and ``shuffle`` calls in the same order. ``niche_count`` (n_ref,)
-    is updated in place."""
-    mask = np.ones(len(niche_of), dtype=bool)
+    is updated in place.
+
+    pymoo looks a niche's open members up with ``np.where`` over the whole front at every
+    pick; here each niche keeps its open members in a list, in the same ascending order, so
+    the shuffle (same length, same draws on a list as on an array) gives the same pick."""
+    n_ref = len(niche_count)
+    by_niche = np.argsort(niche_of, kind="stable")
+    sizes = np.bincount(niche_of, minlength=n_ref)
+    members: list[list[int]] = [part.tolist() for part in np.split(by_niche, np.cumsum(sizes)[:-1])]
+    open_left = sizes.copy()
     survivors: list[int] = []
     while len(survivors) < n_remaining:
         n_select = n_remaining - len(survivors)
-        open_niches = np.unique(niche_of[mask])
+        open_niches = np.flatnonzero(open_left)
         counts = niche_count[open_niches]
         next_niches = open_niches[counts == counts.min()]
         next_niches = next_niches[rng.permutation(len(next_niches))[:n_select]]
-        for k in next_niches:
-            members = np.flatnonzero((niche_of == k) & mask)
-            rng.shuffle(members)
-            pick = members[np.argmin(dist_to_niche[members])] if niche_count[k] == 0 else members[0]
-            mask[pick] = False
-            survivors.append(int(pick))
+        for k in next_niches.tolist():
+            group = members[k]
+            if len(group) > 1:  # a shuffle of one draws nothing
+                candidates = group.copy()
+                rng.shuffle(candidates)
+            else:
+                candidates = group
+            if niche_count[k] == 0:
+                pick = candidates[int(np.argmin(dist_to_niche[candidates]))]
+            else:
+                pick = candidates[0]
+            group.remove(pick)
+            open_left[k] -= 1
+            survivors.append(pick)
             niche_count[k] += 1
     return np.array(survivors, dtype=np.intp)
 
 
 def cv_then_random(
-    pop: Pop, pairs: np.ndarray, rng: np.random.Generator, unseeded: Any
+    pop: Pop, pairs: np.ndarray, rng: np.random.Generator, unseeded: Any | None
 ) -> np.ndarray:
     """pymoo's ``comp_by_cv_then_random`` on arrays: the winner's row of each pair (k, 2) →
-    (k,). A pair with an infeasible member goes to the smaller violation (equal violations:
-    ``unseeded()`` picks, as pymoo's generator-less ``compare``); a feasible pair is drawn
-    with ``rng.choice([a, b])``, one draw per feasible pair in pair order (made here as one
-    ``rng.integers(0, 2, k)``, which consumes and returns exactly what k such calls do)."""
+    (k,). A pair with an infeasible member goes to the smaller violation; a feasible pair is
+    drawn with ``rng.choice([a, b])``. Equal violations are drawn by ``unseeded([a, b])``
+    (pymoo's generator-less ``compare``; skipped when a is b, where either draw gives a) or,
+    with ``unseeded=None``, by ``rng`` like a feasible pair. The ``rng`` draws, one per pair
+    in pair order, are made as one ``rng.integers(0, 2, k)``, which consumes and returns
+    exactly what k ``rng.choice([a, b])`` calls do."""
     a, b = pairs[:, 0], pairs[:, 1]
     cv_a, cv_b = pop.CV[a], pop.CV[b]
     infeasible = (cv_a > 0.0) | (cv_b > 0.0)
     winner = np.where(cv_b < cv_a, b, a)
-    feasible = np.flatnonzero(~infeasible)
-    if len(feasible):
-        pick = rng.integers(0, 2, size=len(feasible))
-        winner[feasible] = np.where(pick == 0, a[feasible], b[feasible])
-    for i in np.flatnonzero(infeasible & (cv_a == cv_b) & (a != b)):
-        winner[i] = unseeded([a[i], b[i]])
+    cv_tie = infeasible & (cv_a == cv_b)
+    drawn = np.flatnonzero(~infeasible if unseeded is not None else ~infeasible | cv_tie)
+    if len(drawn):
+        pick = rng.integers(0, 2, size=len(drawn))
+        winner[drawn] = np.where(pick == 0, a[drawn], b[drawn])
+    if unseeded is not None:
+        for i in np.flatnonzero(cv_tie & (a != b)):
+            winner[i] = unseeded([a[i], b[i]])
     return winner
 
 
 class NSGA3(ArrayGA):
     """pymoo's ``NSGA3`` as :class:`algorithms._peers.NSGA3` (``pop_size`` members, the
-    largest Das–Dennis lattice of at most ``pop_size`` directions), on arrays."""
+    largest Das–Dennis lattice of at most ``pop_size`` directions), on arrays.
 
-    def __init__(self, pop_size: int = 100, **kwargs: Any) -> None:
+    ``seeded_ties=True`` draws a tournament between equally infeasible members from the
+    run's generator (as pymoo would if its ``compare`` were given one), which makes every
+    run reproducible; the default mirrors pymoo, whose draw there is not."""
+
+    def __init__(self, pop_size: int = 100, *, seeded_ties: bool = False, **kwargs: Any) -> None:
+        self.seeded_ties = seeded_ties
         self._ref_dir_budget = pop_size
         self.ref_dirs = das_dennis(3, pop_size)
         kwargs.setdefault("crossover", SBX(eta=30, prob=1.0))
@@ -163,7 +192,8 @@ class NSGA3(ArrayGA):
         self, pop: Pop, n_select: int, n_parents: int, rng: np.random.Generator
     ) -> np.ndarray:
         pairs = tournament_pairs(n_select, n_parents, len(pop), rng)
-        winners = cv_then_random(pop, pairs, rng, self._unseeded_choice)
+        unseeded = None if self.seeded_ties else self._unseeded_choice
+        winners = cv_then_random(pop, pairs, rng, unseeded)
         return winners.reshape(n_select, n_parents)
 
     # pymoo's NSGA3._set_optimum: the survival's pick while a member is feasible
