@@ -102,9 +102,12 @@ def niching(
     pick; here each niche keeps its open members in a list, in the same ascending order, so
     the shuffle (same length, same draws on a list as on an array) gives the same pick."""
     n_ref = len(niche_count)
-    by_niche = np.argsort(niche_of, kind="stable")
     sizes = np.bincount(niche_of, minlength=n_ref)
-    members: list[list[int]] = [part.tolist() for part in np.split(by_niche, np.cumsum(sizes)[:-1])]
+    ordered = np.argsort(niche_of, kind="stable").tolist()
+    bounds = np.concatenate([[0], np.cumsum(sizes)]).tolist()
+    members = [ordered[bounds[k] : bounds[k + 1]] for k in range(n_ref)]
+    # Python's min keeps the first of equal keys, as np.argmin does, but not around NaN
+    dist: Any = dist_to_niche if np.isnan(dist_to_niche).any() else dist_to_niche.tolist()
     open_left = sizes.copy()
     survivors: list[int] = []
     while len(survivors) < n_remaining:
@@ -115,15 +118,17 @@ def niching(
         next_niches = next_niches[rng.permutation(len(next_niches))[:n_select]]
         for k in next_niches.tolist():
             group = members[k]
-            if len(group) > 1:  # a shuffle of one draws nothing
+            if len(group) == 1:  # a shuffle of one draws nothing
+                pick = group[0]
+            else:
                 candidates = group.copy()
                 rng.shuffle(candidates)
-            else:
-                candidates = group
-            if niche_count[k] == 0:
-                pick = candidates[int(np.argmin(dist_to_niche[candidates]))]
-            else:
-                pick = candidates[0]
+                if niche_count[k] != 0:
+                    pick = candidates[0]
+                elif isinstance(dist, list):
+                    pick = min(candidates, key=dist.__getitem__)
+                else:
+                    pick = candidates[int(np.argmin(dist[candidates]))]
             group.remove(pick)
             open_left[k] -= 1
             survivors.append(pick)
