@@ -36,7 +36,6 @@ class AGEMOEASurvival(ArraySurvival):
 
     def __init__(self) -> None:
         self.nds = NonDominatedSorting()
-        self._score = _kernels().AGEMOEASurvival()
 
     def _do(
         self, problem: Problem, pop: Pop, n_survive: int, rng: np.random.Generator, algorithm: Any
@@ -52,7 +51,7 @@ class AGEMOEASurvival(ArraySurvival):
 
         first = f[fronts[0]]
         ideal = np.min(first, axis=0)
-        crowd[fronts[0]], p, normalization = self._score.survival_score(first, ideal)
+        crowd[fronts[0]], p, normalization = survival_score(first, ideal)
         # pymoo scores the fronts between the first and the last, not the last one
         for front in fronts[1:last_no]:
             with np.errstate(divide="ignore", invalid="ignore"):
@@ -65,6 +64,59 @@ class AGEMOEASurvival(ArraySurvival):
         selected[last[order[: n_survive - np.sum(selected)]]] = True
         out = Pop(pop.X, pop.F, pop.G, pop.CV, {**pop.data, "rank": front_no, "crowding": crowd})
         return out.take(np.flatnonzero(selected))
+
+
+def survival_score(front: np.ndarray, ideal: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
+    """pymoo's ``AGEMOEASurvival.survival_score`` for a first front (m, n_obj) and the ideal
+    point (n_obj,): (scores (m,), the geometry's p, the normalisation (n_obj,)).
+
+    pymoo picks the members greedily, each time the one whose two nearest picked members
+    are farthest, rebuilding the remaining × picked distance matrix and partitioning it at
+    every pick: O(m) NumPy calls of O(m²) work. Here each member keeps its two smallest
+    distances from the picked ones (row ``j`` of the distances, scaled by ``j``'s norm, as
+    pymoo indexes them), updated by the newest pick: the same minima (no arithmetic
+    but min and max), the same sum, the same first maximum. The pairwise distances are one
+    broadcast of pymoo's per-row expression (the same element-wise operations and the same
+    short sums over the objectives)."""
+    age = _kernels()
+    given = front
+    front = np.round(front, 12)
+    m, n = front.shape
+    crowd = np.zeros(m)
+    if m < n:
+        return crowd, 1, np.max(front, axis=0)
+    front = front - ideal
+    extreme = age.find_corner_solutions(front)
+    front, normalization = age.normalize(front, extreme)
+    crowd[extreme] = np.inf
+    picked = np.zeros(m, dtype=bool)
+    picked[extreme] = True
+    p = age.AGEMOEASurvival.compute_geometry(front, extreme, n)
+    nn = np.linalg.norm(front, p, axis=1)
+    nn[nn < 1e-8] = 1
+    distances = np.sum(np.abs(front[:, None, :] - front[None, :, :]) ** p, axis=2) ** (1 / p)
+    distances[distances < 1e-8] = 1e-8
+    distances = distances / nn[:, None]
+    if not np.isfinite(distances).all():  # NaN and inf order differently under min/max
+        return age.AGEMOEASurvival().survival_score(given.copy(), ideal)  # type: ignore[no-any-return]
+    first = np.full(m, np.inf)
+    second = np.full(m, np.inf)
+    for j in np.flatnonzero(picked):
+        column = distances[j]
+        second = np.minimum(second, np.maximum(first, column))
+        first = np.minimum(first, column)
+    n_picked = int(picked.sum())
+    for _ in range(m - n_picked):
+        score = first + second if n_picked > 1 else first.copy()
+        score[picked] = -np.inf
+        best = int(np.argmax(score))
+        picked[best] = True
+        crowd[best] = score[best]
+        n_picked += 1
+        column = distances[best]
+        second = np.minimum(second, np.maximum(first, column))
+        first = np.minimum(first, column)
+    return crowd, p, normalization
 
 
 def rank_and_crowding_tournament(
