@@ -99,24 +99,36 @@ def survival_score(front: np.ndarray, ideal: np.ndarray) -> tuple[np.ndarray, fl
     distances = distances / nn[:, None]
     if not np.isfinite(distances).all():  # NaN and inf order differently under min/max
         return age.AGEMOEASurvival().survival_score(given.copy(), ideal)  # type: ignore[no-any-return]
+    # a picked member's minima are -inf: it stays out of every later argmax without a mask
     first = np.full(m, np.inf)
     second = np.full(m, np.inf)
+    larger = np.empty(m)
     for j in np.flatnonzero(picked):
-        column = distances[j]
-        second = np.minimum(second, np.maximum(first, column))
-        first = np.minimum(first, column)
+        _add_pick(distances[j], first, second, larger)
+    first[picked] = second[picked] = -np.inf
     n_picked = int(picked.sum())
+    score = np.empty(m)
     for _ in range(m - n_picked):
-        score = first + second if n_picked > 1 else first.copy()
-        score[picked] = -np.inf
-        best = int(np.argmax(score))
-        picked[best] = True
+        if n_picked > 1:
+            np.add(first, second, out=score)
+        else:
+            score[:] = first
+        best = int(score.argmax())
         crowd[best] = score[best]
         n_picked += 1
-        column = distances[best]
-        second = np.minimum(second, np.maximum(first, column))
-        first = np.minimum(first, column)
+        _add_pick(distances[best], first, second, larger)
+        first[best] = second[best] = -np.inf
     return crowd, p, normalization
+
+
+def _add_pick(
+    column: np.ndarray, first: np.ndarray, second: np.ndarray, larger: np.ndarray
+) -> None:
+    """Fold the distances ``column`` (m,) from a new pick into each member's two smallest
+    (``first`` ≤ ``second``, (m,), in place; ``larger`` is scratch)."""
+    np.maximum(first, column, out=larger)
+    np.minimum(second, larger, out=second)
+    np.minimum(first, column, out=first)
 
 
 def rank_and_crowding_tournament(
