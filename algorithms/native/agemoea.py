@@ -10,6 +10,7 @@ inputs, so their results are the same bits; what is rewritten is the Python arou
 
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -75,9 +76,9 @@ def survival_score(front: np.ndarray, ideal: np.ndarray) -> tuple[np.ndarray, fl
     every pick: O(m) NumPy calls of O(m²) work. Here each member keeps its two smallest
     distances from the picked ones (row ``j`` of the distances, scaled by ``j``'s norm, as
     pymoo indexes them), updated by the newest pick: the same minima (no arithmetic
-    but min and max), the same sum, the same first maximum. The pairwise distances are one
-    broadcast of pymoo's per-row expression (the same element-wise operations and the same
-    short sums over the objectives)."""
+    but min and max), the same sum, the same first maximum. The pairwise distances are
+    pymoo's per-row expression for the pairs above the diagonal (the same element-wise
+    operations and the same short sums over the objectives), mirrored."""
     age = _kernels()
     given = front
     front = np.round(front, 12)
@@ -94,7 +95,7 @@ def survival_score(front: np.ndarray, ideal: np.ndarray) -> tuple[np.ndarray, fl
     p = age.AGEMOEASurvival.compute_geometry(front, extreme, n)
     nn = np.linalg.norm(front, p, axis=1)
     nn[nn < 1e-8] = 1
-    distances = np.sum(np.abs(front[:, None, :] - front[None, :, :]) ** p, axis=2) ** (1 / p)
+    distances = _pairwise_distances(front, p)
     distances[distances < 1e-8] = 1e-8
     distances = distances / nn[:, None]
     if not np.isfinite(distances).all():  # NaN and inf order differently under min/max
@@ -119,6 +120,25 @@ def survival_score(front: np.ndarray, ideal: np.ndarray) -> tuple[np.ndarray, fl
         _add_pick(distances[best], first, second, larger)
         first[best] = second[best] = -np.inf
     return crowd, p, normalization
+
+
+@lru_cache(maxsize=8)
+def _upper_triangle(m: int) -> tuple[np.ndarray, np.ndarray]:
+    return np.triu_indices(m, 1)
+
+
+def _pairwise_distances(front: np.ndarray, p: float) -> np.ndarray:
+    """pymoo's ``pairwise_distances`` (m, n) → (m, m): row i is
+    ``np.sum(np.abs(front[i] - front) ** p, 1) ** (1 / p)``. ``|a − b|`` is ``|b − a|`` to
+    the bit, so only the upper triangle is raised to the powers (half of pymoo's ``pow``
+    calls, the cost here) and mirrored; the diagonal is ``0 ** p`` summed, 0 for p > 0."""
+    m = len(front)
+    rows, cols = _upper_triangle(m)
+    upper = np.sum(np.abs(front[rows] - front[cols]) ** p, axis=1) ** (1 / p)
+    out = np.zeros((m, m))
+    out[rows, cols] = upper
+    out[cols, rows] = upper
+    return out
 
 
 def _add_pick(
