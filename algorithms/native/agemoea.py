@@ -99,7 +99,7 @@ def survival_score(front: np.ndarray, ideal: np.ndarray) -> tuple[np.ndarray, fl
     distances[distances < 1e-8] = 1e-8
     distances = distances / nn[:, None]
     if not np.isfinite(distances).all():  # NaN and inf order differently under min/max
-        return age.AGEMOEASurvival().survival_score(given.copy(), ideal)  # type: ignore[no-any-return]
+        return age.AGEMOEASurvival().survival_score(given.copy(), ideal)
     # a picked member's minima are -inf: it stays out of every later argmax without a mask
     first = np.full(m, np.inf)
     second = np.full(m, np.inf)
