@@ -70,11 +70,19 @@ def nsga2(*, pop_size: int = 100) -> Algorithm:
     return _nsga2(True, pop_size=pop_size)
 
 
-def nsga3(*, pop_size: int = 100) -> _peers.NSGA3:
+def _nsga3(native: bool, *, pop_size: int) -> Algorithm:
     size = _pop(pop_size)
+    if native:
+        from .native.nsga3 import NSGA3
+
+        return NSGA3(pop_size=size, seeded_ties=True)
     from . import _peers
 
     return _peers.NSGA3(size)
+
+
+def nsga3(*, pop_size: int = 100) -> Algorithm:
+    return _nsga3(True, pop_size=pop_size)
 
 
 def _moead(
@@ -132,11 +140,19 @@ def spea2(*, pop_size: int = 100) -> Algorithm:
     return _spea2(True, pop_size=pop_size)
 
 
-def agemoea(*, pop_size: int = 100) -> Any:
+def _agemoea(native: bool, *, pop_size: int) -> Algorithm:
     size = _pop(pop_size)
+    if native:
+        from .native.agemoea import AGEMOEA
+
+        return AGEMOEA(pop_size=size)
     from . import _peers
 
     return _peers.agemoea_class()(pop_size=size)
+
+
+def agemoea(*, pop_size: int = 100) -> Algorithm:
+    return _agemoea(True, pop_size=pop_size)
 
 
 def mopso_cd(*, pop_size: int = 100, archive_size: int | None = None) -> _peers.MOPSOCD:
@@ -200,8 +216,9 @@ def register_builtins() -> None:
     register(
         "nsga3",
         nsga3,
-        description="NSGA-III with the largest Das–Dennis lattice of at most pop_size directions",
+        description="NSGA-III with the largest Das–Dennis lattice of at most pop_size directions, on arrays",
         constraints="constrained domination (feasible first) in survival",
+        reference=functools.partial(_nsga3, False),
     )
     register(
         "moead",
@@ -227,8 +244,9 @@ def register_builtins() -> None:
     register(
         "agemoea",
         agemoea,
-        description="AGE-MOEA (adaptive geometry estimation)",
+        description="AGE-MOEA (adaptive geometry estimation), on arrays",
         constraints="constrained domination in survival",
+        reference=functools.partial(_agemoea, False),
     )
     register(
         "mopso-cd",

@@ -10,7 +10,9 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
 from pymoo.algorithms.moo import cmopso, mopso_cd, nsga2, nsga3, sms, spea2
+from pymoo.operators.selection.tournament import TournamentSelection
 
 from ._adapters import (
     BudgetedGA,
@@ -25,12 +27,32 @@ class NSGA2(FeasibleFront, BudgetedGA, nsga2.NSGA2):
     pass
 
 
+def cv_then_seeded_random(pop: Any, P: np.ndarray, random_state: Any = None, **_: Any) -> Any:
+    """pymoo 0.6.2's NSGA-III tournament (``comp_by_cv_then_random``: the smaller violation
+    wins, else a coin) with every coin drawn from the run's generator, in pair order. pymoo's
+    own draws the coin between two equally infeasible members from a fresh, unseeded
+    generator, so the same seed gave different runs (4 of 12 seeds on OSY)."""
+    winners = np.empty(len(P), dtype=int)
+    for i, (a, b) in enumerate(P):
+        cv_a, cv_b = pop[a].CV[0], pop[b].CV[0]
+        if (cv_a > 0.0 or cv_b > 0.0) and cv_a != cv_b:
+            winners[i] = a if cv_a < cv_b else b
+        else:
+            winners[i] = random_state.choice([a, b])
+    return winners[:, None]
+
+
 class NSGA3(FeasibleFront, BudgetedGA, LazyReferenceDirections, nsga3.NSGA3):
     """NSGA-III whose reference directions follow the problem's number of objectives: the
-    largest Das–Dennis lattice of at most ``pop_size`` (the budget given at construction)."""
+    largest Das–Dennis lattice of at most ``pop_size`` (the budget given at construction),
+    and whose tournament coins are seeded (:func:`cv_then_seeded_random`)."""
 
     def __init__(self, pop_size: int) -> None:
-        super().__init__(das_dennis(3, pop_size), pop_size=pop_size)
+        super().__init__(
+            das_dennis(3, pop_size),
+            pop_size=pop_size,
+            selection=TournamentSelection(func_comp=cv_then_seeded_random),
+        )
         self._ref_dir_budget = pop_size
 
     def _rebuild_ref_dirs(self, n_obj: int) -> None:

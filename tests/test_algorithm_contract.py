@@ -35,8 +35,6 @@ BUDGET, POP, SEED = 530, 40, 3
 KNOWN_UNPICKLABLE = {
     "mopso-cd": "pymoo 0.6.2 MOPSO_CD.__init__ stores default_random_state's decorator (a "
     "local lambda) as random_state until setup",
-    "nsga3": "pymoo 0.6.2's @default_random_state turns the tournament comparison "
-    "function into a local 'wrapper' that pickle cannot find",
 }
 
 

@@ -15,49 +15,39 @@ from algorithms.native.pop import Pop
 from .native_runs import assert_same_runs
 
 # two and three objectives, three constrained problems; budgets that end in a cut generation.
-# OSY's seeds 3, 6, 7 and 9 tie two distinct infeasible members' violations in a tournament,
-# which pymoo draws from an unseeded generator (its own runs then differ): left out here,
-# run below with the ties seeded on both sides.
+# OSY's seeds 3, 6, 7 and 9 tie two distinct infeasible members' violations in a tournament:
+# our reference draws that coin from the run's generator (stock pymoo from an unseeded one).
 CASES = [
     ("zdt1", 3050, (0, 1, 7)),
     ("dtlz2", 2040, (0, 1, 7)),
     ("bnh", 2010, (0, 1, 7)),
     ("tnk", 2000, (0, 1, 7)),
-    ("osy", 2030, (0, 1, 2)),
+    ("osy", 2030, (0, 1, 2, 3, 6, 7, 9)),
 ]
 
 
 @pytest.mark.parametrize(("problem", "budget", "seeds"), CASES)
 def test_native_nsga3_equals_pymoo(problem: str, budget: int, seeds: tuple[int, ...]) -> None:
-    assert_same_runs(lambda: _peers.NSGA3(60), lambda: NSGA3(pop_size=60), problem, seeds, budget)
+    assert_same_runs(
+        lambda: _peers.NSGA3(60),
+        lambda: NSGA3(pop_size=60, seeded_ties=True),
+        problem,
+        seeds,
+        budget,
+    )
 
 
-def _seeded_comparison(pop: Any, P: np.ndarray, random_state: Any = None, **_: Any) -> Any:
-    """pymoo's ``comp_by_cv_then_random`` with every tie drawn from the run's generator."""
-    winners = np.empty(len(P), dtype=int)
-    for i, (a, b) in enumerate(P):
-        cv_a, cv_b = pop[a].CV[0], pop[b].CV[0]
-        if (cv_a > 0.0 or cv_b > 0.0) and cv_a != cv_b:
-            winners[i] = a if cv_a < cv_b else b
-        else:
-            winners[i] = random_state.choice([a, b])
-    return winners[:, None]
+def _stock_pymoo() -> Any:
+    """pymoo's own tournament, whose coin between equal violations is unseeded."""
+    from pymoo.algorithms.moo.nsga3 import comp_by_cv_then_random
 
-
-def _seeded_reference() -> Any:
     algorithm = _peers.NSGA3(60)
-    algorithm.mating.selection = TournamentSelection(func_comp=_seeded_comparison)
+    algorithm.mating.selection = TournamentSelection(func_comp=comp_by_cv_then_random)
     return algorithm
 
 
-def test_seeded_ties_equal_pymoo_with_seeded_ties() -> None:
-    assert_same_runs(
-        _seeded_reference,
-        lambda: NSGA3(pop_size=60, seeded_ties=True),
-        "osy",
-        seeds=(3, 6, 7, 9),
-        budget=2030,
-    )
+def test_unseeded_ties_follow_stock_pymoo_where_it_is_reproducible() -> None:
+    assert_same_runs(_stock_pymoo, lambda: NSGA3(pop_size=60), "osy", seeds=(0, 1, 2), budget=2030)
 
 
 def test_tournament_draws_as_one_choice_per_pair() -> None:
