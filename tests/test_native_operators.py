@@ -90,3 +90,18 @@ def test_duplicate_elimination_equals_pymoo(seed: int) -> None:
     got = eliminate_duplicates(x, other, more)
     assert np.array_equal(got, want.get("X"), equal_nan=True)
     assert len(got) < len(x) - 10  # the crowd has duplicates to remove
+
+
+@pytest.mark.parametrize("buffered", [False, True])
+@pytest.mark.parametrize("k", [0, 1, 2, 3, 8, 9, 101])
+def test_coins_are_pymoo_tie_draws(k: int, buffered: bool) -> None:
+    from algorithms.native.ga import coins
+
+    ours, theirs = np.random.default_rng(11), np.random.default_rng(11)
+    if buffered:  # a 32-bit half left over in the generator's state
+        ours.integers(0, 2)
+        theirs.integers(0, 2)
+    want = [int(theirs.choice([0, 1])) for _ in range(k)]
+    assert coins(ours, k).tolist() == want
+    assert ours.bit_generator.state == theirs.bit_generator.state
+    assert ours.random() == theirs.random()

@@ -7,7 +7,7 @@ import pytest
 from moocore import hv_contributions
 
 from algorithms import _peers
-from algorithms.native.smsemoa import SMSEMOA, coin_flips, least_contributor_removal
+from algorithms.native.smsemoa import SMSEMOA, least_contributor_removal
 
 from .native_runs import assert_same_runs
 
@@ -34,19 +34,6 @@ def test_native_smsemoa_equals_pymoo_with_fewer_offspring() -> None:
         seeds=(3,),
         budget=1004,
     )
-
-
-@pytest.mark.parametrize("buffered", [False, True])
-@pytest.mark.parametrize("k", [0, 1, 2, 3, 8, 9])
-def test_coin_flips_are_pymoo_tie_draws(k: int, buffered: bool) -> None:
-    ours, theirs = np.random.default_rng(11), np.random.default_rng(11)
-    if buffered:  # a 32-bit half left over in the generator's state
-        ours.integers(0, 2)
-        theirs.integers(0, 2)
-    want = [int(theirs.choice([0, 1])) for _ in range(k)]
-    assert coin_flips(ours, k).tolist() == want
-    assert ours.bit_generator.state == theirs.bit_generator.state
-    assert ours.random() == theirs.random()
 
 
 def test_least_contributor_removal_follows_np_delete() -> None:

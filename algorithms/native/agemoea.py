@@ -17,7 +17,7 @@ import numpy as np
 from pymoo.core.problem import Problem
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
-from .ga import ArrayGA, ArraySurvival, tournament_pairs
+from .ga import ArrayGA, ArraySurvival, coins, tournament_pairs
 from .pop import Pop
 
 _UNRANKED = np.iinfo(int).max
@@ -175,7 +175,7 @@ def rank_and_crowding_tournament(
     winner = np.where(a_wins, a, b)
     tie = np.flatnonzero(~(by_cv | by_rank | by_crowd))
     if len(tie):
-        pick = rng.integers(0, 2, size=len(tie))
+        pick = coins(rng, len(tie))
         winner[tie] = np.where(pick == 0, a[tie], b[tie])
     return winner
 

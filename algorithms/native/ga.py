@@ -357,6 +357,14 @@ class ArrayGA(Algorithm):
         raise NotImplementedError
 
 
+def coins(rng: np.random.Generator, k: int) -> np.ndarray:
+    """(k,) ints in {0, 1}: what ``k`` successive ``rng.choice([a, b])`` calls pick (0 → a),
+    the way pymoo breaks a tie, drawn in one call. ``choice`` of two draws one bounded
+    integer, and numpy's bounded integers below 2³² take one 32-bit output each whether asked
+    one at a time or together (tested, also with a half-word left in the generator)."""
+    return rng.integers(0, 2, size=k)
+
+
 def tournament_pairs(
     n_select: int, n_parents: int, n_pop: int, rng: np.random.Generator
 ) -> np.ndarray:

@@ -12,7 +12,7 @@ from pymoo.operators.survival.rank_and_crowding.metrics import get_crowding_func
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 from pymoo.util.randomized_argsort import randomized_argsort
 
-from .ga import ArrayGA, ArraySurvival, tournament_pairs
+from .ga import ArrayGA, ArraySurvival, coins, tournament_pairs
 from .pop import Pop
 
 
@@ -62,7 +62,7 @@ def binary_tournament(pop: Pop, pairs: np.ndarray, rng: np.random.Generator) -> 
     """pymoo's NSGA-II ``binary_tournament`` (``comp_by_dom_and_crowding``) on arrays: the
     winner's row of each pair (k, 2) → (k,). An infeasible pair is decided by the smaller
     violation, a feasible one by Pareto dominance, then by the larger crowding distance; ties
-    are drawn with ``rng.choice([a, b])`` in pair order, as pymoo draws them."""
+    are drawn as pymoo's ``rng.choice([a, b])`` in pair order (:func:`~.ga.coins`)."""
     a, b = pairs[:, 0], pairs[:, 1]
     cv_a, cv_b = pop.CV[a], pop.CV[b]
     fa, fb = pop.F[a], pop.F[b]
@@ -88,8 +88,8 @@ def binary_tournament(pop: Pop, pairs: np.ndarray, rng: np.random.Generator) -> 
     winner[by_a] = a[by_a]
     winner[by_b] = b[by_b]
     tie |= open_ & ~by_a & ~by_b
-    for i in np.flatnonzero(tie):
-        winner[i] = rng.choice([a[i], b[i]])
+    ties = np.flatnonzero(tie)
+    winner[ties] = np.where(coins(rng, len(ties)) == 0, a[ties], b[ties])
     return winner
 
 

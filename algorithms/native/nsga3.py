@@ -33,7 +33,7 @@ from pymoo.operators.crossover.sbx import SBX
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
 from .._adapters import das_dennis
-from .ga import ArrayGA, ArraySurvival, _population, tournament_pairs
+from .ga import ArrayGA, ArraySurvival, _population, coins, tournament_pairs
 from .pop import Pop
 
 
@@ -144,7 +144,7 @@ def cv_then_random(
     drawn with ``rng.choice([a, b])``. Equal violations are drawn by ``unseeded([a, b])``
     (pymoo's generator-less ``compare``; skipped when a is b, where either draw gives a) or,
     with ``unseeded=None``, by ``rng`` like a feasible pair. The ``rng`` draws, one per pair
-    in pair order, are made as one ``rng.integers(0, 2, k)``, which consumes and returns
+    in pair order, are made as one :func:`~.ga.coins` call, which consumes and returns
     exactly what k ``rng.choice([a, b])`` calls do."""
     a, b = pairs[:, 0], pairs[:, 1]
     cv_a, cv_b = pop.CV[a], pop.CV[b]
@@ -153,7 +153,7 @@ def cv_then_random(
     cv_tie = infeasible & (cv_a == cv_b)
     drawn = np.flatnonzero(~infeasible if unseeded is not None else ~infeasible | cv_tie)
     if len(drawn):
-        pick = rng.integers(0, 2, size=len(drawn))
+        pick = coins(rng, len(drawn))
         winner[drawn] = np.where(pick == 0, a[drawn], b[drawn])
     if unseeded is not None:
         for i in np.flatnonzero(cv_tie & (a != b)):

@@ -22,7 +22,7 @@ from pymoo.operators.mutation.pm import PM
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 from pymoo.util.normalization import normalize
 
-from .ga import ArrayGA, ArraySurvival, tournament_pairs
+from .ga import ArrayGA, ArraySurvival, coins, tournament_pairs
 from .pop import Pop
 
 try:  # moocore's compiled kernel behind ``hv_contributions``
@@ -98,38 +98,6 @@ class LeastHypervolumeContributionSurvival(ArraySurvival):
         return Pop(pop.X, pop.F, pop.G, pop.CV, {**pop.data, "rank": rank}).take(rows)
 
 
-def coin_flips(rng: np.random.Generator, k: int) -> np.ndarray:
-    """(k,) ints in {0, 1}: what ``k`` successive ``rng.choice([a, b])`` calls pick (0 → a).
-
-    Each such call takes the top bit of the next 32-bit output of the bit generator; PCG64 hands
-    out a 64-bit draw as two 32-bit halves (low first) and keeps the unused half in its state.
-    For PCG64 the ``k`` draws are taken at once from raw 64-bit outputs and the half-word buffer
-    is set as ``k`` single calls would leave it; any other generator is asked ``k`` times."""
-    bg = rng.bit_generator
-    if k == 0:
-        return np.empty(0, dtype=np.intp)
-    if type(bg) is not np.random.PCG64:
-        return np.array([rng.choice([0, 1]) for _ in range(k)], dtype=np.intp)
-    state = bg.state
-    words: list[np.ndarray] = []
-    uinteger = int(state["uinteger"])
-    need = k
-    if state["has_uint32"]:
-        words.append(np.array([uinteger], dtype=np.uint64))
-        need -= 1
-    has_uint32 = 0
-    if need > 0:
-        raw = bg.random_raw((need + 1) // 2)
-        halves = np.empty(2 * len(raw), dtype=np.uint64)
-        halves[0::2] = raw & np.uint64(0xFFFFFFFF)
-        halves[1::2] = raw >> np.uint64(32)
-        words.append(halves[:need])
-        uinteger = int(raw[-1] >> np.uint64(32))
-        has_uint32 = need % 2
-    bg.state = {**bg.state, "has_uint32": has_uint32, "uinteger": uinteger}
-    return (np.concatenate(words) >> np.uint64(31)).astype(np.intp)
-
-
 def cv_and_dom_tournament(pop: Pop, pairs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     """pymoo's SMS-EMOA ``cv_and_dom_tournament`` on arrays: the winner's row of each pair
     (k, 2) → (k,). A pair with an infeasible member goes to the smaller violation, a feasible
@@ -147,7 +115,7 @@ def cv_and_dom_tournament(pop: Pop, pairs: np.ndarray, rng: np.random.Generator)
     winner = np.where(take_b, b, a)
     tie = np.flatnonzero(~take_a & ~take_b)
     if len(tie):
-        winner[tie] = np.where(coin_flips(rng, len(tie)) == 0, a[tie], b[tie])
+        winner[tie] = np.where(coins(rng, len(tie)) == 0, a[tie], b[tie])
     return winner
 
 

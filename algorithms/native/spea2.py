@@ -31,9 +31,8 @@ from pymoo.operators.mutation.pm import PM
 from pymoo.termination.default import DefaultMultiObjectiveTermination
 from scipy.spatial.distance import cdist
 
-from .ga import ArrayGA, ArraySurvival, tournament_pairs
+from .ga import ArrayGA, ArraySurvival, coins, tournament_pairs
 from .pop import Pop
-from .smsemoa import coin_flips
 
 
 def squared_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -239,7 +238,7 @@ def spea_binary_tournament(pop: Pop, pairs: np.ndarray, rng: np.random.Generator
     winner = np.where(take_b, b, a)
     tie = np.flatnonzero(~take_a & ~take_b)
     if len(tie):
-        winner[tie] = np.where(coin_flips(rng, len(tie)) == 0, a[tie], b[tie])
+        winner[tie] = np.where(coins(rng, len(tie)) == 0, a[tie], b[tie])
     return winner
 
 
