@@ -27,10 +27,10 @@ from moocore import is_nondominated
 from pymoo.core.population import Population
 from pymoo.core.problem import Problem
 from pymoo.operators.survival.rank_and_crowding.metrics import get_crowding_function
-from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
+from scipy.spatial.distance import cdist
 
 from .._adapters import WholeIterations
-from .ga import ArrayGA, ArraySurvival, _population, duplicates_within
+from .ga import ArrayGA, ArraySurvival, _candidates, _population
 from .operators import _clamp
 from .pop import Pop
 
@@ -65,20 +65,22 @@ class MOPSOCD(WholeIterations, ArrayGA):
         self.velocities: np.ndarray | None = None
         self.pbest_x: np.ndarray | None = None
         self.pbest_f: np.ndarray | None = None
-        #: the crowding archive (pymoo's ``self.archive``), rows of evaluated positions
+        #: pymoo's ``self.archive`` after ``Archive.add``: where leaders are drawn from
         self.leaders: Pop | None = None
-        #: what ``opt`` reports: the feasible non-dominated rows of the archive as rebuilt
-        #: after the last evaluation (before ``Archive.add``)
-        self.front: Pop | None = None
-        self._front_objects: tuple[Pop, Population] | None = None
+        #: the archive as ``_update_archive`` left it, whose feasible front ``opt`` reports
+        self.crowded: Pop | None = None
+        self._front: tuple[Pop, Population] | None = None
 
     @property
     def opt(self) -> Population | None:
-        if self.front is None:
+        crowded = self.crowded
+        if crowded is None:
             return self.__dict__.get("_opt")
-        if self._front_objects is None or self._front_objects[0] is not self.front:
-            self._front_objects = (self.front, _population(self.front))
-        return self._front_objects[1]
+        if self._front is None or self._front[0] is not crowded:
+            feas = np.flatnonzero(crowded.feasible)
+            rows = feas[is_nondominated(crowded.F[feas])] if len(feas) else feas
+            self._front = (crowded, _population(crowded.take(rows)))
+        return self._front[1]
 
     @opt.setter
     def opt(self, value: Population | None) -> None:
@@ -90,10 +92,9 @@ class MOPSOCD(WholeIterations, ArrayGA):
         assert rng is not None
         xl, xu = problem.bounds()
         self.v_max = self.max_velocity_rate * (xu - xl)
-        self.leaders = None
+        self.leaders = self.crowded = None
         # pymoo's ``_setup`` draws and evaluates a swarm that ``_initialize_infill`` replaces
-        x = self._sample_swarm(rng)
-        self.evaluator.eval_arrays(problem, x)
+        self.evaluator.eval_arrays(problem, self._sample_swarm(rng))
 
     def _sample_swarm(self, rng: np.random.Generator) -> np.ndarray:
         """A sample (pop_size, n_var) and its velocities, as pymoo draws them."""
@@ -105,10 +106,10 @@ class MOPSOCD(WholeIterations, ArrayGA):
         return self._sample_swarm(rng)
 
     def _initialize_arrays(self, infills: Pop, rng: np.random.Generator) -> None:
-        self._rebuild_archive(infills, rng)
+        self._rebuild_archive([infills], rng)
         self.pbest_x = infills.X.copy()
         self.pbest_f = infills.F.copy()
-        self._after_evaluation(infills, rng)
+        self._archive_add(infills, rng)
 
     # --- a move ------------------------------------------------------------------------
     def _offspring(self, rng: np.random.Generator) -> np.ndarray | None:
@@ -116,14 +117,12 @@ class MOPSOCD(WholeIterations, ArrayGA):
         swarm = self.arrays
         assert swarm is not None and self.velocities is not None and self.pbest_x is not None
         lead = self._leaders_x(swarm, rng)
-        n_var = self.problem.n_var
         # per particle r1 then r2: the same stream as pymoo's two draws per particle
-        r = rng.random((self.pop_size, 2, n_var))
+        r = rng.random((self.pop_size, 2, self.problem.n_var))
         x = swarm.X
         cognitive = self.c1 * r[:, 0] * (self.pbest_x - x)
         social = self.c2 * r[:, 1] * (lead - x)
-        v = self.w * self.velocities + cognitive + social
-        v = _clamp(v, -self.v_max, self.v_max)
+        v = _clamp(self.w * self.velocities + cognitive + social, -self.v_max, self.v_max)
         self.velocities = v
         xl, xu = self.problem.bounds()
         return _clamp(x + v, xl, xu)
@@ -143,8 +142,7 @@ class MOPSOCD(WholeIterations, ArrayGA):
         # pymoo's scalar draws, idx1 then idx2 per particle, are this vector's (32-bit Lemire)
         idx = rng.integers(0, len(archive), size=(n, 2))
         first, second = idx[:, 0], idx[:, 1]
-        pick = np.where(crowding[first] > crowding[second], first, second)
-        return archive.X[pick]
+        return archive.X[np.where(crowding[first] > crowding[second], first, second)]
 
     def _leaders_in_turn(self, n_archive: int, rng: np.random.Generator) -> np.ndarray:
         """pymoo's loop when the crowding distance raises: a random leader instead of the
@@ -159,56 +157,147 @@ class MOPSOCD(WholeIterations, ArrayGA):
         swarm = self.arrays
         assert infills is not None and swarm is not None
         assert self.pbest_x is not None and self.pbest_f is not None
-        self._rebuild_archive(Pop.merge(swarm, infills), rng)
+        self._rebuild_archive([swarm, infills], rng)
+        # the crowding distance of two points is infinite for both: only dominance replaces
         f, best = infills.F, self.pbest_f
         better = np.all(f <= best, axis=1) & np.any(f < best, axis=1)
         self.pbest_x[better] = infills.X[better]
         self.pbest_f[better] = f[better]
         self.arrays = infills
-        self._after_evaluation(infills, rng)
+        self._archive_add(infills, rng)
 
     # --- the archive ---------------------------------------------------------------------
-    def _rebuild_archive(self, pop: Pop, rng: np.random.Generator) -> None:
-        """pymoo's ``_update_archive`` (with the seeded truncation of the reference)."""
-        if len(pop) == 0:
+    def _rebuild_archive(self, parts: list[Pop], rng: np.random.Generator) -> None:
+        """pymoo's ``_update_archive`` of the swarm(s) ``parts`` (with the seeded
+        truncation of the reference): sets :attr:`crowded`."""
+        if self.leaders is not None and len(self.leaders):
+            parts = [self.leaders, *parts]
+        combined = _concat(parts)
+        if len(combined) == 0:
             return
-        archive = self.leaders
-        combined = pop if archive is None or len(archive) == 0 else Pop.merge(archive, pop)
-        rows = NonDominatedSorting().do(combined.F, only_non_dominated_front=True)
-        nd = combined.take(rows)
-        if len(nd) > self.archive_size:
-            crowding = self._cd.do(nd.F)
-            selected: list[int] = []
-            remaining = list(range(len(nd)))
-            while len(selected) < self.archive_size and remaining:
-                size = min(3, len(remaining))
-                tour = rng.choice(remaining, size=size, replace=False)
-                best = int(tour[np.argmax(crowding[tour])])
-                selected.append(best)
-                remaining.remove(best)
-            nd = nd.take(selected)
-        self.leaders = nd
+        # pymoo's rank 0: every non-dominated row, duplicates included, in order
+        rows = np.flatnonzero(is_nondominated(combined.F.astype(float), keep_weakly=True))
+        if len(rows) > self.archive_size:
+            crowding = self._cd.do(combined.F[rows])
+            rows = rows[crowding_tournaments(crowding, self.archive_size, rng)]
+        self.leaders = self.crowded = combined.take(rows)
 
-    def _after_evaluation(self, infills: Pop, rng: np.random.Generator) -> None:
-        """The reported front, then pymoo's ``Archive.add(infills)``."""
+    def _archive_add(self, sols: Pop, rng: np.random.Generator) -> None:
+        """pymoo's ``MultiObjectiveArchive.add(sols)`` on :attr:`leaders`, with the seeded
+        random truncation: the feasible first front, exact duplicates of X removed."""
         archive = self.leaders
-        assert archive is not None
-        feas = np.flatnonzero(archive.feasible)
-        self.front = archive.take(feas[is_nondominated(archive.F[feas])] if len(feas) else feas)
-        self.leaders = self._archive_add(archive, infills, rng)
-
-    def _archive_add(self, archive: Pop, sols: Pop, rng: np.random.Generator) -> Pop:
-        """pymoo's ``MultiObjectiveArchive.add`` with the seeded random truncation."""
-        if len(archive) > 0:
-            sols = Pop.merge(archive, sols)
-        feas = np.flatnonzero(sols.feasible)
+        merged = sols if archive is None or len(archive) == 0 else _concat([archive, sols])
+        feas = np.flatnonzero(merged.feasible)
         if len(feas):
-            sols = sols.take(feas)
-            opt = sols.take(NonDominatedSorting().do(sols.F, only_non_dominated_front=True))
+            rows = feas[is_nondominated(merged.F[feas].astype(float), keep_weakly=True)]
         else:
-            opt = sols.take(np.flatnonzero(sols.CV == sols.CV[np.argmin(sols.CV)]))
-        opt = opt.take(np.flatnonzero(~duplicates_within(opt.X, 1e-32)))
+            cv = merged.CV
+            rows = np.flatnonzero(cv == cv[np.argmin(cv)])
+        rows = rows[~repeats(merged.X[rows], 1e-32)]
         max_size = self.archive_size
-        if max_size and len(opt) > max_size:
-            opt = opt.take(rng.choice(len(opt), size=min(max_size, 100), replace=False))
-        return opt
+        if max_size and len(rows) > max_size:
+            rows = rows[rng.choice(len(rows), size=min(max_size, 100), replace=False)]
+        self.leaders = merged.take(rows)
+
+
+def _concat(parts: list[Pop]) -> Pop:
+    """The rows of ``parts`` in order, one array per attribute (no ``data``)."""
+    if len(parts) == 1:
+        return parts[0]
+    return Pop(
+        np.concatenate([p.X for p in parts]),
+        np.concatenate([p.F for p in parts]),
+        np.concatenate([p.G for p in parts]),
+        np.concatenate([p.CV for p in parts]),
+    )
+
+
+def repeats(x: np.ndarray, epsilon: float) -> np.ndarray:
+    """(n,) bool: row i lies within ``epsilon`` of an earlier row (pymoo's
+    ``DefaultDuplicateElimination`` against itself), as ``ga.duplicates_within`` but masking
+    the pairs with a triangular mask rather than index arrays."""
+    dup = np.zeros(len(x), dtype=bool)
+    rows = _candidates(x, x, epsilon, itself=True)
+    if len(rows) > 1:
+        sub = x[rows].astype(float)
+        close = cdist(sub, sub) <= epsilon  # NaN distances compare False, as pymoo's inf
+        dup[rows] = np.tril(close, -1).any(axis=1)
+    return dup
+
+
+_WORD = np.uint64(32)
+_LOW = np.uint64(0xFFFFFFFF)
+
+
+def crowding_tournaments(
+    crowding: np.ndarray, n_select: int, rng: np.random.Generator
+) -> list[int]:
+    """pymoo's truncation by tournaments of three on crowding distance (``_update_archive``,
+    ``CrowdingDistanceTournamentSurvival``): ``n_select`` rows out of ``len(crowding)``, each
+    the first of the highest crowding among three distinct rows drawn from those not yet
+    selected, in the order selected.
+
+    Each tournament is ``rng.choice(remaining, 3, replace=False)``, which numpy makes by
+    Floyd's method (bounded draws in [0, m − 3], [0, m − 2], [0, m − 1], a repeat replaced by
+    the bound) and then shuffles (draws in [0, 2] and [0, 1]): five 32-bit Lemire draws. They
+    are made here for all tournaments at once as raw 32-bit words (the same words numpy's
+    bounded draws consume) and turned into positions with Lemire's multiplication. Lemire
+    rejects a word with probability below m / 2³²; should one be rejected the generator is
+    rewound and the tournaments are drawn one by one as pymoo does. The tournaments among
+    fewer than four rows (at most the last three) are drawn one by one too.
+    """
+    n = len(crowding)
+    k = min(n_select, n)
+    if k <= 0:
+        return []
+    cd = crowding.tolist()
+    if np.isnan(crowding).any():
+        # np.argmax ranks NaN first; the loop below compares with >
+        return _tournaments_in_turn(crowding, list(range(n)), k, rng)
+    n_fast = max(0, min(k, n - 3))
+    remaining = list(range(n))
+    selected: list[int] = []
+    if n_fast:
+        state = rng.bit_generator.state
+        m = np.arange(n, n - n_fast, -1, dtype=np.uint64)
+        bound = np.stack([m - 2, m - 1, m, np.full_like(m, 3), np.full_like(m, 2)], axis=1)
+        product = rng.integers(0, 1 << 32, size=(n_fast, 5), dtype=np.uint64) * bound
+        threshold = (np.uint64(1 << 32) - bound) % bound
+        if np.any((product & _LOW) < threshold):
+            rng.bit_generator.state = state
+            return _tournaments_in_turn(crowding, remaining, k, rng)
+        v = (product >> _WORD).astype(np.intp)
+        first = v[:, 0]
+        top = n - 1 - np.arange(n_fast)  # m − 1, the bound that replaces a repeat
+        second = np.where(v[:, 1] == first, top - 1, v[:, 1])
+        third = np.where((v[:, 2] == first) | (v[:, 2] == second), top, v[:, 2])
+        tour = np.stack([first, second, third], axis=1)
+        rows = np.arange(n_fast)
+        for i, j in ((2, v[:, 3]), (1, v[:, 4])):
+            moved = tour[rows, j]
+            tour[rows, j] = tour[:, i]
+            tour[:, i] = moved
+        for p, q, r in tour.tolist():
+            a, b, c = remaining[p], remaining[q], remaining[r]
+            best = a
+            if cd[b] > cd[best]:
+                best = b
+            if cd[c] > cd[best]:
+                best = c
+            selected.append(best)
+            remaining.remove(best)
+    return selected + _tournaments_in_turn(crowding, remaining, k - n_fast, rng)
+
+
+def _tournaments_in_turn(
+    crowding: np.ndarray, remaining: list[int], k: int, rng: np.random.Generator
+) -> list[int]:
+    """pymoo's loop: ``k`` tournaments among ``remaining`` (which it consumes)."""
+    selected: list[int] = []
+    while len(selected) < k and remaining:
+        size = min(3, len(remaining))
+        tour = rng.choice(remaining, size=size, replace=False)
+        best = int(tour[np.argmax(crowding[tour])])
+        selected.append(best)
+        remaining.remove(best)
+    return selected
