@@ -61,7 +61,7 @@ class MOPSOCD(WholeIterations, ArrayGA):
         self.max_velocity_rate = max_velocity_rate
         self.archive_size = archive_size
         self._cd = get_crowding_function("cd")
-        self.v_max: np.ndarray | None = None
+        self.v_max: np.ndarray = np.empty(0)  # set with the problem
         self.velocities: np.ndarray | None = None
         self.pbest_x: np.ndarray | None = None
         self.pbest_f: np.ndarray | None = None
