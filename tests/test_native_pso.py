@@ -9,6 +9,7 @@ from pymoo.core.population import Population
 
 from algorithms import _builtins
 from algorithms.native import mopso_cd
+from algorithms.native.cmopso import CMOPSO
 from algorithms.native.mopso_cd import (
     MOPSOCD,
     _tournaments_in_turn,
@@ -86,3 +87,14 @@ def test_repeats_equal_pymoo_elimination() -> None:
     eliminator = DefaultDuplicateElimination(epsilon=1e-32)
     want = eliminator.do(Population.new(X=x)).get("X")
     assert np.array_equal(x[~repeats(x, 1e-32)], want, equal_nan=True)
+
+
+@pytest.mark.parametrize(("problem", "budget"), CASES)
+def test_native_cmopso_equals_reference(problem: str, budget: int) -> None:
+    assert_same_runs(
+        lambda: _builtins.cmopso(pop_size=60),
+        lambda: CMOPSO(pop_size=60),
+        problem,
+        seeds=(0, 1, 7),
+        budget=budget,
+    )
