@@ -23,6 +23,7 @@ the nearest distances are updated after each removal: the same point is removed 
 
 from __future__ import annotations
 
+import heapq
 from typing import Any
 
 import numpy as np
@@ -73,8 +74,8 @@ def spea2_rows(f: np.ndarray, n_survive: int) -> np.ndarray:
     if k >= n:
         k = n - 1
     # ``vectorized_cdist``: the squares summed over the objectives of (n·n, m) rows
-    diff = (np.repeat(f, n, axis=0) - np.tile(f, (n, 1))) ** 2
-    dists = np.sqrt(diff.sum(axis=1)).reshape(n, n)
+    # (f_i − f_j)² laid out as pymoo's (n·n, m) rows, summed in the same order
+    dists = np.sqrt(((f[:, None, :] - f[None, :, :]) ** 2).sum(axis=2))
     np.fill_diagonal(dists, np.inf)
     density = 1 / (np.sort(dists, axis=1)[:, k] + 2)
     fitness = raw + density
@@ -90,27 +91,72 @@ def spea2_rows(f: np.ndarray, n_survive: int) -> np.ndarray:
 
 def _truncate(sub: np.ndarray, n_survive: int) -> np.ndarray:
     """SPEA2's truncation of the points whose distances are ``sub`` (s, s), diagonal inf:
-    the positions kept, ascending."""
+    the positions kept, ascending.
+
+    Each row is sorted once; a heap holds every live point's nearest live distance (stale
+    entries are renewed when they surface, nearest distances only grow). The points tied at
+    the smallest are compared on their sorted live distances, the first of equal rows wins,
+    which is the removal pymoo's ``lexsort`` of the sorted matrix makes."""
     s = len(sub)
     if np.isnan(sub).any():
         return _truncate_as_pymoo(sub, n_survive)
-    alive = np.ones(s, dtype=bool)
-    nearest = sub.min(axis=1)
+    order = np.argsort(sub, axis=1, kind="stable")
+    cols: list[list[int]] = order.tolist()
+    vals: list[list[float]] = np.take_along_axis(sub, order, axis=1).tolist()
+    alive = [True] * s
+    ptr = [0] * s
+
+    def nearest(i: int) -> float:
+        row, p = cols[i], ptr[i]
+        while not alive[row[p]]:
+            p += 1
+        ptr[i] = p
+        return vals[i][p]
+
+    def before(i: int, j: int) -> bool:
+        """Point i's sorted live distances are lexicographically below point j's."""
+        ci, cj, vi, vj = cols[i], cols[j], vals[i], vals[j]
+        p, q = ptr[i], ptr[j]
+        while p < s:
+            while p < s and not alive[ci[p]]:
+                p += 1
+            while q < s and not alive[cj[q]]:
+                q += 1
+            if p >= s:
+                return False
+            if vi[p] != vj[q]:
+                return vi[p] < vj[q]
+            p += 1
+            q += 1
+        return False
+
+    heap = [(vals[i][0], i) for i in range(s)]
+    heapq.heapify(heap)
     for _ in range(s - n_survive):
-        live = np.flatnonzero(alive)
-        near = nearest[live]
-        tied = live[near == near.min()]
-        if len(tied) == 1:
-            out = int(tied[0])
-        else:
-            rows = np.sort(sub[np.ix_(tied, live)], axis=1)
-            out = int(tied[np.lexsort(rows.T[::-1])[0]])
+        tied: list[int] = []
+        least = np.inf
+        while True:
+            value, i = heapq.heappop(heap)
+            now = nearest(i)
+            if now != value:
+                heapq.heappush(heap, (now, i))
+                continue
+            if tied and value != least:
+                heapq.heappush(heap, (value, i))
+                break
+            least = value
+            tied.append(i)
+            if not heap:
+                break
+        tied.sort()
+        out = tied[0]
+        for j in tied[1:]:
+            if before(j, out):
+                out = j
         alive[out] = False
-        live = live[live != out]
-        # the points whose nearest neighbour was the one removed look further
-        hit = live[sub[live, out] == nearest[live]]
-        if len(hit):
-            nearest[hit] = sub[np.ix_(hit, live)].min(axis=1)
+        for j in tied:
+            if j != out:
+                heapq.heappush(heap, (least, j))
     return np.flatnonzero(alive)
 
 
