@@ -22,7 +22,6 @@ from .population import check_pop_size
 if TYPE_CHECKING:
     from pymoo.core.algorithm import Algorithm
 
-    from . import _peers
     from .mopso.algorithm import MOPSO
 
 
@@ -155,19 +154,35 @@ def agemoea(*, pop_size: int = 100) -> Algorithm:
     return _agemoea(True, pop_size=pop_size)
 
 
-def mopso_cd(*, pop_size: int = 100, archive_size: int | None = None) -> _peers.MOPSOCD:
+def _mopso_cd(native: bool, *, pop_size: int, archive_size: int | None) -> Algorithm:
     size = _pop(pop_size)
     archive = size if archive_size is None else _pop(archive_size)
+    if native:
+        from .native.mopso_cd import MOPSOCD
+
+        return MOPSOCD(pop_size=size, archive_size=archive)
     from . import _peers
 
     return _peers.MOPSOCD(pop_size=size, archive_size=archive)
 
 
-def cmopso(*, pop_size: int = 100) -> _peers.CMOPSO:
+def mopso_cd(*, pop_size: int = 100, archive_size: int | None = None) -> Algorithm:
+    return _mopso_cd(True, pop_size=pop_size, archive_size=archive_size)
+
+
+def _cmopso(native: bool, *, pop_size: int) -> Algorithm:
     size = _pop(pop_size)
+    if native:
+        from .native.cmopso import CMOPSO
+
+        return CMOPSO(pop_size=size)
     from . import _peers
 
     return _peers.CMOPSO(pop_size=size)
+
+
+def cmopso(*, pop_size: int = 100) -> Algorithm:
+    return _cmopso(True, pop_size=pop_size)
 
 
 def _random_search(native: bool, *, pop_size: int) -> Algorithm:
@@ -251,14 +266,16 @@ def register_builtins() -> None:
     register(
         "mopso-cd",
         mopso_cd,
-        description="pymoo's MOPSO with a crowding-distance archive",
+        description="pymoo's MOPSO with a crowding-distance archive, on arrays",
         constraints="none during search (Pareto dominance on F only); the reported front is filtered to feasible points",
+        reference=functools.partial(_mopso_cd, False),
     )
     register(
         "cmopso",
         cmopso,
-        description="pymoo's competitive-mechanism MOPSO (Zhang et al. 2018)",
+        description="pymoo's competitive-mechanism MOPSO (Zhang et al. 2018), on arrays",
         constraints="SPEA2 survival with infeasible solutions filtered first",
+        reference=functools.partial(_cmopso, False),
     )
     register(
         "random",

@@ -29,13 +29,11 @@ from algorithms.testing import (
 NAMES = [n for n in algorithms.names() if "paper-scale" not in algorithms.describe(n).tags]
 BUDGET, POP, SEED = 530, 40, 3
 
-#: Entries whose fresh algorithm does not pickle today. Each must fail the kit on that check
-#: alone (it is the kit's last one, so every other check has passed); when one starts to
-#: pickle its test fails, and the entry is to be removed from here.
-KNOWN_UNPICKLABLE = {
-    "mopso-cd": "pymoo 0.6.2 MOPSO_CD.__init__ stores default_random_state's decorator (a "
-    "local lambda) as random_state until setup",
-}
+#: Entries whose fresh algorithm does not pickle today (none since the array-native classes:
+#: pymoo's decorated comparison functions and lambdas are gone). Each must fail the kit on
+#: that check alone (the kit's last one); when one starts to pickle its test fails, and the
+#: entry is to be removed from here.
+KNOWN_UNPICKLABLE: dict[str, str] = {}
 
 
 @pytest.mark.parametrize("name", NAMES)
