@@ -92,14 +92,14 @@ def _printed(code: str) -> list[str]:
 def test_an_entry_imports_its_libraries_when_built() -> None:
     code = (
         "import sys, algorithms, problems\n"
-        "before = 'pymoo.algorithms.moo.nsga2' in sys.modules or 'pymoo.problems' in sys.modules\n"
+        "before = any(m in sys.modules for m in ('pymoo.algorithms.moo.nsga2', 'algorithms.native.nsga2', 'pymoo.problems'))\n"
         "alg, prob = algorithms.create('nsga2', pop_size=10), problems.get_problem('zdt1')\n"
         "from algorithms import MOPSO\n"
         "print(before, type(alg).__module__, type(prob).__module__, MOPSO.__module__)"
     )
     assert _printed(code) == [
         "False",
-        "algorithms._peers",
+        "algorithms.native.nsga2",
         "problems._suite_problems",
         "algorithms.mopso.algorithm",
     ]
