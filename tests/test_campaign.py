@@ -91,7 +91,13 @@ def test_run_then_skip_and_records_are_complete(tmp_path: Path) -> None:
     run = store.load(store.keys()[0])
     rec = run.record
     assert rec["status"] == "ok" and rec["counts"]["evaluations"] == 600
-    assert set(rec["timings"]) == {"wall_seconds", "evaluation_seconds", "algorithm_seconds"}
+    timings = rec["timings"]
+    assert set(timings) == {
+        "wall_seconds", "setup_seconds", "evaluation_seconds", "harness_seconds", "algorithm_seconds"
+    }  # fmt: skip
+    parts = ("setup_seconds", "evaluation_seconds", "harness_seconds", "algorithm_seconds")
+    assert sum(timings[k] for k in parts) == pytest.approx(timings["wall_seconds"], abs=1e-6)
+    assert rec["details"]["implementation"] == "pymoo"
     assert rec["environment"]["packages"]["pymoo"] and rec["environment"]["machine"]["cpus"]
     assert rec["config"]["algorithm"]["resolved"]["pop_size"] == 20
     f = run.objectives()

@@ -16,7 +16,9 @@ from typing import Any
 
 import numpy as np
 from moocore import is_nondominated
-from pymoo.core.problem import Problem
+from pymoo.core.algorithm import Algorithm
+from pymoo.core.problem import Problem, default_shape
+from pymoo.core.result import Result
 from pymoo.optimize import minimize
 from threadpoolctl import threadpool_limits
 
@@ -30,11 +32,18 @@ from ..store import RunConfig, RunResult, as_tuples
 class ArchivingProblem(Problem):
     """Delegates to ``inner`` and keeps the feasible non-dominated archive of every evaluation.
 
-    Attributes after a run: ``n_eval``, ``n_feasible``, ``eval_seconds``, the archive
-    ``X`` (k, n_var), ``F`` (k, n_obj), ``G`` (k, n_constr), ``snapshots``: a list of
-    (n_eval, F copy) taken at the first batch that reaches each count of ``checkpoints``,
-    ``batches``: (start, evaluation seconds, rows) of every ``evaluate`` call, and ``last``:
-    (X, F, G) of the last batch, feasible or not (for a swarm: its final particles).
+    Attributes after a run: ``n_eval``, ``n_feasible``, the archive ``X`` (k, n_var), ``F``
+    (k, n_obj), ``G`` (k, n_constr), ``snapshots``: a list of (n_eval, F copy) taken at the
+    first batch that reaches each count of ``checkpoints``, ``batches``: (start in
+    ``time.perf_counter`` seconds, evaluation seconds, rows) of every ``evaluate`` call,
+    ``harness``: the seconds this wrapper spent on each of those calls outside the
+    evaluation (its pymoo interface, the archive, the snapshots), and ``last``: (X, F, G) of
+    the last batch, feasible or not (for a swarm: its final particles). ``eval_seconds`` and
+    ``harness_seconds`` are the sums over the batches.
+
+    The archive's rows are in order of evaluation and an exact duplicate never enters it, so
+    among equal points the first evaluated one is kept (as ``is_nondominated`` of the whole
+    history in order would keep it).
     """
 
     def __init__(self, inner: Problem, checkpoints: np.ndarray) -> None:
@@ -54,35 +63,124 @@ class ArchivingProblem(Problem):
         self.G = np.empty((0, inner.n_ieq_constr))
         self.snapshots: list[tuple[int, np.ndarray]] = []
         self.batches: list[tuple[float, float, int]] = []
+        self.harness: list[float] = []
         self.last: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._next = 0
+        self._inside = 0.0  # seconds of the last _evaluate, so evaluate can add its own
+        # a NaN breaks the transitivity that lets a batch be filtered on its own first
+        self._has_nan = False
 
     @property
     def eval_seconds(self) -> float:
         return float(sum(b[1] for b in self.batches))
 
+    @property
+    def harness_seconds(self) -> float:
+        return float(sum(self.harness))
+
+    def evaluate(
+        self,
+        X: Any,
+        *args: Any,
+        return_values_of: list[str] | None = None,
+        return_as_dictionary: bool = False,
+        **kwargs: Any,
+    ) -> Any:
+        """pymoo's ``Problem.evaluate`` contract without a second pass of its machinery: the
+        inner problem's own ``evaluate`` already converted, shaped and checked F and G, so a
+        2-D array of decisions goes straight to :meth:`_evaluate`; anything else (one
+        decision vector, a list, objects) takes pymoo's general path."""
+        entered = time.perf_counter()
+        n_batches = len(self.batches)
+        if not (isinstance(X, np.ndarray) and X.ndim == 2 and X.dtype != object):
+            result = super().evaluate(
+                X,
+                *args,
+                return_values_of=return_values_of,
+                return_as_dictionary=return_as_dictionary,
+                **kwargs,
+            )
+        else:
+            names = return_values_of or (["F", "G"] if self.n_ieq_constr else ["F"])
+            out: dict[str, Any] = {}
+            self._evaluate(X, out)
+            missing = [name for name in names if name not in out]
+            if missing:  # pymoo's answer for a value the problem does not define
+                shape = default_shape(self, len(X))
+                for name in missing:
+                    out[name] = np.full(shape.get(name, len(X)), np.inf)
+            if return_as_dictionary:
+                result = out
+            elif len(names) == 1:
+                result = out[names[0]]
+            else:
+                result = tuple(out[name] for name in names)
+        if len(self.batches) > n_batches:
+            self.harness[-1] += time.perf_counter() - entered - self._inside
+        return result
+
     def _evaluate(self, x: np.ndarray, out: dict[str, Any], *args: Any, **kwargs: Any) -> None:
         start = time.perf_counter()
         res = self.inner.evaluate(x, return_as_dictionary=True)
-        self.batches.append((start, time.perf_counter() - start, len(x)))
-        f = np.asarray(res["F"], dtype=float)
+        evaluated = time.perf_counter()
+        n = len(x)
+        f = np.asarray(res["F"], dtype=float).reshape(n, self.n_obj)
         out["F"] = f
-        g = np.asarray(res["G"], dtype=float) if self.n_ieq_constr else np.zeros((len(x), 0))
         if self.n_ieq_constr:
+            g = np.asarray(res["G"], dtype=float).reshape(n, self.n_ieq_constr)
             out["G"] = g
-        self.n_eval += len(x)
-        self.last = (np.array(x, dtype=float), f.copy(), g.copy())
+        else:
+            g = np.zeros((n, 0))
+        x = np.asarray(x, dtype=float)
+        self.n_eval += n
+        # copies: the algorithm owns x and may change it, and it gets f and g themselves
+        self.last = (x.copy(), f.copy(), g.copy())
         feasible = (g <= 0).all(axis=1)
-        self.n_feasible += int(feasible.sum())
-        if feasible.any():
-            xs = np.vstack([self.X, x[feasible]])
-            fs = np.vstack([self.F, f[feasible]])
-            gs = np.vstack([self.G, g[feasible]])
-            keep = is_nondominated(fs)  # keeps the first of exact duplicates: older wins
-            self.X, self.F, self.G = xs[keep], fs[keep], gs[keep]
+        n_feasible = int(np.count_nonzero(feasible))
+        self.n_feasible += n_feasible
+        if n_feasible:
+            self._merge(x, f, g, np.flatnonzero(feasible))
         while self._next < len(self.checkpoints) and self.n_eval >= self.checkpoints[self._next]:
             self.snapshots.append((self.n_eval, self.F.copy()))
             self._next += 1
+        done = time.perf_counter()
+        self.batches.append((start, evaluated - start, n))
+        self.harness.append(done - evaluated)
+        self._inside = done - start
+
+    def _merge(self, x: np.ndarray, f: np.ndarray, g: np.ndarray, rows: np.ndarray) -> None:
+        """Add the feasible ``rows`` of a batch to the archive: the non-dominated set of the
+        archive followed by those rows, in that order, first of exact duplicates kept.
+
+        The batch is filtered on its own first (usually few of its rows survive), and only
+        its survivors meet the archive: a row dominated inside the batch is dominated by a
+        survivor too (dominance is transitive), and so is every archive member a dropped
+        row would have dominated. A NaN objective breaks that argument, so from the first
+        NaN on the whole set is filtered at once, as before."""
+        fb = f[rows]
+        self._has_nan = self._has_nan or bool(np.isnan(fb).any())
+        if self._has_nan:
+            fs = np.concatenate([self.F, fb])
+            keep = is_nondominated(fs)  # keeps the first of exact duplicates: older wins
+            self.X = np.concatenate([self.X, x[rows]])[keep]
+            self.F = fs[keep]
+            self.G = np.concatenate([self.G, g[rows]])[keep]
+            return
+        own = is_nondominated(fb)
+        rows, fb = rows[own], fb[own]
+        k = len(self.F)
+        if k:
+            keep = is_nondominated(np.concatenate([self.F, fb]))
+            new = keep[k:]
+            if not new.any():
+                return  # a member can only fall to a new row that itself survives
+            rows, fb = rows[new], fb[new]
+            old = keep[:k]
+            if not old.all():
+                self.X, self.F, self.G = self.X[old], self.F[old], self.G[old]
+        self.X = np.concatenate([self.X, x[rows]])
+        self.F = np.concatenate([self.F, fb])
+        self.G = np.concatenate([self.G, g[rows]])
 
 
 def checkpoint_schedule(pop: int, budget: int, count: int) -> np.ndarray:
@@ -99,6 +197,103 @@ def checkpoint_schedule(pop: int, budget: int, count: int) -> np.ndarray:
     return pts
 
 
+def build_problem(config: RunConfig, threads: int | None = None) -> Problem:
+    """The problem of ``config``, after loading plug-ins (this may run in a fresh worker
+    process) and checking that they are the code the run was planned with; ``threads`` fills
+    a robot problem's ``threads`` when the configuration leaves it out."""
+    p_entry = plugins.resolve("problems", config.problem.name)
+    plugins.resolve("algorithms", config.algorithm.name)
+    for kind, part in (("problems", config.problem), ("algorithms", config.algorithm)):
+        _check_same_code(kind, part.name, part.plugin)
+    p_opts = dict(config.problem.options) | dict(config.execution)
+    if threads is not None and "threads" not in p_opts and "threads" in p_entry.execution_options:
+        p_opts["threads"] = threads
+    return problems.get_problem(config.problem.name, **as_tuples(p_opts))
+
+
+def build_algorithm(config: RunConfig, *, reference: bool = False) -> Algorithm:
+    """A fresh algorithm of ``config``: the registry's implementation, or with ``reference``
+    the pymoo flow it reproduces (:func:`algorithms.create_reference`)."""
+    make = algorithms.create_reference if reference else algorithms.create
+    return make(config.algorithm.name, **as_tuples(dict(config.algorithm.options)))
+
+
+def run_algorithm(
+    problem: Problem, algorithm: Algorithm, budget: int, seed: int, checkpoints: Any
+) -> tuple[ArchivingProblem, Result]:
+    """Run a built ``algorithm`` on a built ``problem`` for ``budget`` evaluations with pymoo
+    seed ``seed``, archiving through :class:`ArchivingProblem` with snapshots at the
+    evaluation counts ``checkpoints``; the wrapped problem (the run's archive and timings)
+    and pymoo's result. This is all a campaign's run does between set-up and storage."""
+    wrapped = ArchivingProblem(problem, np.asarray(checkpoints, dtype=np.int64))
+    # BLAS single-threaded for the whole run: OpenBLAS's idle threads spin after every
+    # call and take the cores from the threaded evaluator (measured: 11,200 -> 7,200
+    # rollouts/s right after one matrix product); limiting only during an evaluation is
+    # too late. It also keeps the run independent of the machine's core count.
+    with threadpool_limits(limits=1, user_api="blas"):
+        res = minimize(wrapped, algorithm, ("n_eval", budget), seed=seed)
+    return wrapped, res
+
+
+def run_result(
+    key: str,
+    config: RunConfig,
+    wrapped: ArchivingProblem,
+    res: Result,
+    *,
+    setup_seconds: float,
+    run_seconds: float,
+    started: float,
+    keep_algorithm: bool = False,
+) -> RunResult:
+    """The :class:`RunResult` of a finished run. Timings in seconds: ``wall_seconds`` =
+    ``setup_seconds`` (building the problem and the algorithm) + ``evaluation_seconds`` (the
+    inner problem's ``evaluate``) + ``harness_seconds`` (the archive, its snapshots and the
+    wrapper's pymoo interface) + ``algorithm_seconds`` (everything else in ``minimize``)."""
+    inner = wrapped.inner
+    evaluation, harness = wrapped.eval_seconds, wrapped.harness_seconds
+    counts = {
+        "evaluations": wrapped.n_eval,
+        "feasible": wrapped.n_feasible,
+        "feasible_fraction": wrapped.n_feasible / max(wrapped.n_eval, 1),
+        "front_size": len(wrapped.F),
+        "nonfinite": int(getattr(inner, "n_nonfinite", 0)),
+    }
+    return RunResult(
+        key=key,
+        config=config,
+        status="ok",
+        x=wrapped.X,
+        f=wrapped.F,
+        g=wrapped.G,
+        snapshots=wrapped.snapshots,
+        last_batch=wrapped.last,
+        counts=counts,
+        details={
+            "evaluator_backend": getattr(_evaluator_of(inner), "backend", None),
+            "evaluator_path": getattr(_evaluator_of(inner), "path", None),
+            # what the algorithm actually used (MOEA/D and NSGA-III derive it from weights)
+            "effective_pop_size": getattr(res.algorithm, "pop_size", None),
+            "effective_archive_size": getattr(
+                getattr(res.algorithm, "config", None), "archive_size", None
+            ),
+            "implementation": getattr(res.algorithm, "implementation", "pymoo"),
+        },
+        timings={
+            "wall_seconds": setup_seconds + run_seconds,
+            "setup_seconds": setup_seconds,
+            "evaluation_seconds": evaluation,
+            "harness_seconds": harness,
+            "algorithm_seconds": run_seconds - evaluation - harness,
+        },
+        started=started,
+        finished=time.time(),
+        reported_f=None if res.F is None else np.atleast_2d(np.asarray(res.F, dtype=float)),
+        batches=wrapped.batches,
+        algorithm=res.algorithm if keep_algorithm else None,
+    )
+
+
 def execute(
     key: str, config: RunConfig, threads: int | None = None, *, keep_algorithm: bool = False
 ) -> RunResult:
@@ -112,63 +307,19 @@ def execute(
     started = time.time()
     wall = time.perf_counter()
     try:
-        p_entry = plugins.resolve("problems", config.problem.name)
-        plugins.resolve("algorithms", config.algorithm.name)
-        for kind, part in (("problems", config.problem), ("algorithms", config.algorithm)):
-            _check_same_code(kind, part.name, part.plugin)
-        p_opts = dict(config.problem.options) | dict(config.execution)
-        if (
-            threads is not None
-            and "threads" not in p_opts
-            and "threads" in p_entry.execution_options
-        ):
-            p_opts["threads"] = threads
-        inner = problems.get_problem(config.problem.name, **as_tuples(p_opts))
-        alg = algorithms.create(config.algorithm.name, **as_tuples(dict(config.algorithm.options)))
-        wrapped = ArchivingProblem(inner, np.asarray(config.checkpoints, dtype=np.int64))
-        # BLAS single-threaded for the whole run: OpenBLAS's idle threads spin after every
-        # call and take the cores from the threaded evaluator (measured: 11,200 -> 7,200
-        # rollouts/s right after one matrix product); limiting only during an evaluation is
-        # too late. It also keeps the run independent of the machine's core count.
-        with threadpool_limits(limits=1, user_api="blas"):
-            res = minimize(wrapped, alg, ("n_eval", config.budget), seed=config.run_seed)
-        elapsed = time.perf_counter() - wall
-        counts = {
-            "evaluations": wrapped.n_eval,
-            "feasible": wrapped.n_feasible,
-            "feasible_fraction": wrapped.n_feasible / max(wrapped.n_eval, 1),
-            "front_size": len(wrapped.F),
-            "nonfinite": int(getattr(inner, "n_nonfinite", 0)),
-        }
-        return RunResult(
-            key=key,
-            config=config,
-            status="ok",
-            x=wrapped.X,
-            f=wrapped.F,
-            g=wrapped.G,
-            snapshots=wrapped.snapshots,
-            last_batch=wrapped.last,
-            counts=counts,
-            details={
-                "evaluator_backend": getattr(_evaluator_of(inner), "backend", None),
-                "evaluator_path": getattr(_evaluator_of(inner), "path", None),
-                # what the algorithm actually used (MOEA/D and NSGA-III derive it from weights)
-                "effective_pop_size": getattr(res.algorithm, "pop_size", None),
-                "effective_archive_size": getattr(
-                    getattr(res.algorithm, "config", None), "archive_size", None
-                ),
-            },
-            timings={
-                "wall_seconds": elapsed,
-                "evaluation_seconds": wrapped.eval_seconds,
-                "algorithm_seconds": elapsed - wrapped.eval_seconds,
-            },
+        inner = build_problem(config, threads)
+        alg = build_algorithm(config)
+        built = time.perf_counter()
+        wrapped, res = run_algorithm(inner, alg, config.budget, config.run_seed, config.checkpoints)
+        return run_result(
+            key,
+            config,
+            wrapped,
+            res,
+            setup_seconds=built - wall,
+            run_seconds=time.perf_counter() - built,
             started=started,
-            finished=time.time(),
-            reported_f=None if res.F is None else np.atleast_2d(np.asarray(res.F, dtype=float)),
-            batches=wrapped.batches,
-            algorithm=res.algorithm if keep_algorithm else None,
+            keep_algorithm=keep_algorithm,
         )
     except Exception:
         return RunResult(
