@@ -17,6 +17,7 @@ from pymoo.optimize import minimize
 
 import algorithms
 import problems
+from benchmark.experiments import runner
 from benchmark.experiments.runner import ArchivingProblem, checkpoint_schedule
 
 
@@ -122,7 +123,14 @@ def assert_same(new: ArchivingProblem, old: OldArchivingProblem) -> None:
 
 @pytest.mark.parametrize("seed", range(6))
 @pytest.mark.parametrize(("n_obj", "n_ieq"), [(2, 0), (2, 2), (3, 1), (4, 3)])
-def test_random_batches_give_the_old_archive_exactly(seed: int, n_obj: int, n_ieq: int) -> None:
+@pytest.mark.parametrize("read", ["after every batch", "at the end", "at the end, short queue"])
+def test_random_batches_give_the_old_archive_exactly(
+    seed: int, n_obj: int, n_ieq: int, read: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Reading the archive brings it up to date, so reading it only at the end (and at the
+    snapshots) lets queued batches be merged together, several times with a short queue."""
+    if read.endswith("short queue"):
+        monkeypatch.setattr(runner, "_PENDING_ROWS", 7)
     rng = np.random.default_rng(1000 * seed + 10 * n_obj + n_ieq)
     batches = random_batches(rng, n_obj, n_ieq, nan=seed % 2 == 1)
     n_var = 3
@@ -138,7 +146,9 @@ def test_random_batches_give_the_old_archive_exactly(seed: int, n_obj: int, n_ie
         for name in want:
             assert got[name].shape == want[name].shape and got[name].dtype == want[name].dtype
             np.testing.assert_array_equal(got[name], want[name])
-        assert_same(new, old)
+        if read == "after every batch":
+            assert_same(new, old)
+    assert_same(new, old)
     assert len(new.batches) == len(new.harness) == len(batches)
     assert all(h > 0 for h in new.harness) and new.harness_seconds > 0
 

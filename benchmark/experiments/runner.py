@@ -58,17 +58,35 @@ class ArchivingProblem(Problem):
         self.checkpoints = np.asarray(checkpoints, dtype=np.int64)
         self.n_eval = 0
         self.n_feasible = 0
-        self.X = np.empty((0, inner.n_var))
-        self.F = np.empty((0, inner.n_obj))
-        self.G = np.empty((0, inner.n_ieq_constr))
+        self._X = np.empty((0, inner.n_var))
+        self._F = np.empty((0, inner.n_obj))
+        self._G = np.empty((0, inner.n_ieq_constr))
+        #: feasible rows evaluated since the archive was last brought up to date
+        self._pending: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        self._n_pending = 0
         self.snapshots: list[tuple[int, np.ndarray]] = []
         self.batches: list[tuple[float, float, int]] = []
         self.harness: list[float] = []
         self.last: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._next = 0
         self._inside = 0.0  # seconds of the last _evaluate, so evaluate can add its own
-        # a NaN breaks the transitivity that lets a batch be filtered on its own first
+        # a NaN breaks the transitivity that lets batches be merged together
         self._has_nan = False
+
+    @property
+    def X(self) -> np.ndarray:
+        self._flush()
+        return self._X
+
+    @property
+    def F(self) -> np.ndarray:
+        self._flush()
+        return self._F
+
+    @property
+    def G(self) -> np.ndarray:
+        self._flush()
+        return self._G
 
     @property
     def eval_seconds(self) -> float:
@@ -149,38 +167,50 @@ class ArchivingProblem(Problem):
         self._inside = done - start
 
     def _merge(self, x: np.ndarray, f: np.ndarray, g: np.ndarray, rows: np.ndarray) -> None:
-        """Add the feasible ``rows`` of a batch to the archive: the non-dominated set of the
-        archive followed by those rows, in that order, first of exact duplicates kept.
+        """Queue the feasible ``rows`` of a batch for the archive; the archive is brought up
+        to date when read (a snapshot, the end of the run) or when the queue is long.
 
-        The batch is filtered on its own first (usually few of its rows survive), and only
-        its survivors meet the archive: a row dominated inside the batch is dominated by a
-        survivor too (dominance is transitive), and so is every archive member a dropped
-        row would have dominated. A NaN objective breaks that argument, so from the first
-        NaN on the whole set is filtered at once, as before."""
+        Filtering the archive followed by several batches at once gives what filtering it
+        after each batch gives, rows and order: a point dropped earlier is dominated by, or
+        equal to, a point kept (dominance is transitive), so it never changes which later
+        points survive. One sort over many batches costs a fraction of one per batch. A NaN
+        objective breaks that argument, so from the first NaN on every batch is merged on
+        its own, as before."""
         fb = f[rows]
-        self._has_nan = self._has_nan or bool(np.isnan(fb).any())
-        if self._has_nan:
-            fs = np.concatenate([self.F, fb])
-            keep = is_nondominated(fs)  # keeps the first of exact duplicates: older wins
-            self.X = np.concatenate([self.X, x[rows]])[keep]
-            self.F = fs[keep]
-            self.G = np.concatenate([self.G, g[rows]])[keep]
+        if not self._has_nan and np.isnan(fb).any():
+            self._flush()
+            self._has_nan = True
+        self._pending.append((x[rows], fb, g[rows]))
+        self._n_pending += len(rows)
+        if self._has_nan or self._n_pending >= _PENDING_ROWS:
+            self._flush()
+
+    def _flush(self) -> None:
+        """The archive followed by the queued rows, filtered: the non-dominated rows, the
+        first of exact duplicates kept (older wins)."""
+        if not self._pending:
             return
-        own = is_nondominated(fb)
-        rows, fb = rows[own], fb[own]
-        k = len(self.F)
-        if k:
-            keep = is_nondominated(np.concatenate([self.F, fb]))
-            new = keep[k:]
+        xs, fs, gs = zip(*self._pending, strict=True)
+        self._pending.clear()
+        self._n_pending = 0
+        k = len(self._F)
+        f = np.concatenate([self._F, *fs])
+        keep = is_nondominated(f)
+        new, old = keep[k:], keep[:k]
+        if old.all():  # the common case: only the queued rows need indexing
             if not new.any():
-                return  # a member can only fall to a new row that itself survives
-            rows, fb = rows[new], fb[new]
-            old = keep[:k]
-            if not old.all():
-                self.X, self.F, self.G = self.X[old], self.F[old], self.G[old]
-        self.X = np.concatenate([self.X, x[rows]])
-        self.F = np.concatenate([self.F, fb])
-        self.G = np.concatenate([self.G, g[rows]])
+                return
+            self._X = np.concatenate([self._X, np.concatenate(xs)[new]])
+            self._G = np.concatenate([self._G, np.concatenate(gs)[new]])
+        else:
+            self._X = np.concatenate([self._X, *xs])[keep]
+            self._G = np.concatenate([self._G, *gs])[keep]
+        self._F = f[keep]
+
+
+#: queued feasible rows that bring the archive up to date: past a few thousand rows, one
+#: sort costs about what sorting them in smaller groups would, and the queue stays small
+_PENDING_ROWS = 2048
 
 
 def checkpoint_schedule(pop: int, budget: int, count: int) -> np.ndarray:
