@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 from .. import atomic
+from ..experiments.options import ExperimentOptions
 from ..studies.reproduction_config import ReproductionConfig
 from ._common import (
     EXIT_OK,
@@ -108,21 +109,92 @@ def _convergence(args: argparse.Namespace) -> int:
 
 
 def _configure_overhead(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--problem", default="paper", help="robot problem (default paper)")
+    p.add_argument(
+        "--algo",
+        metavar="NAME[,NAME...]|all",
+        help="algorithms to time, comma-separated (plug-ins too), or all: every one not "
+        "tagged paper-scale (default: the mopso-paper report, see --iterations)",
+    )
+    p.add_argument("--problem", default="paper", help="problem (default paper)")
+    p.add_argument(
+        "--pop",
+        type=positive_int,
+        help="pop_size of every algorithm (default 100; a paper-scale entry keeps its own)",
+    )
+    p.add_argument(
+        "--budget", type=positive_int, default=20_000, help="evaluations per run (default 20000)"
+    )
+    p.add_argument("--seed", type=int, default=0, help="the campaign's seed index (default 0)")
+    default = ExperimentOptions.checkpoints
+    p.add_argument(
+        "--checkpoints",
+        type=positive_int,
+        default=default,
+        help=f"archive snapshots per run (default {default}, as bench run)",
+    )
+    p.add_argument(
+        "--implementation",
+        choices=("default", "reference", "both"),
+        default="default",
+        help="the registry's implementation, the pymoo flow it reproduces "
+        "(algorithms.create_reference), or both side by side (default: default)",
+    )
+    p.add_argument(
+        "--markdown",
+        nargs="?",
+        const="-",
+        metavar="FILE",
+        help="print the table as markdown (and write it to FILE when given)",
+    )
     p.add_argument(
         "--iterations",
         type=positive_int,
-        default=20,
-        help="iterations after the initial swarm (default 20)",
+        help="the mopso-paper report (no --algo): iterations after the initial swarm (default 20)",
     )
 
 
 def _overhead(args: argparse.Namespace) -> int:
-    from ..studies.overhead import measure
+    from ..studies import overhead
 
+    if args.algo is None:
+        if args.markdown is not None:
+            raise UsageError("--markdown needs --algo; the mopso-paper report is plain text")
+        with usage_errors():
+            report = overhead.measure(args.problem, args.iterations or 20)
+        print("\n".join(report.lines()))
+        return EXIT_OK
+    if args.iterations is not None:
+        raise UsageError(
+            "--iterations belongs to the mopso-paper report (bench overhead without --algo); "
+            "with --algo the run's length is --budget"
+        )
+    if args.markdown not in (None, "-"):
+        check_writable_file(args.markdown, "--markdown")
     with usage_errors():
-        report = measure(args.problem, args.iterations)
-    print("\n".join(report.lines()))
+        names = overhead.algorithm_names(args.algo)
+        rows = overhead.measure_algorithms(
+            names,
+            args.problem,
+            pop=args.pop,
+            budget=args.budget,
+            seed=args.seed,
+            checkpoints=args.checkpoints,
+            implementation=args.implementation,
+            progress=_progress,
+        )
+    print(overhead.title(rows))
+    if args.markdown is None:
+        print("\n".join(overhead.table_lines(rows)))
+    else:
+        table = overhead.markdown_table(rows)
+        print(table)
+        if args.markdown != "-":
+            atomic.write_text(args.markdown, table + "\n")
+    if "mopso-paper" in names:
+        update, leaders = overhead.repository_worst_case(args.seed)
+        print("mopso-paper's repository, worst case: 1500 members + 1000 mutually non-dominated")
+        print(f"  candidates (3 objectives): update {update * 1e3:.1f} ms, leader selection")
+        print(f"  for 1000 particles {leaders * 1e3:.1f} ms")
     return EXIT_OK
 
 
@@ -263,9 +335,12 @@ COMMANDS = (
     ),
     Command(
         "overhead",
-        "the MOPSO's own time per iteration against one swarm evaluation",
-        "Time mopso-paper (n_P = 1000, n_R = 1500) per iteration on a robot problem, split into "
-        "evaluation and the algorithm's own work, and the repository's worst case.",
+        "the optimisers' own time per generation against the evaluations",
+        "With --algo: run each algorithm once as a campaign's cell runs it and split its wall "
+        "time per generation into the evaluation, the harness (the run's archive, snapshots, "
+        "pymoo's evaluate interface) and the algorithm (the rest), with the problem's set-up "
+        "and the store's write; one row per algorithm. Without --algo: mopso-paper (n_P = "
+        "1000, n_R = 1500) per iteration on a robot problem and its repository's worst case.",
         _configure_overhead,
         _overhead,
     ),
