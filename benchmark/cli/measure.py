@@ -140,6 +140,13 @@ def _configure_overhead(p: argparse.ArgumentParser) -> None:
         "(algorithms.create_reference), or both side by side (default: default)",
     )
     p.add_argument(
+        "--reference",
+        dest="implementation",
+        action="store_const",
+        const="reference",
+        help="the same as --implementation reference",
+    )
+    p.add_argument(
         "--markdown",
         nargs="?",
         const="-",

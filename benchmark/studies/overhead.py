@@ -65,6 +65,7 @@ class OverheadReport:
     overhead_ms_median: float
     overhead_ms_max: float
     mopso_ms: float
+    harness_ms: float
     repository_size: int
     worst_update_ms: float
     worst_leaders_ms: float
@@ -76,6 +77,7 @@ class OverheadReport:
             f"  algorithm's own work        {self.overhead_ms_median:8.1f} ms median, {self.overhead_ms_max:.1f} ms max "
             f"({self.overhead_ms_median / self.eval_ms:.1%} of an evaluation)",
             f"    of which the MOPSO's code {self.mopso_ms:8.1f} ms (leaders, flight, mutation, personal bests, repository);",
+            f"    of which the harness      {self.harness_ms:8.1f} ms (the run's archive, its snapshots, the evaluate interface);",
             "    the rest is pymoo's Population/Individual bookkeeping around every evaluation",
             f"  repository at the end       {self.repository_size} members",
             "worst case, 1500 members + 1000 mutually non-dominated candidates (3 objectives):",
@@ -114,6 +116,7 @@ def measure(problem_name: str = "paper", iterations: int = 20, seed: int = 0) ->
         overhead_ms_median=float(np.median(over) * 1e3),
         overhead_ms_max=float(np.max(over) * 1e3),
         mopso_ms=alg.overhead_seconds / len(result.batches) * 1e3,
+        harness_ms=result.timings["harness_seconds"] / len(result.batches) * 1e3,
         repository_size=len(alg.repository),
         worst_update_ms=worst_update * 1e3,
         worst_leaders_ms=worst_leaders * 1e3,
