@@ -119,7 +119,9 @@ class ArchivingProblem(Problem):
                 **kwargs,
             )
         else:
-            names = return_values_of or (["F", "G"] if self.n_ieq_constr else ["F"])
+            names = return_values_of
+            if names is None:
+                names = ["F", "G"] if self.n_ieq_constr else ["F"]
             out: dict[str, Any] = {}
             self._evaluate(X, out)
             missing = [name for name in names if name not in out]
