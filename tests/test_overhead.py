@@ -143,3 +143,19 @@ def test_overhead_command_refuses_bad_input(
         code = exc.code
     assert code == 2
     assert message in capsys.readouterr().err
+
+
+def test_repeats_keep_the_fastest_run(monkeypatch: pytest.MonkeyPatch) -> None:
+    from benchmark.studies import overhead
+
+    walls = iter([3.0, 1.0, 2.0])
+    real = overhead._measure_cell
+
+    def fake(*args: Any) -> Any:
+        import dataclasses
+
+        return dataclasses.replace(real(*args), wall_seconds=next(walls))
+
+    monkeypatch.setattr(overhead, "_measure_cell", fake)
+    (row,) = measure_algorithms(["random"], "zdt1", pop=20, budget=100, repeats=3, warm_up=False)
+    assert row.wall_seconds == 1.0

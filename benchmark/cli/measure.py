@@ -147,6 +147,12 @@ def _configure_overhead(p: argparse.ArgumentParser) -> None:
         help="the same as --implementation reference",
     )
     p.add_argument(
+        "--repeats",
+        type=positive_int,
+        default=1,
+        help="runs per algorithm and implementation, the fastest kept (default 1)",
+    )
+    p.add_argument(
         "--markdown",
         nargs="?",
         const="-",
@@ -187,6 +193,7 @@ def _overhead(args: argparse.Namespace) -> int:
             seed=args.seed,
             checkpoints=args.checkpoints,
             implementation=args.implementation,
+            repeats=args.repeats,
             progress=_progress,
         )
     print(overhead.title(rows))

@@ -220,6 +220,7 @@ def measure_algorithms(
     seed: int = 0,
     checkpoints: int = DEFAULT_CHECKPOINTS,
     implementation: str = "default",
+    repeats: int = 1,
     warm_up: bool = True,
     progress: Callable[[str], None] | None = None,
 ) -> list[AlgorithmOverhead]:
@@ -233,7 +234,9 @@ def measure_algorithms(
     each first for two generations, unmeasured, so that the rows do not depend on their
     order (the first run in a process pays for imports and first calls of everything it
     uses); the problem's one-time compilation is then outside the rows too (``bench perf``
-    reports it)."""
+    reports it). With ``repeats``, each is run that many times (the implementations
+    alternately) and the run with the shortest wall time is kept, as ``bench perf`` keeps
+    its best."""
     if implementation not in IMPLEMENTATIONS:
         raise ValueError(
             f"implementation {implementation!r} is not one of {', '.join(IMPLEMENTATIONS)}"
@@ -268,10 +271,16 @@ def measure_algorithms(
                 short = cell_of(name, size, min(budget, 2 * size))
                 for kind in kinds:
                     _measure_cell(short.key, short.config, name, kind, store())
-            for kind in kinds:
-                if progress:
-                    progress(f"overhead: {name} ({kind}) on {problem}, {budget} evaluations")
-                rows.append(_measure_cell(cell.key, cell.config, name, kind, store()))
+            runs: dict[str, list[AlgorithmOverhead]] = {kind: [] for kind in kinds}
+            for i in range(repeats):  # alternately, so that both see the same machine
+                for kind in kinds:
+                    if progress:
+                        progress(
+                            f"overhead: {name} ({kind}) on {problem}, {budget} evaluations"
+                            + (f", run {i + 1} of {repeats}" if repeats > 1 else "")
+                        )
+                    runs[kind].append(_measure_cell(cell.key, cell.config, name, kind, store()))
+            rows.extend(min(runs[kind], key=lambda r: r.wall_seconds) for kind in kinds)
     return rows
 
 
