@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from pymoo.core.algorithm import Algorithm
@@ -53,6 +53,9 @@ class MOPSO(Algorithm):
     termination, seed, verbose, callback, save_history, output, display:
         As for any pymoo algorithm (``minimize`` passes them too).
     """
+
+    #: which implementation produced a run (recorded with it): ours, not a port of pymoo's
+    implementation: ClassVar[str] = "trajbench"
 
     def __init__(
         self,
