@@ -58,7 +58,7 @@ def test_a_plugins_own_time_is_reported_as_a_builtins(plugin: str) -> None:
         ("random", "reference"),
     ]
     sleeper, reference, *_ = rows
-    assert (sleeper.kind, reference.kind, rows[2].kind) == ("native", "pymoo", "pymoo")
+    assert [r.kind for r in rows] == ["native", "pymoo", "native", "pymoo"]
     for r in rows:
         assert r.generations == 20 and r.evaluations == 400 and r.pop_size == 20
         parts = r.evaluation_seconds + r.harness_seconds + r.algorithm_seconds
@@ -116,7 +116,7 @@ def test_overhead_command_prints_one_row_per_algorithm(
     for column in ("wall s", "evaluation s", "harness s", "algorithm s", "own/evaluation"):
         assert column in header
     assert re.search(rf"^{plugin}\s+default \(native\)\s+[\d.]+", out, re.M)
-    assert re.search(r"^random\s+default \(pymoo\)", out, re.M)
+    assert re.search(r"^random\s+default \(native\)", out, re.M)
     table = tmp_path / "overhead.md"
     assert main([*args, "--budget", "200", "--markdown", str(table)]) == 0
     printed = capsys.readouterr().out
@@ -132,6 +132,9 @@ def test_overhead_command_prints_one_row_per_algorithm(
         (["--markdown"], "--markdown needs --algo"),
         (["--algo", "random", "--budget", "50"], "budget=50 is smaller than one population"),
         (["--algo", "random", "--implementation", "new"], "invalid choice: 'new'"),
+        (["--against-pymoo", "2"], "--against-pymoo needs one --algo NAME"),
+        (["--algo", "random,nsga2", "--against-pymoo", "2"], "names 2"),
+        (["--algo", "random", "--against-pymoo", "2", "--reference"], "compares the two ways"),
     ],
 )
 def test_overhead_command_refuses_bad_input(
@@ -159,3 +162,17 @@ def test_repeats_keep_the_fastest_run(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(overhead, "_measure_cell", fake)
     (row,) = measure_algorithms(["random"], "zdt1", pop=20, budget=100, repeats=3, warm_up=False)
     assert row.wall_seconds == 1.0
+
+
+def test_against_pymoo_times_both_loops_for_every_seed(capsys: pytest.CaptureFixture[str]) -> None:
+    from benchmark.studies.overhead import against_pymoo
+
+    report = against_pymoo("nsga2", "zdt1", seeds=3, pop=20, budget=200)
+    assert len(report.seeds) == 3 and len(set(report.seeds)) == 3
+    assert report.pymoo_seconds.shape == report.ours_seconds.shape == (3,)
+    assert (report.pymoo_seconds > 0).all() and (report.ours_seconds > 0).all()
+    argv = ["overhead", "--algo", "nsga2", "--problem", "zdt1", "--pop", "20", "--budget", "200"]
+    assert main([*argv, "--against-pymoo", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "pymoo's loop" in out and "trajbench's cell" in out
+    assert re.search(r"speed-up: [\d.]+x", out)

@@ -164,11 +164,20 @@ def _configure_overhead(p: argparse.ArgumentParser) -> None:
         type=positive_int,
         help="the mopso-paper report (no --algo): iterations after the initial swarm (default 20)",
     )
+    p.add_argument(
+        "--against-pymoo",
+        metavar="SEEDS",
+        type=positive_int,
+        help="instead of the table: SEEDS runs of one --algo as pymoo's own loop runs it "
+        "(minimize on the bare problem) and as bench run runs it, the sums and the speed-up",
+    )
 
 
 def _overhead(args: argparse.Namespace) -> int:
     from ..studies import overhead
 
+    if args.against_pymoo is not None and args.algo is None:
+        raise UsageError("--against-pymoo needs one --algo NAME")
     if args.algo is None:
         if args.markdown is not None:
             raise UsageError("--markdown needs --algo; the mopso-paper report is plain text")
@@ -181,6 +190,8 @@ def _overhead(args: argparse.Namespace) -> int:
             "--iterations belongs to the mopso-paper report (bench overhead without --algo); "
             "with --algo the run's length is --budget"
         )
+    if args.against_pymoo is not None:
+        return _against_pymoo(args)
     if args.markdown not in (None, "-"):
         check_writable_file(args.markdown, "--markdown")
     with usage_errors():
@@ -209,6 +220,33 @@ def _overhead(args: argparse.Namespace) -> int:
         print("mopso-paper's repository, worst case: 1500 members + 1000 mutually non-dominated")
         print(f"  candidates (3 objectives): update {update * 1e3:.1f} ms, leader selection")
         print(f"  for 1000 particles {leaders * 1e3:.1f} ms")
+    return EXIT_OK
+
+
+def _against_pymoo(args: argparse.Namespace) -> int:
+    from ..studies import overhead
+
+    if args.markdown is not None or args.implementation != "default" or args.repeats != 1:
+        raise UsageError(
+            "--against-pymoo compares the two ways itself; leave out --markdown, "
+            "--implementation/--reference and --repeats"
+        )
+    with usage_errors():
+        names = overhead.algorithm_names(args.algo)
+        if len(names) != 1:
+            raise UsageError(
+                f"--against-pymoo takes one algorithm, --algo {args.algo!r} names {len(names)}"
+            )
+        report = overhead.against_pymoo(
+            names[0],
+            args.problem,
+            seeds=args.against_pymoo,
+            pop=args.pop,
+            budget=args.budget,
+            checkpoints=args.checkpoints,
+            progress=_progress,
+        )
+    print("\n".join(report.lines()))
     return EXIT_OK
 
 

@@ -31,6 +31,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from pymoo.optimize import minimize
 
 import algorithms
 from algorithms.mopso import Repository
@@ -373,3 +374,88 @@ def markdown_table(rows: Sequence[AlgorithmOverhead]) -> str:
     rule = "|" + "|".join("---" if i < 2 else "--:" for i in range(len(_COLUMNS))) + "|"
     body = ["| " + " | ".join(cell(r) for _, cell in _COLUMNS) + " |" for r in rows]
     return "\n".join([head, rule, *body])
+
+
+@dataclass(frozen=True)
+class AgainstPymoo:
+    """Per seed: seconds of pymoo's own loop and of the campaign's cell for one algorithm.
+
+    ``pymoo_seconds`` (k,): ``minimize`` of the reference flow (``create_reference``: pymoo's
+    class with our budget and front adapters) on the bare problem, no archive; ``ours`` (k,):
+    the cell's run as ``bench run`` executes it (problem set-up, the registry's
+    implementation, the archive and checkpoints; the store's write excluded)."""
+
+    algorithm: str
+    problem: str
+    budget: int
+    pop_size: int
+    seeds: tuple[int, ...]
+    pymoo_seconds: np.ndarray
+    ours_seconds: np.ndarray
+
+    def lines(self) -> list[str]:
+        raw, ours = float(self.pymoo_seconds.sum()), float(self.ours_seconds.sum())
+        n = len(self.seeds)
+        return [
+            f"{self.algorithm} on {self.problem}, pop {self.pop_size}, {self.budget} evaluations, "
+            f"{n} seeds (pymoo seeds {', '.join(map(str, self.seeds))}):",
+            f"  pymoo's loop (minimize, reference flow, no archive)  {raw:7.2f} s  "
+            f"({raw / n:.3f} s per run)",
+            f"  trajbench's cell (bench run's run, archive included)  {ours:7.2f} s  "
+            f"({ours / n:.3f} s per run)",
+            f"  speed-up: {raw / ours:.2f}x",
+        ]
+
+
+def against_pymoo(
+    name: str,
+    problem: str = "zdt1",
+    *,
+    seeds: int = 10,
+    pop: int | None = None,
+    budget: int = DEFAULT_BUDGET,
+    checkpoints: int = DEFAULT_CHECKPOINTS,
+    progress: Callable[[str], None] | None = None,
+) -> AgainstPymoo:
+    """``seeds`` runs of ``name`` both ways, alternately (pymoo's loop, then the cell, for
+    each seed), after one short warm-up of each; the same pymoo seeds as a campaign's."""
+    entry = plugins.resolve("algorithms", name)
+    size = pop if pop is not None else _default_pop(entry.tags, entry.options)
+    with tempfile.TemporaryDirectory(prefix="trajbench-overhead-") as tmp:
+        exp = Experiment(
+            name="overhead",
+            out=Path(tmp),
+            problems=[problem],
+            algorithms=[(name, {"pop_size": size})],
+            seeds=seeds,
+            budget=budget,
+            checkpoints=checkpoints,
+        )
+        cells = plan(exp)
+    raw: list[float] = []
+    ours: list[float] = []
+    for i, cell in enumerate([cells[0], *cells]):
+        warm = i == 0
+        config = dataclasses.replace(cell.config, budget=2 * size) if warm else cell.config
+        if progress and not warm:
+            progress(f"overhead: {name} on {problem}, seed {config.run_seed} ({i} of {seeds})")
+        inner = build_problem(config)
+        alg = algorithms.create_reference(name, **dict(config.algorithm.options))
+        start = time.perf_counter()
+        minimize(inner, alg, ("n_eval", config.budget), seed=config.run_seed)
+        elapsed = time.perf_counter() - start
+        result = execute(cell.key, config)
+        if result.status != "ok":
+            raise RuntimeError(f"the {name} run failed:\n{result.error}")
+        if not warm:
+            raw.append(elapsed)
+            ours.append(float(result.timings["wall_seconds"]))
+    return AgainstPymoo(
+        algorithm=name,
+        problem=problem,
+        budget=budget,
+        pop_size=size,
+        seeds=tuple(int(c.config.run_seed) for c in cells),
+        pymoo_seconds=np.asarray(raw),
+        ours_seconds=np.asarray(ours),
+    )
