@@ -97,7 +97,13 @@ def test_run_then_skip_and_records_are_complete(tmp_path: Path) -> None:
     }  # fmt: skip
     parts = ("setup_seconds", "evaluation_seconds", "harness_seconds", "algorithm_seconds")
     assert sum(timings[k] for k in parts) == pytest.approx(timings["wall_seconds"], abs=1e-6)
-    assert rec["details"]["implementation"] == "pymoo"
+    kinds = {
+        store.load(k).record["config"]["algorithm"]["name"]: store.load(k).record["details"][
+            "implementation"
+        ]
+        for k in store.keys()
+    }
+    assert kinds == {"mopso": "trajbench", "nsga2": "native", "random": "native"}
     assert rec["environment"]["packages"]["pymoo"] and rec["environment"]["machine"]["cpus"]
     assert rec["config"]["algorithm"]["resolved"]["pop_size"] == 20
     f = run.objectives()
