@@ -5,14 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from pymoo.algorithms.moo.cmopso import angle_between
-from pymoo.algorithms.moo.spea2 import SPEA2Survival
 from pymoo.core.duplicate import DefaultDuplicateElimination
 from pymoo.core.population import Population
-from pymoo.core.problem import Problem
 
 from algorithms import _builtins
 from algorithms.native import mopso_cd
-from algorithms.native.cmopso import CMOPSO, spea2_rows, winners_by_angle
+from algorithms.native.cmopso import CMOPSO, winners_by_angle
 from algorithms.native.mopso_cd import (
     MOPSOCD,
     _tournaments_in_turn,
@@ -101,19 +99,6 @@ def test_native_cmopso_equals_reference(problem: str, budget: int) -> None:
         seeds=(0, 1, 7),
         budget=budget,
     )
-
-
-@pytest.mark.parametrize("seed", range(8))
-def test_spea2_rows_equal_pymoo(seed: int) -> None:
-    # coarse values: many ties in distances, so the truncation's tie rules decide
-    rng = np.random.default_rng(seed)
-    f = np.round(rng.random((120, 3)), 1 if seed % 2 else 3)
-    f[:40] /= np.linalg.norm(f[:40], axis=1, keepdims=True) + 1e-9  # a large first front
-    problem = Problem(n_var=1, n_obj=3)
-    for n_survive in (10, 50, 100):
-        want = SPEA2Survival().do(problem, Population.new(F=f), n_survive=n_survive)
-        got = f[spea2_rows(f, n_survive)]
-        assert np.array_equal(got, want.get("F"))
 
 
 def test_winners_by_angle_equal_pymoo() -> None:

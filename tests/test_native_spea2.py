@@ -4,13 +4,18 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from pymoo.algorithms.moo.spea2 import SPEA2Survival as PymooSurvival
 from pymoo.algorithms.moo.spea2 import _truncation_candidate
+from pymoo.core.population import Population
+from pymoo.core.problem import Problem
 from pymoo.util.dominator import Dominator
 from pymoo.util.misc import vectorized_cdist
 
 from algorithms import _peers
+from algorithms.native.pop import Pop
 from algorithms.native.spea2 import (
     SPEA2,
+    SPEA2Survival,
     _column_order_squares,
     _scipy_sums_in_column_order,
     domination,
@@ -86,3 +91,22 @@ def test_truncation_removes_what_pymoo_removes(seed: int) -> None:
     np.fill_diagonal(squared, np.inf)
     for n_keep in (1, 10, len(f) // 2, len(f) - 1):
         assert truncate(squared, n_keep).tolist() == _pymoo_truncation(d, n_keep)
+
+
+@pytest.mark.parametrize("normalize", [False, True])
+@pytest.mark.parametrize("seed", range(8))
+def test_survival_equals_pymoo(seed: int, normalize: bool) -> None:
+    # coarse values: many ties in distances, so the truncation's tie rules decide; the
+    # normalisation's state carries over from call to call
+    rng = np.random.default_rng(seed)
+    problem = Problem(n_var=1, n_obj=3)
+    ours, theirs = SPEA2Survival(normalize=normalize), PymooSurvival(normalize=normalize)
+    for n_survive in (10, 50, 100):
+        f = np.round(rng.random((120, 3)), 1 if seed % 2 else 3)
+        f[:40] /= np.linalg.norm(f[:40], axis=1, keepdims=True) + 1e-9  # a large first front
+        pop = Pop(np.zeros((len(f), 1)), f, np.zeros((len(f), 0)), np.zeros(len(f)))
+        got = ours.do(problem, pop, n_survive, rng)
+        want = theirs.do(problem, Population.new(F=f), n_survive=n_survive)
+        assert np.array_equal(got.F, want.get("F"))
+        for key in ("SPEA_F", "SPEA_R", "SPEA_D"):
+            assert np.array_equal(got.data[key], want.get(key)), key

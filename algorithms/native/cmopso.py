@@ -12,18 +12,13 @@ The reference's flow, which this module follows step by step:
 * a move: each particle learns from the winner of a binary tournament of elites, the one at
   the smaller angle to it (``cmopso_equation``); polynomial mutation (probability 0.5 per
   particle), clamped to the bounds;
-* the swarm is SPEA2's environmental selection (``SPEA2Survival``, raw distances) of the old
-  and the new particles; ``opt`` its feasible non-dominated members.
-
-SPEA2's truncation removes one point at a time, the one whose sorted distances to the others
-are lexicographically smallest; pymoo sorts the whole distance matrix for every removal. Here
-only the rows that tie on the nearest distance are sorted (the others cannot be smallest), and
-the nearest distances are updated after each removal: the same point is removed each time.
+* the swarm is SPEA2's environmental selection of the old and the new particles (the
+  survival of :mod:`.spea2`, on raw objectives: pymoo's ``SPEA2Survival(normalize=False)``);
+  ``opt`` its feasible non-dominated members.
 """
 
 from __future__ import annotations
 
-import heapq
 from typing import Any
 
 import numpy as np
@@ -37,6 +32,7 @@ from .ga import ArrayGA, ArraySurvival, mutation_arrays
 from .mopso_cd import _concat, crowding_tournaments, repeats
 from .operators import _clamp
 from .pop import Pop
+from .spea2 import SPEA2Survival
 
 
 class CrowdingTournamentSurvival(ArraySurvival):
@@ -49,125 +45,6 @@ class CrowdingTournamentSurvival(ArraySurvival):
         self, problem: Problem, pop: Pop, n_survive: int, rng: np.random.Generator, algorithm: Any
     ) -> Pop:
         return pop.take(crowding_tournaments(self._cd.do(pop.F), n_survive, rng))
-
-
-class SPEA2Survival(ArraySurvival):
-    """pymoo's ``SPEA2Survival(normalize=False)`` on arrays."""
-
-    def _do(
-        self, problem: Problem, pop: Pop, n_survive: int, rng: np.random.Generator, algorithm: Any
-    ) -> Pop:
-        return pop.take(spea2_rows(pop.F.astype(float), n_survive))
-
-
-def spea2_rows(f: np.ndarray, n_survive: int) -> np.ndarray:
-    """The rows of ``f`` (n, m) SPEA2 keeps, in pymoo's order (n_survive,)."""
-    n = len(f)
-    # pymoo's ``Dominator.calc_domination_matrix`` (epsilon 0.0) as broadcast comparisons
-    smaller = np.any(f[:, None, :] + 0.0 < f[None, :, :], axis=2)
-    larger = np.any(f[:, None, :] > f[None, :, :] + 0.0, axis=2)
-    dominates = smaller & ~larger
-    dominated = larger & ~smaller
-    strength = dominates.sum(axis=1)
-    raw = (dominated * strength).sum(axis=1)
-    k = int(np.sqrt(n))
-    if k >= n:
-        k = n - 1
-    # ``vectorized_cdist``: the squares summed over the objectives of (n·n, m) rows
-    # (f_i − f_j)² laid out as pymoo's (n·n, m) rows, summed in the same order
-    dists = np.sqrt(((f[:, None, :] - f[None, :, :]) ** 2).sum(axis=2))
-    np.fill_diagonal(dists, np.inf)
-    density = 1 / (np.sort(dists, axis=1)[:, k] + 2)
-    fitness = raw + density
-    survivors = np.flatnonzero(~np.any(dominated, axis=1))
-    if len(survivors) < n_survive:
-        rest = np.flatnonzero(np.any(dominated, axis=1))
-        rest = rest[fitness[rest].argsort()]
-        return np.concatenate([survivors, rest[: n_survive - len(survivors)]])
-    if len(survivors) > n_survive:
-        return survivors[_truncate(dists[np.ix_(survivors, survivors)], n_survive)]
-    return survivors
-
-
-def _truncate(sub: np.ndarray, n_survive: int) -> np.ndarray:
-    """SPEA2's truncation of the points whose distances are ``sub`` (s, s), diagonal inf:
-    the positions kept, ascending.
-
-    Each row is sorted once; a heap holds every live point's nearest live distance (stale
-    entries are renewed when they surface, nearest distances only grow). The points tied at
-    the smallest are compared on their sorted live distances, the first of equal rows wins,
-    which is the removal pymoo's ``lexsort`` of the sorted matrix makes."""
-    s = len(sub)
-    if np.isnan(sub).any():
-        return _truncate_as_pymoo(sub, n_survive)
-    order = np.argsort(sub, axis=1, kind="stable")
-    cols: list[list[int]] = order.tolist()
-    vals: list[list[float]] = np.take_along_axis(sub, order, axis=1).tolist()
-    alive = [True] * s
-    ptr = [0] * s
-
-    def nearest(i: int) -> float:
-        row, p = cols[i], ptr[i]
-        while not alive[row[p]]:
-            p += 1
-        ptr[i] = p
-        return vals[i][p]
-
-    def before(i: int, j: int) -> bool:
-        """Point i's sorted live distances are lexicographically below point j's."""
-        ci, cj, vi, vj = cols[i], cols[j], vals[i], vals[j]
-        p, q = ptr[i], ptr[j]
-        while p < s:
-            while p < s and not alive[ci[p]]:
-                p += 1
-            while q < s and not alive[cj[q]]:
-                q += 1
-            if p >= s:
-                return False
-            if vi[p] != vj[q]:
-                return vi[p] < vj[q]
-            p += 1
-            q += 1
-        return False
-
-    heap = [(vals[i][0], i) for i in range(s)]
-    heapq.heapify(heap)
-    for _ in range(s - n_survive):
-        tied: list[int] = []
-        least = np.inf
-        while True:
-            value, i = heapq.heappop(heap)
-            now = nearest(i)
-            if now != value:
-                heapq.heappush(heap, (now, i))
-                continue
-            if tied and value != least:
-                heapq.heappush(heap, (value, i))
-                break
-            least = value
-            tied.append(i)
-            if not heap:
-                break
-        tied.sort()
-        out = tied[0]
-        for j in tied[1:]:
-            if before(j, out):
-                out = j
-        alive[out] = False
-        for j in tied:
-            if j != out:
-                heapq.heappush(heap, (least, j))
-    return np.flatnonzero(alive)
-
-
-def _truncate_as_pymoo(sub: np.ndarray, n_survive: int) -> np.ndarray:
-    """pymoo's loop: the whole sorted matrix of the survivors per removal."""
-    keep = list(range(len(sub)))
-    while len(keep) > n_survive:
-        d = sub[np.ix_(keep, keep)]
-        i = np.lexsort(np.sort(d, axis=1).T[::-1])[0]
-        keep = [keep[j] for j in range(len(keep)) if j != i]
-    return np.asarray(keep, dtype=np.intp)
 
 
 def winners_by_angle(elites: np.ndarray, x: np.ndarray, idx: np.ndarray) -> np.ndarray:
@@ -214,7 +91,7 @@ class CMOPSO(WholeIterations, ArrayGA):
     ) -> None:
         super().__init__(
             pop_size,
-            SPEA2Survival(),
+            SPEA2Survival(normalize=False),
             mutation=PolynomialMutation(prob=mutation_rate),
             eliminate_duplicates=False,
             **kwargs,

@@ -22,8 +22,9 @@ from pymoo.operators.mutation.pm import PM
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 from pymoo.util.normalization import normalize
 
-from .ga import ArrayGA, ArraySurvival, coins, tournament_pairs
+from .ga import ArrayGA, ArraySurvival, tournament_pairs
 from .pop import Pop
+from .spea2 import violation_first_winners
 
 try:  # moocore's compiled kernel behind ``hv_contributions``
     from moocore._moocore import ffi as _ffi
@@ -100,23 +101,12 @@ class LeastHypervolumeContributionSurvival(ArraySurvival):
 
 def cv_and_dom_tournament(pop: Pop, pairs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     """pymoo's SMS-EMOA ``cv_and_dom_tournament`` on arrays: the winner's row of each pair
-    (k, 2) → (k,). A pair with an infeasible member goes to the smaller violation, a feasible
-    pair to the dominating member; ties are drawn as pymoo draws them (``rng.choice([a, b])``
-    in pair order)."""
-    a, b = pairs[:, 0], pairs[:, 1]
-    cv_a, cv_b = pop.CV[a], pop.CV[b]
-    infeasible = (cv_a > 0.0) | (cv_b > 0.0)
-    fa, fb = pop.F[a], pop.F[b]
+    (k, 2) → (k,), a feasible pair going to the dominating member."""
+    fa, fb = pop.F[pairs[:, 0]], pop.F[pairs[:, 1]]
     # Dominator.get_relation: a dominates when never worse and once better
     a_better = np.any(fa < fb, axis=1)
     b_better = np.any(fb < fa, axis=1)
-    take_a = np.where(infeasible, cv_a < cv_b, a_better & ~b_better)
-    take_b = np.where(infeasible, cv_b < cv_a, b_better & ~a_better)
-    winner = np.where(take_b, b, a)
-    tie = np.flatnonzero(~take_a & ~take_b)
-    if len(tie):
-        winner[tie] = np.where(coins(rng, len(tie)) == 0, a[tie], b[tie])
-    return winner
+    return violation_first_winners(pop, pairs, a_better & ~b_better, b_better & ~a_better, rng)
 
 
 class SMSEMOA(ArrayGA):

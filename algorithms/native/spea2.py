@@ -221,25 +221,33 @@ class SPEA2Survival(ArraySurvival):
         return Pop(pop.X, pop.F, pop.G, pop.CV, data).take(rows)
 
 
-def spea_binary_tournament(pop: Pop, pairs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """pymoo's ``spea_binary_tournament`` on arrays: the winner's row of each pair (k, 2) →
-    (k,). A pair with an infeasible member goes to the smaller violation, a feasible pair to
-    the smaller ``SPEA_F``; ties are drawn as pymoo draws them (``rng.choice([a, b])`` in pair
-    order)."""
+def violation_first_winners(
+    pop: Pop, pairs: np.ndarray, a_wins: np.ndarray, b_wins: np.ndarray, rng: np.random.Generator
+) -> np.ndarray:
+    """The winner's row of each pair (k, 2) → (k,) in pymoo's binary tournaments that look at
+    the violations first: a pair with an infeasible member goes to the smaller violation, a
+    feasible pair as ``a_wins`` / ``b_wins`` (k,) say; ties are drawn as pymoo draws them
+    (``rng.choice([a, b])`` in pair order)."""
     a, b = pairs[:, 0], pairs[:, 1]
     cv_a, cv_b = pop.CV[a], pop.CV[b]
     infeasible = (cv_a > 0.0) | (cv_b > 0.0)
-    fitness = pop.data.get("SPEA_F")  # absent while no member was feasible
-    if fitness is None:
-        fitness = np.full(len(pop), np.nan)
-    val_a = np.where(infeasible, cv_a, fitness[a])
-    val_b = np.where(infeasible, cv_b, fitness[b])
-    take_a, take_b = val_a < val_b, val_b < val_a
+    take_a = np.where(infeasible, cv_a < cv_b, a_wins)
+    take_b = np.where(infeasible, cv_b < cv_a, b_wins)
     winner = np.where(take_b, b, a)
     tie = np.flatnonzero(~take_a & ~take_b)
     if len(tie):
         winner[tie] = np.where(coins(rng, len(tie)) == 0, a[tie], b[tie])
     return winner
+
+
+def spea_binary_tournament(pop: Pop, pairs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """pymoo's ``spea_binary_tournament`` on arrays: the winner's row of each pair (k, 2) →
+    (k,), a feasible pair going to the smaller ``SPEA_F``."""
+    fitness = pop.data.get("SPEA_F")  # absent while no member was feasible
+    if fitness is None:
+        fitness = np.full(len(pop), np.nan)
+    fa, fb = fitness[pairs[:, 0]], fitness[pairs[:, 1]]
+    return violation_first_winners(pop, pairs, fa < fb, fb < fa, rng)
 
 
 class SPEA2(ArrayGA):
