@@ -183,7 +183,9 @@ class SPEA2Survival(ArraySurvival):
         n = len(pop)
         dom = domination(f)
         strength = dom.sum(axis=1)
-        raw = strength @ dom  # Σ over dominators j of i of strength[j]
+        # Σ over dominators j of i of strength[j]: integers far below 2⁵³, so a float product
+        # (BLAS) is exact and faster than numpy's integer one
+        raw = (strength.astype(float) @ dom).astype(strength.dtype)
         k = min(int(np.sqrt(n)), n - 1)
         if self.normalize:
             if self.norm is None:
@@ -195,28 +197,37 @@ class SPEA2Survival(ArraySurvival):
             scaled = f
         squared = squared_distances(scaled, scaled)
         np.fill_diagonal(squared, np.inf)
-        # the k-th smallest distance is the root of the k-th smallest square (NaN aside)
-        if np.isnan(squared).any():
-            kth = np.sort(np.sqrt(squared), axis=1)[:, k]
+        dominated = dom.any(axis=0)
+        nondominated = np.flatnonzero(~dominated)
+        if len(nondominated) < n_survive:
+            need = np.arange(n)  # the dominated ones are ranked by fitness
+        elif len(nondominated) > n_survive:
+            sub = squared[nondominated][:, nondominated]
+            need = nondominated[truncate(sub, n_survive)]
         else:
-            kth = np.sqrt(np.partition(squared, k, axis=1)[:, k])
-        density = 1 / (kth + 2)
+            need = nondominated
+        # the density only of the members it ranks or that survive (the others are dropped
+        # with their attributes); the k-th smallest distance is the root of the k-th smallest
+        # square (NaN aside)
+        near_sq = squared[need]
+        if np.isnan(near_sq).any():
+            kth = np.sort(np.sqrt(near_sq), axis=1)[:, k]
+        else:
+            kth = np.sqrt(np.partition(near_sq, k, axis=1)[:, k])
+        density = np.full(n, np.nan)
+        density[need] = 1 / (kth + 2)
         fitness = raw + density
-        nondominated = np.flatnonzero(~dom.any(axis=0))
         spea_f = fitness.copy()
         if self.normalize:
             assert self.norm is not None and self.norm.extreme_points is not None
             near = pairwise_distances(self.norm.extreme_points, f[nondominated]).argmin(axis=1)
             spea_f[nondominated[near]] = -1.0
         if len(nondominated) < n_survive:
-            rest = np.flatnonzero(dom.any(axis=0))
+            rest = np.flatnonzero(dominated)
             rest = rest[fitness[rest].argsort()]
             rows = np.concatenate([nondominated, rest[: n_survive - len(nondominated)]])
-        elif len(nondominated) > n_survive:
-            sub = squared[nondominated][:, nondominated]
-            rows = nondominated[truncate(sub, n_survive)]
         else:
-            rows = nondominated
+            rows = need
         data = {**pop.data, "SPEA_F": spea_f, "SPEA_R": raw, "SPEA_D": density}
         return Pop(pop.X, pop.F, pop.G, pop.CV, data).take(rows)
 
