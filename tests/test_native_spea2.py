@@ -20,6 +20,7 @@ from algorithms.native.spea2 import (
     _scipy_sums_in_column_order,
     domination,
     pairwise_distances,
+    row_order,
     squared_distances,
     truncate,
 )
@@ -110,3 +111,19 @@ def test_survival_equals_pymoo(seed: int, normalize: bool) -> None:
         assert np.array_equal(got.F, want.get("F"))
         for key in ("SPEA_F", "SPEA_R", "SPEA_D"):
             assert np.array_equal(got.data[key], want.get(key)), key
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_row_order_sorts_rows(seed: int) -> None:
+    # values a few ulps apart (packing the column could misorder them), exact ties, ∞
+    rng = np.random.default_rng(seed)
+    m = 90
+    base = rng.random((m, m)) * 10.0 ** rng.integers(-3, 3)
+    near = np.nextafter(base, np.inf) if seed % 2 else base
+    squared = np.where(rng.random((m, m)) < 0.3, near, base)
+    squared[:, ::9] = np.round(squared[:, ::9], 1)
+    squared[rng.random((m, m)) < 0.02] = np.inf
+    np.fill_diagonal(squared, np.inf)
+    cols = row_order(squared)
+    assert np.array_equal(np.sort(cols, axis=1), np.tile(np.arange(m), (m, 1)))
+    assert np.array_equal(np.take_along_axis(squared, cols, axis=1), np.sort(squared, axis=1))

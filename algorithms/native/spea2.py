@@ -86,6 +86,41 @@ def domination(f: np.ndarray) -> np.ndarray:
     return smaller & ~smaller.T
 
 
+_LARGEST_FINITE = np.array(np.finfo(float).max).view(np.int64)
+
+
+def row_order(squared: np.ndarray) -> np.ndarray:
+    """The columns of each row of ``squared`` (m, m) (values ≥ 0, no NaN) in ascending order
+    of value, equal values in any order: (m, m), what ``np.argsort(squared, axis=1)`` gives
+    up to the order of equal values.
+
+    numpy sorts values several times faster than it sorts indices, so the column is packed
+    into the low bits of each value's bit pattern and the packed values are sorted (for
+    doubles ≥ 0 the pattern orders as the value; ∞, whose packed pattern would be a NaN that
+    the sort may rewrite, is packed as the largest finite value). Packing can only misorder
+    values that agree in all other bits: such neighbours are checked on the exact values and
+    a row where one is out of order is sorted exactly."""
+    m = len(squared)
+    bits = max(1, (m - 1).bit_length())
+    low = np.int64((1 << bits) - 1)
+    # in place where possible: fresh temporaries of this size cost more than the operations
+    keys = np.ascontiguousarray(squared, dtype=float).view(np.int64)
+    packed = np.minimum(keys, _LARGEST_FINITE)
+    np.bitwise_and(packed, ~low, out=packed)
+    np.bitwise_or(packed, np.arange(m, dtype=np.int64), out=packed)
+    packed.view(np.float64).sort(axis=1)
+    cols = (packed & low).astype(np.intp, copy=False)
+    high = np.right_shift(packed, bits, out=packed)
+    same = high[:, 1:] == high[:, :-1]
+    if same.any():
+        r, t = np.nonzero(same)
+        wrong = squared[r, cols[r, t]] > squared[r, cols[r, t + 1]]
+        if wrong.any():
+            bad = np.unique(r[wrong])
+            cols[bad] = np.argsort(squared[bad], axis=1)
+    return cols
+
+
 def truncate(squared: np.ndarray, n_keep: int) -> np.ndarray:
     """pymoo's SPEA2 truncation of the members whose squared distances (m, m) (diagonal ∞) are
     given: while more than ``n_keep`` are left, remove the one whose sorted distances to those
@@ -104,7 +139,7 @@ def truncate(squared: np.ndarray, n_keep: int) -> np.ndarray:
             i = _truncation_candidate(dists, kept)
             kept = kept[:i] + kept[i + 1 :]
         return np.asarray(kept, dtype=np.intp)
-    order = np.argsort(squared, axis=1)
+    order = row_order(squared)
     neighbour, entry, root = order.item, squared.item, math.sqrt
     alive = [True] * m
     ptr = [0] * m  # position in ``order[p]`` of p's nearest member still alive
@@ -213,7 +248,8 @@ class SPEA2Survival(ArraySurvival):
         if np.isnan(near_sq).any():
             kth = np.sort(np.sqrt(near_sq), axis=1)[:, k]
         else:
-            kth = np.sqrt(np.partition(near_sq, k, axis=1)[:, k])
+            near_sq.partition(k, axis=1)  # a copy already: in place
+            kth = np.sqrt(near_sq[:, k])
         density = np.full(n, np.nan)
         density[need] = 1 / (kth + 2)
         fitness = raw + density
