@@ -163,21 +163,10 @@ def truncate(squared: np.ndarray, n_keep: int) -> np.ndarray:
             p = pop(heap)[1]
             if alive[p] and first[p] == v:
                 tied.append(p)
-        group, pos = tied, [ptr[p] for p in tied]  # ascending: equal values pop by position
-        while len(group) > 1:  # the rows still equal: compare their next distances
-            for i, p in enumerate(group):
-                t = pos[i] + 1
-                while t < m and not alive[neighbour(p, t)]:
-                    t += 1
-                pos[i] = t
-            if pos[0] >= m:
-                break  # equal to the end: the first one
-            keys = [root(entry(p, neighbour(p, t))) for p, t in zip(group, pos, strict=True)]
-            least = min(keys)
-            if keys.count(least) < len(keys):
-                kept = [i for i, x in enumerate(keys) if x == least]
-                group, pos = [group[i] for i in kept], [pos[i] for i in kept]
-        j = group[0]
+        if len(tied) == 2:  # the usual case, a pair of mutual nearest members: unrolled
+            j = _pair_loser(tied[0], tied[1], ptr, alive, neighbour, entry, m)
+        else:
+            j = _group_loser(tied, ptr, alive, neighbour, entry, m)
         for p in tied:
             if p != j:
                 push(heap, (v, p))
@@ -196,6 +185,48 @@ def truncate(squared: np.ndarray, n_keep: int) -> np.ndarray:
                 first[p] = x
                 push(heap, (x, p))
     return np.flatnonzero(alive)
+
+
+def _pair_loser(
+    a: int, b: int, ptr: list[int], alive: list[bool], neighbour: Any, entry: Any, m: int
+) -> int:
+    """Of two rows equal in their nearest live distance, the one to remove: the first whose
+    next live distance is smaller, ``a`` (the earlier) if they are equal to the end."""
+    ta, tb, root = ptr[a], ptr[b], math.sqrt
+    while True:
+        ta += 1
+        while ta < m and not alive[neighbour(a, ta)]:
+            ta += 1
+        if ta >= m:
+            return a
+        tb += 1
+        while not alive[neighbour(b, tb)]:  # b has as many live members as a
+            tb += 1
+        x, y = root(entry(a, neighbour(a, ta))), root(entry(b, neighbour(b, tb)))
+        if x != y:
+            return a if x < y else b
+
+
+def _group_loser(
+    tied: list[int], ptr: list[int], alive: list[bool], neighbour: Any, entry: Any, m: int
+) -> int:
+    """:func:`_pair_loser` for rows ``tied`` (ascending)."""
+    root = math.sqrt
+    group, pos = tied, [ptr[p] for p in tied]
+    while len(group) > 1:  # the rows still equal: compare their next distances
+        for i, p in enumerate(group):
+            t = pos[i] + 1
+            while t < m and not alive[neighbour(p, t)]:
+                t += 1
+            pos[i] = t
+        if pos[0] >= m:
+            break  # equal to the end: the first one
+        keys = [root(entry(p, neighbour(p, t))) for p, t in zip(group, pos, strict=True)]
+        least = min(keys)
+        if keys.count(least) < len(keys):
+            kept = [i for i, x in enumerate(keys) if x == least]
+            group, pos = [group[i] for i in kept], [pos[i] for i in kept]
+    return group[0]
 
 
 class SPEA2Survival(ArraySurvival):
