@@ -4,9 +4,13 @@ and density, topped up by fitness or cut by nearest-neighbour truncation, in obj
 normalised by pymoo's ``HyperplaneNormalization``, whose extreme points' nearest members get
 the best fitness) with the same random draws, so a run equals pymoo's for the same seed.
 
+The survival is also CMOPSO's (:mod:`.cmopso`, without normalisation), as in pymoo.
+
 pymoo's truncation sorts the distance matrix of the remaining members again for every member it
 removes; here each row is sorted once and the lexicographically smallest row is tracked with a
-heap as members leave, which selects the same member each time (same values, same ties).
+heap as members leave, which selects the same member each time (same values, same ties). The
+smallest nearest distance is always held by two members, each other's nearest, so a removal
+compares rows beyond their first key: mostly such a pair, compared without the general loop.
 
 The normalisation's state (ideal, worst and extreme points so far) lives in the survival, one
 per algorithm. pymoo's ``SPEA2`` takes its survival from a default argument, one object shared
@@ -127,8 +131,9 @@ def truncate(squared: np.ndarray, n_keep: int) -> np.ndarray:
     left are lexicographically smallest (the first of equal ones). Returns the kept positions
     (n_keep,), ascending.
 
-    The rows are ordered by squared distance, an order of the distances too (the root is
-    monotone); the distances themselves, which decide what is equal, are taken where needed."""
+    The rows are ordered by squared distance (:func:`row_order`), an order of the distances
+    too (the root is monotone); the distances themselves, which decide what is equal, are
+    taken where needed."""
     m = len(squared)
     if m <= n_keep:
         return np.arange(m)
