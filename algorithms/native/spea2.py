@@ -4,9 +4,13 @@ and density, topped up by fitness or cut by nearest-neighbour truncation, in obj
 normalised by pymoo's ``HyperplaneNormalization``, whose extreme points' nearest members get
 the best fitness) with the same random draws, so a run equals pymoo's for the same seed.
 
+The survival is also CMOPSO's (:mod:`.cmopso`, without normalisation), as in pymoo.
+
 pymoo's truncation sorts the distance matrix of the remaining members again for every member it
 removes; here each row is sorted once and the lexicographically smallest row is tracked with a
-heap as members leave, which selects the same member each time (same values, same ties).
+heap as members leave, which selects the same member each time (same values, same ties). The
+smallest nearest distance is always held by two members, each other's nearest, so a removal
+compares rows beyond their first key: mostly such a pair, compared without the general loop.
 
 The normalisation's state (ideal, worst and extreme points so far) lives in the survival, one
 per algorithm. pymoo's ``SPEA2`` takes its survival from a default argument, one object shared
@@ -86,14 +90,50 @@ def domination(f: np.ndarray) -> np.ndarray:
     return smaller & ~smaller.T
 
 
+_LARGEST_FINITE = np.array(np.finfo(float).max).view(np.int64)
+
+
+def row_order(squared: np.ndarray) -> np.ndarray:
+    """The columns of each row of ``squared`` (m, m) (values ≥ 0, no NaN) in ascending order
+    of value, equal values in any order: (m, m), what ``np.argsort(squared, axis=1)`` gives
+    up to the order of equal values.
+
+    numpy sorts values several times faster than it sorts indices, so the column is packed
+    into the low bits of each value's bit pattern and the packed values are sorted (for
+    doubles ≥ 0 the pattern orders as the value; ∞, whose packed pattern would be a NaN that
+    the sort may rewrite, is packed as the largest finite value). Packing can only misorder
+    values that agree in all other bits: such neighbours are checked on the exact values and
+    a row where one is out of order is sorted exactly."""
+    m = len(squared)
+    bits = max(1, (m - 1).bit_length())
+    low = np.int64((1 << bits) - 1)
+    # in place where possible: fresh temporaries of this size cost more than the operations
+    keys = np.ascontiguousarray(squared, dtype=float).view(np.int64)
+    packed = np.minimum(keys, _LARGEST_FINITE)
+    np.bitwise_and(packed, ~low, out=packed)
+    np.bitwise_or(packed, np.arange(m, dtype=np.int64), out=packed)
+    packed.view(np.float64).sort(axis=1)
+    cols = (packed & low).astype(np.intp, copy=False)
+    high = np.right_shift(packed, bits, out=packed)
+    same = high[:, 1:] == high[:, :-1]
+    if same.any():
+        r, t = np.nonzero(same)
+        wrong = squared[r, cols[r, t]] > squared[r, cols[r, t + 1]]
+        if wrong.any():
+            bad = np.unique(r[wrong])
+            cols[bad] = np.argsort(squared[bad], axis=1)
+    return cols
+
+
 def truncate(squared: np.ndarray, n_keep: int) -> np.ndarray:
     """pymoo's SPEA2 truncation of the members whose squared distances (m, m) (diagonal ∞) are
     given: while more than ``n_keep`` are left, remove the one whose sorted distances to those
     left are lexicographically smallest (the first of equal ones). Returns the kept positions
     (n_keep,), ascending.
 
-    The rows are ordered by squared distance, an order of the distances too (the root is
-    monotone); the distances themselves, which decide what is equal, are taken where needed."""
+    The rows are ordered by squared distance (:func:`row_order`), an order of the distances
+    too (the root is monotone); the distances themselves, which decide what is equal, are
+    taken where needed."""
     m = len(squared)
     if m <= n_keep:
         return np.arange(m)
@@ -104,7 +144,7 @@ def truncate(squared: np.ndarray, n_keep: int) -> np.ndarray:
             i = _truncation_candidate(dists, kept)
             kept = kept[:i] + kept[i + 1 :]
         return np.asarray(kept, dtype=np.intp)
-    order = np.argsort(squared, axis=1)
+    order = row_order(squared)
     neighbour, entry, root = order.item, squared.item, math.sqrt
     alive = [True] * m
     ptr = [0] * m  # position in ``order[p]`` of p's nearest member still alive
@@ -128,21 +168,10 @@ def truncate(squared: np.ndarray, n_keep: int) -> np.ndarray:
             p = pop(heap)[1]
             if alive[p] and first[p] == v:
                 tied.append(p)
-        group, pos = tied, [ptr[p] for p in tied]  # ascending: equal values pop by position
-        while len(group) > 1:  # the rows still equal: compare their next distances
-            for i, p in enumerate(group):
-                t = pos[i] + 1
-                while t < m and not alive[neighbour(p, t)]:
-                    t += 1
-                pos[i] = t
-            if pos[0] >= m:
-                break  # equal to the end: the first one
-            keys = [root(entry(p, neighbour(p, t))) for p, t in zip(group, pos, strict=True)]
-            least = min(keys)
-            if keys.count(least) < len(keys):
-                kept = [i for i, x in enumerate(keys) if x == least]
-                group, pos = [group[i] for i in kept], [pos[i] for i in kept]
-        j = group[0]
+        if len(tied) == 2:  # the usual case, a pair of mutual nearest members: unrolled
+            j = _pair_loser(tied[0], tied[1], ptr, alive, neighbour, entry, m)
+        else:
+            j = _group_loser(tied, ptr, alive, neighbour, entry, m)
         for p in tied:
             if p != j:
                 push(heap, (v, p))
@@ -161,6 +190,48 @@ def truncate(squared: np.ndarray, n_keep: int) -> np.ndarray:
                 first[p] = x
                 push(heap, (x, p))
     return np.flatnonzero(alive)
+
+
+def _pair_loser(
+    a: int, b: int, ptr: list[int], alive: list[bool], neighbour: Any, entry: Any, m: int
+) -> int:
+    """Of two rows equal in their nearest live distance, the one to remove: the first whose
+    next live distance is smaller, ``a`` (the earlier) if they are equal to the end."""
+    ta, tb, root = ptr[a], ptr[b], math.sqrt
+    while True:
+        ta += 1
+        while ta < m and not alive[neighbour(a, ta)]:
+            ta += 1
+        if ta >= m:
+            return a
+        tb += 1
+        while not alive[neighbour(b, tb)]:  # b has as many live members as a
+            tb += 1
+        x, y = root(entry(a, neighbour(a, ta))), root(entry(b, neighbour(b, tb)))
+        if x != y:
+            return a if x < y else b
+
+
+def _group_loser(
+    tied: list[int], ptr: list[int], alive: list[bool], neighbour: Any, entry: Any, m: int
+) -> int:
+    """:func:`_pair_loser` for rows ``tied`` (ascending)."""
+    root = math.sqrt
+    group, pos = tied, [ptr[p] for p in tied]
+    while len(group) > 1:  # the rows still equal: compare their next distances
+        for i, p in enumerate(group):
+            t = pos[i] + 1
+            while t < m and not alive[neighbour(p, t)]:
+                t += 1
+            pos[i] = t
+        if pos[0] >= m:
+            break  # equal to the end: the first one
+        keys = [root(entry(p, neighbour(p, t))) for p, t in zip(group, pos, strict=True)]
+        least = min(keys)
+        if keys.count(least) < len(keys):
+            kept = [i for i, x in enumerate(keys) if x == least]
+            group, pos = [group[i] for i in kept], [pos[i] for i in kept]
+    return group[0]
 
 
 class SPEA2Survival(ArraySurvival):
@@ -183,7 +254,9 @@ class SPEA2Survival(ArraySurvival):
         n = len(pop)
         dom = domination(f)
         strength = dom.sum(axis=1)
-        raw = strength @ dom  # Σ over dominators j of i of strength[j]
+        # Σ over dominators j of i of strength[j]: integers far below 2⁵³, so a float product
+        # (BLAS) is exact and faster than numpy's integer one
+        raw = (strength.astype(float) @ dom).astype(strength.dtype)
         k = min(int(np.sqrt(n)), n - 1)
         if self.normalize:
             if self.norm is None:
@@ -195,51 +268,69 @@ class SPEA2Survival(ArraySurvival):
             scaled = f
         squared = squared_distances(scaled, scaled)
         np.fill_diagonal(squared, np.inf)
-        # the k-th smallest distance is the root of the k-th smallest square (NaN aside)
-        if np.isnan(squared).any():
-            kth = np.sort(np.sqrt(squared), axis=1)[:, k]
+        dominated = dom.any(axis=0)
+        nondominated = np.flatnonzero(~dominated)
+        if len(nondominated) < n_survive:
+            need = np.arange(n)  # the dominated ones are ranked by fitness
+        elif len(nondominated) > n_survive:
+            sub = squared[nondominated][:, nondominated]
+            need = nondominated[truncate(sub, n_survive)]
         else:
-            kth = np.sqrt(np.partition(squared, k, axis=1)[:, k])
-        density = 1 / (kth + 2)
+            need = nondominated
+        # the density only of the members it ranks or that survive (the others are dropped
+        # with their attributes); the k-th smallest distance is the root of the k-th smallest
+        # square (NaN aside)
+        near_sq = squared[need]
+        if np.isnan(near_sq).any():
+            kth = np.sort(np.sqrt(near_sq), axis=1)[:, k]
+        else:
+            near_sq.partition(k, axis=1)  # a copy already: in place
+            kth = np.sqrt(near_sq[:, k])
+        density = np.full(n, np.nan)
+        density[need] = 1 / (kth + 2)
         fitness = raw + density
-        nondominated = np.flatnonzero(~dom.any(axis=0))
         spea_f = fitness.copy()
         if self.normalize:
             assert self.norm is not None and self.norm.extreme_points is not None
             near = pairwise_distances(self.norm.extreme_points, f[nondominated]).argmin(axis=1)
             spea_f[nondominated[near]] = -1.0
         if len(nondominated) < n_survive:
-            rest = np.flatnonzero(dom.any(axis=0))
+            rest = np.flatnonzero(dominated)
             rest = rest[fitness[rest].argsort()]
             rows = np.concatenate([nondominated, rest[: n_survive - len(nondominated)]])
-        elif len(nondominated) > n_survive:
-            sub = squared[nondominated][:, nondominated]
-            rows = nondominated[truncate(sub, n_survive)]
         else:
-            rows = nondominated
+            rows = need
         data = {**pop.data, "SPEA_F": spea_f, "SPEA_R": raw, "SPEA_D": density}
         return Pop(pop.X, pop.F, pop.G, pop.CV, data).take(rows)
 
 
-def spea_binary_tournament(pop: Pop, pairs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """pymoo's ``spea_binary_tournament`` on arrays: the winner's row of each pair (k, 2) →
-    (k,). A pair with an infeasible member goes to the smaller violation, a feasible pair to
-    the smaller ``SPEA_F``; ties are drawn as pymoo draws them (``rng.choice([a, b])`` in pair
-    order)."""
+def violation_first_winners(
+    pop: Pop, pairs: np.ndarray, a_wins: np.ndarray, b_wins: np.ndarray, rng: np.random.Generator
+) -> np.ndarray:
+    """The winner's row of each pair (k, 2) → (k,) in pymoo's binary tournaments that look at
+    the violations first: a pair with an infeasible member goes to the smaller violation, a
+    feasible pair as ``a_wins`` / ``b_wins`` (k,) say; ties are drawn as pymoo draws them
+    (``rng.choice([a, b])`` in pair order)."""
     a, b = pairs[:, 0], pairs[:, 1]
     cv_a, cv_b = pop.CV[a], pop.CV[b]
     infeasible = (cv_a > 0.0) | (cv_b > 0.0)
-    fitness = pop.data.get("SPEA_F")  # absent while no member was feasible
-    if fitness is None:
-        fitness = np.full(len(pop), np.nan)
-    val_a = np.where(infeasible, cv_a, fitness[a])
-    val_b = np.where(infeasible, cv_b, fitness[b])
-    take_a, take_b = val_a < val_b, val_b < val_a
+    take_a = np.where(infeasible, cv_a < cv_b, a_wins)
+    take_b = np.where(infeasible, cv_b < cv_a, b_wins)
     winner = np.where(take_b, b, a)
     tie = np.flatnonzero(~take_a & ~take_b)
     if len(tie):
         winner[tie] = np.where(coins(rng, len(tie)) == 0, a[tie], b[tie])
     return winner
+
+
+def spea_binary_tournament(pop: Pop, pairs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """pymoo's ``spea_binary_tournament`` on arrays: the winner's row of each pair (k, 2) →
+    (k,), a feasible pair going to the smaller ``SPEA_F``."""
+    fitness = pop.data.get("SPEA_F")  # absent while no member was feasible
+    if fitness is None:
+        fitness = np.full(len(pop), np.nan)
+    fa, fb = fitness[pairs[:, 0]], fitness[pairs[:, 1]]
+    return violation_first_winners(pop, pairs, fa < fb, fb < fa, rng)
 
 
 class SPEA2(ArrayGA):
