@@ -122,24 +122,28 @@ def mutation_arrays(
     return out
 
 
-def duplicates_within(x: np.ndarray, epsilon: float) -> np.ndarray:
+def duplicates_within(x: np.ndarray, epsilon: float, col: int | None = None) -> np.ndarray:
     """(n,) bool: row i lies within ``epsilon`` of an earlier row (pymoo's default
-    duplicate elimination against itself: scipy's ``cdist``, NaN distances never close)."""
+    duplicate elimination against itself: scipy's ``cdist``, NaN distances never close).
+    ``col``: the coordinate that preselects candidates (:func:`_candidates`)."""
     dup = np.zeros(len(x), dtype=bool)
-    rows = _candidates(x, x, epsilon, itself=True)
+    rows = _candidates(x, x, epsilon, itself=True, col=col)
     if len(rows) > 1:
         sub = x[rows].astype(float)
         d = cdist(sub, sub)
-        d[np.triu_indices(len(sub))] = np.inf
+        # pymoo masks the upper triangle with the diagonal: only earlier rows count
+        d = np.where(np.tri(len(sub), len(sub), -1, dtype=bool), d, np.inf)
         d[np.isnan(d)] = np.inf
         dup[rows] = np.any(d <= epsilon, axis=1)
     return dup
 
 
-def duplicates_of(x: np.ndarray, other: np.ndarray, epsilon: float) -> np.ndarray:
+def duplicates_of(
+    x: np.ndarray, other: np.ndarray, epsilon: float, col: int | None = None
+) -> np.ndarray:
     """(n,) bool: row i of ``x`` lies within ``epsilon`` of a row of ``other``."""
     dup = np.zeros(len(x), dtype=bool)
-    rows = _candidates(x, other, epsilon, itself=False)
+    rows = _candidates(x, other, epsilon, itself=False, col=col)
     if len(rows):
         d = cdist(x[rows].astype(float), other.astype(float))
         d[np.isnan(d)] = np.inf
@@ -147,14 +151,19 @@ def duplicates_of(x: np.ndarray, other: np.ndarray, epsilon: float) -> np.ndarra
     return dup
 
 
-def _candidates(x: np.ndarray, other: np.ndarray, epsilon: float, *, itself: bool) -> np.ndarray:
+def _candidates(
+    x: np.ndarray, other: np.ndarray, epsilon: float, *, itself: bool, col: int | None = None
+) -> np.ndarray:
     """Rows of ``x`` that have a row of ``other`` (another row, when ``other`` is ``x``) within
-    a little more than ``epsilon`` in one coordinate: only they can lie within ``epsilon`` in
-    distance, so pymoo's all-pairs ``cdist`` is computed for them alone (the same per-pair
-    values, a fraction of the pairs). The slack covers the rounding of the squared terms."""
+    a little more than ``epsilon`` in coordinate ``col`` (default: the one ``other`` spreads
+    most): only they can lie within ``epsilon`` in distance, so pymoo's all-pairs ``cdist``
+    is computed for them alone (the same per-pair values, a fraction of the pairs). Any
+    coordinate is correct; a spread one keeps the candidates few. The slack covers the
+    rounding of the squared terms."""
     if len(x) == 0 or len(other) == 0:
         return np.empty(0, dtype=np.intp)
-    col = int(np.argmax(np.ptp(other, axis=0))) if len(other) > 1 else 0
+    if col is None:
+        col = int(np.argmax(np.ptp(other, axis=0))) if len(other) > 1 else 0
     ref = np.sort(other[:, col].astype(float))
     v = x[:, col].astype(float)
     tol = 16.0 * epsilon + 1e-300
@@ -162,17 +171,19 @@ def _candidates(x: np.ndarray, other: np.ndarray, epsilon: float, *, itself: boo
     return np.flatnonzero(hits > (1 if itself else 0))
 
 
-def eliminate_duplicates(x: np.ndarray, *others: np.ndarray, epsilon: float = 1e-16) -> np.ndarray:
+def eliminate_duplicates(
+    x: np.ndarray, *others: np.ndarray, epsilon: float = 1e-16, col: int | None = None
+) -> np.ndarray:
     """The rows of ``x`` that duplicate neither an earlier row nor a row of ``others``, in
     order (pymoo's ``DefaultDuplicateElimination.do(x, *others)``)."""
     if len(x) == 0:
         return x
-    x = x[~duplicates_within(x, epsilon)]
+    x = x[~duplicates_within(x, epsilon, col)]
     for other in others:
         if len(other) > 0:
             if len(x) == 0:
                 break
-            x = x[~duplicates_of(x, other, epsilon)]
+            x = x[~duplicates_of(x, other, epsilon, col)]
     return x
 
 
@@ -303,7 +314,7 @@ class ArrayGA(Algorithm):
         else:
             x = np.asarray(self.sampling._do(self.problem, self.pop_size, random_state=rng))
         if self.eliminate_duplicates:
-            x = eliminate_duplicates(x)
+            x = eliminate_duplicates(x, col=self._spread_column())
         return x
 
     def _initialize_arrays(self, infills: Pop, rng: np.random.Generator) -> None:
@@ -341,7 +352,7 @@ class ArrayGA(Algorithm):
             x = crossover_arrays(self.crossover, self.problem, pop.X[parents.T], rng)
             x = mutation_arrays(self.mutation, self.problem, x, rng)
             if self.eliminate_duplicates:
-                x = eliminate_duplicates(x, pop.X, off)
+                x = eliminate_duplicates(x, pop.X, off, col=self._spread_column())
             if len(off) + len(x) > n_offsprings:
                 x = x[:missing]
             off = np.concatenate([off, x]) if len(off) else x
@@ -349,6 +360,11 @@ class ArrayGA(Algorithm):
             if rounds >= self.n_max_iterations:
                 break
         return off
+
+    def _spread_column(self) -> int:
+        """The variable with the widest bounds: where positions differ most, so that the
+        duplicate test's preselection by one coordinate keeps few candidates."""
+        return int(np.argmax(np.asarray(self.problem.xu) - np.asarray(self.problem.xl)))
 
     def _select(
         self, pop: Pop, n_select: int, n_parents: int, rng: np.random.Generator
