@@ -32,17 +32,22 @@ def _clamp(x: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
 
 def _betaq(beta: np.ndarray, rand: np.ndarray, eta: np.ndarray) -> np.ndarray:
     alpha = 2.0 - np.power(beta, -(eta + 1.0))
+    inv = 1.0 / alpha
     low = np.power((rand * alpha), (1.0 / (eta + 1.0)))
     high = np.power((1.0 / (2.0 - rand * alpha)), (1.0 / (eta + 1.0)))
     # pymoo leaves 0 where neither rand <= 1/alpha nor rand > 1/alpha holds (1/alpha NaN)
-    return np.where(rand <= (1.0 / alpha), low, np.where(rand > (1.0 / alpha), high, 0.0))
+    return np.where(rand <= inv, low, np.where(rand > inv, high, 0.0))
 
 
 def sbx(
     crossover: Crossover, problem: Problem, x: np.ndarray, rng: np.random.Generator
 ) -> np.ndarray:
     """``SimulatedBinaryCrossover._do`` on parents ``x`` (2, n_matings, n_var): offspring
-    (n_offsprings, n_matings, n_var)."""
+    (n_offsprings, n_matings, n_var).
+
+    The crossed variables are addressed by flat index, and pymoo's two spread factors (one
+    towards each bound) are computed in one pass over both halves: element by element the
+    same operations as pymoo's."""
     _, n_matings, n_var = x.shape
     eta, prob_var, prob_exch, prob_bin = get(
         crossover.eta, crossover.prob_var, crossover.prob_exch, crossover.prob_bin,
@@ -50,35 +55,35 @@ def sbx(
     )  # fmt: skip
     rand = rng.random((len(prob_bin), 1))
     prob_bin[rand > prob_exch] = 0.0
-    x = x.astype(float)
+    x = np.array(x, dtype=float)  # a copy: the offspring are written into it
+    x0, x1 = x[0].reshape(-1), x[1].reshape(-1)
     xl, xu = problem.xl, problem.xu
     eps = 1.0e-14
     cross = rng.random((n_matings, n_var)) < prob_var
     cross[np.abs(x[0] - x[1]) <= eps] = False
     cross[:, xl == xu] = False
-    rows, cols = np.nonzero(cross)
-    p1 = x[0][cross]
-    p2 = x[1][cross]
+    flat = np.flatnonzero(cross)
+    rows, cols = np.divmod(flat, n_var)
+    p1, p2 = x0[flat], x1[flat]
     sm = p1 < p2
     y1 = np.where(sm, p1, p2)
     y2 = np.where(sm, p2, p1)
-    low, high = xl[cols], xu[cols]
+    k = len(flat)
     eta_c = eta[rows, 0]
     pbin = prob_bin[rows, 0]
-    rand = rng.random(len(eta_c))
+    rand = rng.random(k)
     delta = y2 - y1
-    beta = 1.0 + (2.0 * (y1 - low) / delta)
-    c1 = 0.5 * ((y1 + y2) - _betaq(beta, rand, eta_c) * delta)
-    beta = 1.0 + (2.0 * (high - y2) / delta)
-    c2 = 0.5 * ((y1 + y2) + _betaq(beta, rand, eta_c) * delta)
+    both = np.concatenate([2.0 * (y1 - xl[cols]) / delta, 2.0 * (xu[cols] - y2) / delta])
+    betaq = _betaq(1.0 + both, np.concatenate([rand, rand]), np.concatenate([eta_c, eta_c]))
+    total = y1 + y2
+    c1 = 0.5 * (total - betaq[:k] * delta)
+    c2 = 0.5 * (total + betaq[k:] * delta)
     child1 = np.where(sm, c1, c2)
     child2 = np.where(sm, c2, c1)
     swap = np.bitwise_xor(rng.random(len(pbin)) < pbin, p1 > p2)
-    child1, child2 = np.where(swap, child2, child1), np.where(swap, child1, child2)
-    q = np.copy(x)
-    q[0, cross] = child1
-    q[1, cross] = child2
-    q = _clamp(q, xl, xu)
+    x0[flat] = np.where(swap, child2, child1)
+    x1[flat] = np.where(swap, child1, child2)
+    q = _clamp(x, xl, xu)
     if crossover.n_offsprings == 1:
         pick = rng.random(size=n_matings) < 0.5
         q[0, pick] = q[1, pick]
