@@ -12,34 +12,14 @@ from collections.abc import Callable, Iterable
 from typing import Any
 
 import numpy as np
-from pymoo.core.problem import Problem
 from pymoo.optimize import minimize
 from pymoo.problems import get_problem
 
-
-class Recording(Problem):
-    """Delegates to ``inner`` and keeps a copy of every batch of positions it is asked for."""
-
-    def __init__(self, inner: Problem) -> None:
-        super().__init__(
-            n_var=inner.n_var,
-            n_obj=inner.n_obj,
-            n_ieq_constr=inner.n_ieq_constr,
-            xl=inner.xl,
-            xu=inner.xu,
-        )
-        self.inner = inner
-        self.batches: list[np.ndarray] = []
-
-    def _evaluate(self, x: np.ndarray, out: dict[str, Any], *args: Any, **kwargs: Any) -> None:
-        self.batches.append(np.array(x, copy=True))
-        res = self.inner.evaluate(x, return_as_dictionary=True)
-        out["F"] = res["F"]
-        if self.n_ieq_constr:
-            out["G"] = res["G"]
+from algorithms.testing import _Recording as Recording
 
 
 def run(algorithm: Any, problem: str, seed: int, budget: int) -> tuple[Recording, Any]:
+    """``algorithm``'s run on ``problem``; the recording keeps every batch (``.x``)."""
     recording = Recording(get_problem(problem))
     res = minimize(recording, algorithm, ("n_eval", budget), seed=seed)
     return recording, res
@@ -63,10 +43,8 @@ def assert_same_runs(
         new, new_res = run(native(), problem, seed, budget)
         where = f"{problem}, seed {seed}"
         assert new_res.algorithm.implementation == "native", where
-        assert len(new.batches) == len(ref.batches), (
-            f"{where}: {len(new.batches)} batches, pymoo made {len(ref.batches)}"
-        )
-        for i, (a, b) in enumerate(zip(ref.batches, new.batches, strict=True)):
+        assert len(new.x) == len(ref.x), f"{where}: {len(new.x)} batches, pymoo made {len(ref.x)}"
+        for i, (a, b) in enumerate(zip(ref.x, new.x, strict=True)):
             assert a.shape == b.shape and np.array_equal(a, b), f"{where}: batch {i} differs"
         for key in ("X", "F"):
             want, got = _values(ref_res.algorithm.pop, key), _values(new_res.algorithm.pop, key)

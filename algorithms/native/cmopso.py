@@ -22,14 +22,13 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from moocore import is_nondominated
 from pymoo.core.problem import Problem
 from pymoo.operators.mutation.pm import PolynomialMutation
 from pymoo.operators.survival.rank_and_crowding.metrics import get_crowding_function
 
 from .._adapters import WholeIterations
 from .ga import ArrayGA, ArraySurvival, mutation_arrays
-from .mopso_cd import _concat, crowding_tournaments, repeats
+from .mopso_cd import _concat, archive_rows, crowding_tournaments
 from .operators import _clamp
 from .pop import Pop
 from .spea2 import SPEA2Survival
@@ -150,13 +149,7 @@ class CMOPSO(WholeIterations, ArrayGA):
         archive = self.elites
         sols = Pop(sols.X, sols.F, sols.G, sols.CV)
         merged = sols if archive is None or len(archive) == 0 else _concat([archive, sols])
-        feas = np.flatnonzero(merged.feasible)
-        if len(feas):
-            rows = feas[is_nondominated(merged.F[feas].astype(float), keep_weakly=True)]
-        else:
-            cv = merged.CV
-            rows = np.flatnonzero(cv == cv[np.argmin(cv)])
-        opt = merged.take(rows[~repeats(merged.X[rows], 1e-32)])
+        opt = merged.take(archive_rows(merged))
         if self.pop_size and len(opt) > self.pop_size:
             k = min(self.pop_size, self.elite_size)
             opt = self.truncation.do(self.problem, opt, k, rng, self)

@@ -39,6 +39,19 @@ class _NoSurvival(ArraySurvival):
     """The swarm is replaced as a whole; the archive is kept apart."""
 
 
+def archive_rows(merged: Pop) -> np.ndarray:
+    """Rows pymoo's ``MultiObjectiveArchive.add`` keeps of the merged archive and newcomers,
+    before any truncation: the feasible first front (duplicates in F kept), else every row of
+    the least violation; then exact duplicates of X (ε = 1e-32) removed, the first kept."""
+    feas = np.flatnonzero(merged.feasible)
+    if len(feas):
+        rows = feas[is_nondominated(merged.F[feas].astype(float), keep_weakly=True)]
+    else:
+        cv = merged.CV
+        rows = np.flatnonzero(cv == cv[np.argmin(cv)])
+    return rows[~repeats(merged.X[rows], 1e-32)]
+
+
 class MOPSOCD(WholeIterations, ArrayGA):
     """``MOPSOCD(pop_size, w, c1, c2, max_velocity_rate, archive_size)`` on arrays (pymoo's
     parameters and defaults). ``pop`` is the swarm, ``opt`` the feasible non-dominated members
@@ -187,13 +200,7 @@ class MOPSOCD(WholeIterations, ArrayGA):
         random truncation: the feasible first front, exact duplicates of X removed."""
         archive = self.leaders
         merged = sols if archive is None or len(archive) == 0 else _concat([archive, sols])
-        feas = np.flatnonzero(merged.feasible)
-        if len(feas):
-            rows = feas[is_nondominated(merged.F[feas].astype(float), keep_weakly=True)]
-        else:
-            cv = merged.CV
-            rows = np.flatnonzero(cv == cv[np.argmin(cv)])
-        rows = rows[~repeats(merged.X[rows], 1e-32)]
+        rows = archive_rows(merged)
         max_size = self.archive_size
         if max_size and len(rows) > max_size:
             rows = rows[rng.choice(len(rows), size=min(max_size, 100), replace=False)]
