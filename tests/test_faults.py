@@ -361,11 +361,14 @@ def test_dask_giving_up_on_a_cell_records_it_as_failed(
         ):
             summary = campaign.run_campaign(exp, scheduler=client)
             # a task that shared a worker with a crashing one may be given up on too (Dask
-            # counts the failure against every task the dead worker held): the next run
-            # retries it
-            again = campaign.run_campaign(exp, scheduler=client)
+            # counts the failure against every task the dead worker held, and may do so again
+            # in the next run): the next runs retry it until it completes
+            store = RunStore(exp.directory)
+            for _ in range(4):
+                again = campaign.run_campaign(exp, scheduler=client)
+                if len(store.keys()) == 2:
+                    break
     assert summary.ran == 4 and summary.errors >= 2
-    store = RunStore(exp.directory)
     errors = store.errors()
     assert all("KilledWorker" in e["error"] for e in errors)
     assert sorted(e["config"]["algorithm"]["options"].get("crash") for e in errors) == [1, 1]
