@@ -28,6 +28,11 @@ under ``pymoo.optimize.minimize(problem, algorithm, ("n_eval", budget), seed=see
 * the same seed gives a bit-identical result (front and last population) on every problem,
   another seed a different one;
 * the fresh algorithm pickles, and the unpickled copy gives the same result.
+
+:func:`check_equal_runs` is for a faster implementation of an existing algorithm (an entry
+registered with ``reference=``): for the same seed its run must equal the reference's step by
+step: every batch handed to ``evaluate`` bit for bit, the final population, the reported
+front and the generator's final state.
 """
 
 from __future__ import annotations
@@ -56,6 +61,7 @@ __all__ = [
     "DEFAULT_PROBLEMS",
     "check_algorithm",
     "check_entry",
+    "check_equal_runs",
     "check_reproducible_in_fresh_process",
     "run_digest",
 ]
@@ -177,6 +183,55 @@ def check_reproducible_in_fresh_process(
             f"process (digest {there[:12]}…) than in this one ({here[:12]}…): the algorithm "
             "depends on state outside the seed (global RNG, hash(), time, iteration order)"
         )
+
+
+def check_equal_runs(
+    reference: AlgorithmFactory,
+    candidate: AlgorithmFactory,
+    problem: str | Problem,
+    seeds: Sequence[int],
+    budget: int,
+) -> None:
+    """For each seed, run ``reference()`` and ``candidate()`` (factories called without
+    arguments) on ``problem`` under ``minimize(..., ("n_eval", budget), seed=seed)`` and fail at
+    the first difference: the number of ``evaluate`` calls, any batch of positions (bit for
+    bit), the final population's X or F, the reported front's X or F, or the state the
+    generator ends in (a draw more or fewer). The message names the problem, seed and batch."""
+    chosen, name = _resolve_problem(problem)
+    for seed in seeds:
+        ref, ref_res = _recorded_run(reference(), chosen, seed, budget)
+        new, new_res = _recorded_run(candidate(), chosen, seed, budget)
+        where = f"{name}, seed {seed}"
+        if len(new.x) != len(ref.x):
+            raise AssertionError(f"{where}: {len(new.x)} batches, the reference made {len(ref.x)}")
+        for i, (a, b) in enumerate(zip(ref.x, new.x, strict=True)):
+            if a.shape != b.shape or not np.array_equal(a, b):
+                raise AssertionError(f"{where}: batch {i} differs")
+        for what, want_pop, got_pop in (
+            ("final population", ref_res.algorithm.pop, new_res.algorithm.pop),
+            ("reported front", ref_res.opt, new_res.opt),
+        ):
+            for key in ("X", "F"):
+                want, got = _pop_values(want_pop, key), _pop_values(got_pop, key)
+                if want is None or got is None:
+                    if want is not got:
+                        raise AssertionError(f"{where}: {what} {key}: one run has none")
+                elif not np.array_equal(want, got):
+                    raise AssertionError(f"{where}: {what} {key} differs")
+        if (
+            new_res.algorithm.random_state.bit_generator.state
+            != ref_res.algorithm.random_state.bit_generator.state
+        ):
+            raise AssertionError(f"{where}: the generators end in different states")
+
+
+def _recorded_run(algorithm: Algorithm, problem: Problem, seed: int, budget: int) -> Any:
+    recording = _Recording(problem)
+    return recording, minimize(recording, algorithm, ("n_eval", budget), seed=seed)
+
+
+def _pop_values(pop: Any, key: str) -> np.ndarray | None:
+    return None if pop is None or len(pop) == 0 else np.asarray(pop.get(key), dtype=float)
 
 
 # --------------------------------------------------------------------------------------------

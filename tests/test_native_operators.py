@@ -105,3 +105,21 @@ def test_coins_are_pymoo_tie_draws(k: int, buffered: bool) -> None:
     assert coins(ours, k).tolist() == want
     assert ours.bit_generator.state == theirs.bit_generator.state
     assert ours.random() == theirs.random()
+
+
+def test_check_equal_runs_fails_a_run_that_differs() -> None:
+    """The kit's equality check can fail: NSGA-II with another mutation is not pymoo's."""
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+
+    from algorithms.native.nsga2 import NSGA2 as Native
+    from algorithms.testing import check_equal_runs
+
+    check_equal_runs(lambda: NSGA2(pop_size=20), lambda: Native(pop_size=20), "zdt1", [1], 200)
+    with pytest.raises(AssertionError, match=r"zdt1, seed 1: batch 1 differs"):
+        check_equal_runs(
+            lambda: NSGA2(pop_size=20),
+            lambda: Native(pop_size=20, mutation=PM(eta=5)),
+            "zdt1",
+            [1],
+            200,
+        )
