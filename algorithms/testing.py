@@ -205,7 +205,7 @@ def check_equal_runs(
         if len(new.x) != len(ref.x):
             raise AssertionError(f"{where}: {len(new.x)} batches, the reference made {len(ref.x)}")
         for i, (a, b) in enumerate(zip(ref.x, new.x, strict=True)):
-            if a.shape != b.shape or not np.array_equal(a, b):
+            if a.shape != b.shape or not np.array_equal(a, b, equal_nan=True):
                 raise AssertionError(f"{where}: batch {i} differs")
         for what, want_pop, got_pop in (
             ("final population", ref_res.algorithm.pop, new_res.algorithm.pop),
@@ -216,7 +216,7 @@ def check_equal_runs(
                 if want is None or got is None:
                     if want is not got:
                         raise AssertionError(f"{where}: {what} {key}: one run has none")
-                elif not np.array_equal(want, got):
+                elif not np.array_equal(want, got, equal_nan=True):
                     raise AssertionError(f"{where}: {what} {key} differs")
         if (
             new_res.algorithm.random_state.bit_generator.state

@@ -63,7 +63,7 @@ class AGEMOEASurvival(ArraySurvival):
         last = fronts[last_no]
         order = np.argsort(crowd[last])[::-1]
         selected[last[order[: n_survive - np.sum(selected)]]] = True
-        out = Pop(pop.X, pop.F, pop.G, pop.CV, {**pop.data, "rank": front_no, "crowding": crowd})
+        out = pop.with_data(rank=front_no, crowding=crowd)
         return out.take(np.flatnonzero(selected))
 
 

@@ -19,6 +19,7 @@ The reference's flow, which this module follows step by step:
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
@@ -147,7 +148,7 @@ class CMOPSO(WholeIterations, ArrayGA):
         """pymoo's ``MultiObjectiveArchive.add(sols)`` on :attr:`elites` (maximum
         ``pop_size``, cut to ``elite_size`` by the seeded tournament survival)."""
         archive = self.elites
-        sols = Pop(sols.X, sols.F, sols.G, sols.CV)
+        sols = dataclasses.replace(sols, data={})
         merged = sols if archive is None or len(archive) == 0 else _concat([archive, sols])
         opt = merged.take(archive_rows(merged))
         if self.pop_size and len(opt) > self.pop_size:

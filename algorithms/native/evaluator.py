@@ -22,6 +22,13 @@ class ArrayEvaluator(Evaluator):
         self, problem: Problem, x: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(F (n, n_obj), G (n, n_ieq), CV (n,)) of the positions ``x`` (n, n_var)."""
+        f, g, _, cv = self.eval_all(problem, x)
+        return f, g, cv
+
+    def eval_all(
+        self, problem: Problem, x: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray]:
+        """(F, G, H (n, n_eq) or None without equality constraints, CV) of ``x``."""
         out = problem.evaluate(
             x, return_values_of=self.evaluate_values_of, return_as_dictionary=True
         )
@@ -31,7 +38,7 @@ class ArrayEvaluator(Evaluator):
         g = np.zeros((len(x), 0)) if g is None else np.asarray(g, dtype=float).reshape(len(x), -1)
         h = out.get("H")
         h = None if h is None or not np.size(h) else np.asarray(h, dtype=float).reshape(len(x), -1)
-        return f, g, constraint_violation(g, h)
+        return f, g, h, constraint_violation(g, h)
 
 
 def constraint_violation(g: np.ndarray, h: np.ndarray | None = None) -> np.ndarray:

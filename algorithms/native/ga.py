@@ -241,6 +241,12 @@ class ArrayGA(Algorithm):
 
     @pop.setter
     def pop(self, value: Population | None) -> None:
+        if self.__dict__.get("arrays") is not None and value is not None:
+            # a population given from outside during a run replaces the arrays (its
+            # per-individual data, such as rank, is recomputed by the next survival)
+            if self._objects is None or value is not self._objects[1]:
+                self.arrays = from_population(value)
+            return
         self.__dict__["_pop"] = value
 
     @property
@@ -253,10 +259,23 @@ class ArrayGA(Algorithm):
 
     @opt.setter
     def opt(self, value: Population | None) -> None:
+        refuse_opt_during_run(self)
         self.__dict__["_opt"] = value
 
     def _set_optimum(self) -> None:
         """Nothing to do: ``opt`` is derived from the arrays when it is read."""
+
+    def ask(self) -> Any:
+        raise NotImplementedError(_NO_ASK_TELL.format(type(self).__name__))
+
+    def tell(self, *args: Any, **kwargs: Any) -> Any:
+        raise NotImplementedError(_NO_ASK_TELL.format(type(self).__name__))
+
+    def infill(self) -> Any:
+        raise NotImplementedError(_NO_ASK_TELL.format(type(self).__name__))
+
+    def advance(self, *args: Any, **kwargs: Any) -> Any:
+        raise NotImplementedError(_NO_ASK_TELL.format(type(self).__name__))
 
     def _optimum_rows(self) -> np.ndarray:
         """Rows of the population reported as ``opt``: the feasible non-dominated ones in the
@@ -281,8 +300,8 @@ class ArrayGA(Algorithm):
         return None
 
     def _evaluate(self, x: np.ndarray) -> Pop:
-        f, g, cv = self.evaluator.eval_arrays(self.problem, x)
-        return Pop(x, f, g, cv)
+        f, g, h, cv = self.evaluator.eval_all(self.problem, x)
+        return Pop(x, f, g, cv, H=h)
 
     def next(self) -> None:
         """One generation: the first evaluates the initial sample, every later one mates,
@@ -392,9 +411,47 @@ def tournament_pairs(
     return np.reshape(perms, (n_select * n_parents, 2))
 
 
+_NO_ASK_TELL = (
+    "{} runs on arrays under minimize() or next(), not pymoo's ask/tell (infill/advance) "
+    "interface; for ask/tell use the pymoo flow it reproduces: "
+    "algorithms.create_reference(name, ...)"
+)
+
+
+def refuse_opt_during_run(algorithm: Any) -> None:
+    """``opt`` of an array-native algorithm is derived from its population during a run:
+    setting it then would be silently ignored, so it is refused (pymoo sets it only before)."""
+    if getattr(algorithm, "arrays", None) is not None:
+        raise AttributeError(
+            f"{type(algorithm).__name__}.opt is derived from its population during a run; "
+            "assign pop instead"
+        )
+
+
+def from_population(objects: Population) -> Pop:
+    """A :class:`Pop` of an evaluated pymoo Population (X, F, G, H and pymoo's CV)."""
+    x, f, cv = objects.get("X", "F", "CV")
+    n = len(objects)
+    g = objects.get("G")
+    g = np.zeros((n, 0)) if g is None or np.size(g) == 0 else np.asarray(g, dtype=float)
+    h = objects.get("H")
+    h = None if h is None or np.size(h) == 0 else np.asarray(h, dtype=float).reshape(n, -1)
+    return Pop(
+        np.asarray(x, dtype=float),
+        np.asarray(f, dtype=float).reshape(n, -1),
+        g.reshape(n, -1),
+        np.asarray(cv, dtype=float).reshape(-1),
+        H=h,
+    )
+
+
 def _population(pop: Pop) -> Population:
     """pymoo Individuals for ``pop``'s rows, with the per-individual ``data`` attributes."""
-    objects = Population.new(X=pop.X, F=pop.F, G=pop.G)
+    # H too, so that pymoo's Individuals compute the violation (and feasibility) we used
+    parts = {"X": pop.X, "F": pop.F, "G": pop.G}
+    if pop.H is not None:
+        parts["H"] = pop.H
+    objects = Population.new(**parts)
     for name, values in pop.data.items():
         objects.set(name, values)
     return objects

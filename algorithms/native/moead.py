@@ -21,6 +21,7 @@ for bit, a third of its cost).
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
@@ -131,12 +132,8 @@ class MOEAD(ArrayGA):
             winner = self._winners_in_turn(pop, infills, self.indices)
         n_pop = len(pop)
         rows = np.where(winner < 0, np.arange(n_pop), n_pop + winner)
-        self.arrays = Pop(
-            np.concatenate([pop.X, infills.X])[rows],
-            np.concatenate([pop.F, infills.F])[rows],
-            np.concatenate([pop.G, infills.G])[rows],
-            np.concatenate([pop.CV, infills.CV])[rows],
-        )
+        both = Pop.merge(dataclasses.replace(pop, data={}), dataclasses.replace(infills, data={}))
+        self.arrays = both.take(rows)
 
     def _decomposed(self, f: np.ndarray, weights: np.ndarray) -> np.ndarray:
         """The decomposed value of each row of ``f`` (n, m) for the matching row of

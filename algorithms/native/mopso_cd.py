@@ -30,7 +30,7 @@ from pymoo.operators.survival.rank_and_crowding.metrics import get_crowding_func
 from scipy.spatial.distance import cdist
 
 from .._adapters import WholeIterations
-from .ga import ArrayGA, ArraySurvival, _candidates, _population
+from .ga import ArrayGA, ArraySurvival, _candidates, _population, refuse_opt_during_run
 from .operators import _clamp
 from .pop import Pop
 
@@ -97,6 +97,7 @@ class MOPSOCD(WholeIterations, ArrayGA):
 
     @opt.setter
     def opt(self, value: Population | None) -> None:
+        refuse_opt_during_run(self)
         self.__dict__["_opt"] = value
 
     # --- set-up and first swarm ----------------------------------------------------------
@@ -211,11 +212,13 @@ def _concat(parts: list[Pop]) -> Pop:
     """The rows of ``parts`` in order, one array per attribute (no ``data``)."""
     if len(parts) == 1:
         return parts[0]
+    h = [p.H for p in parts]
     return Pop(
         np.concatenate([p.X for p in parts]),
         np.concatenate([p.F for p in parts]),
         np.concatenate([p.G for p in parts]),
         np.concatenate([p.CV for p in parts]),
+        H=None if any(v is None for v in h) else np.concatenate(h),  # type: ignore[arg-type]
     )
 
 

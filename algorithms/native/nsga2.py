@@ -48,7 +48,7 @@ class RankAndCrowding(ArraySurvival):
             crowding[front] = dist
             survivors.append(front[keep])
             n_kept += len(keep)
-        out = Pop(pop.X, pop.F, pop.G, pop.CV, {**pop.data, "rank": rank, "crowding": crowding})
+        out = pop.with_data(rank=rank, crowding=crowding)
         return out.take(np.concatenate(survivors) if survivors else np.empty(0, dtype=np.intp))
 
 

@@ -33,7 +33,7 @@ from pymoo.operators.crossover.sbx import SBX
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
 from .._adapters import das_dennis
-from .ga import ArrayGA, ArraySurvival, _population, coins, tournament_pairs
+from .ga import ArrayGA, ArraySurvival, _population, coins, refuse_opt_during_run, tournament_pairs
 from .pop import Pop
 
 
@@ -213,6 +213,7 @@ class NSGA3(ArrayGA):
 
     @opt.setter
     def opt(self, value: Population | None) -> None:
+        refuse_opt_during_run(self)
         self.__dict__["_opt"] = value
 
     def arrays_opt(self) -> Pop:

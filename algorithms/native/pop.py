@@ -9,6 +9,7 @@ length ``n`` per name.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -16,14 +17,20 @@ import numpy as np
 
 @dataclass
 class Pop:
-    """``X`` (n, n_var), ``F`` (n, n_obj), ``G`` (n, n_ieq), ``CV`` (n,) and ``data``
-    (name → (n, ...) array)."""
+    """``X`` (n, n_var), ``F`` (n, n_obj), ``G`` (n, n_ieq), ``CV`` (n,), ``data``
+    (name → (n, ...) array) and ``H`` (n, n_eq), None for a problem without equality
+    constraints (``CV`` already counts them)."""
 
     X: np.ndarray
     F: np.ndarray
     G: np.ndarray
     CV: np.ndarray
     data: dict[str, np.ndarray] = field(default_factory=dict)
+    H: np.ndarray | None = None
+
+    def with_data(self, **values: np.ndarray) -> Pop:
+        """The same rows with ``values`` added to (or replacing entries of) ``data``."""
+        return dataclasses.replace(self, data={**self.data, **values})
 
     def __len__(self) -> int:
         return len(self.X)
@@ -42,6 +49,7 @@ class Pop:
             self.G[idx],
             self.CV[idx],
             {k: v[idx] for k, v in self.data.items()},
+            None if self.H is None else self.H[idx],
         )
 
     @staticmethod
@@ -65,6 +73,7 @@ class Pop:
             np.concatenate([a.G, b.G]),
             np.concatenate([a.CV, b.CV]),
             data,
+            None if a.H is None or b.H is None else np.concatenate([a.H, b.H]),
         )
 
     @staticmethod

@@ -15,7 +15,7 @@ import numpy as np
 from moocore import is_nondominated
 from pymoo.core.population import Population
 
-from .ga import ArrayGA, ArraySurvival, _population
+from .ga import ArrayGA, ArraySurvival, _population, refuse_opt_during_run
 from .pop import Pop
 
 
@@ -46,6 +46,7 @@ class RandomSearch(ArrayGA):
 
     @opt.setter
     def opt(self, value: Population | None) -> None:
+        refuse_opt_during_run(self)
         self.__dict__["_opt"] = value
 
     def _draw(self, rng: np.random.Generator) -> np.ndarray:

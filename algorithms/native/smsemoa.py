@@ -96,7 +96,7 @@ class LeastHypervolumeContributionSurvival(ArraySurvival):
             survivors.append(front)
             n_kept += len(front)
         rows = np.concatenate(survivors) if survivors else np.empty(0, dtype=np.intp)
-        return Pop(pop.X, pop.F, pop.G, pop.CV, {**pop.data, "rank": rank}).take(rows)
+        return pop.with_data(rank=rank).take(rows)
 
 
 def cv_and_dom_tournament(pop: Pop, pairs: np.ndarray, rng: np.random.Generator) -> np.ndarray:

@@ -300,8 +300,7 @@ class SPEA2Survival(ArraySurvival):
             rows = np.concatenate([nondominated, rest[: n_survive - len(nondominated)]])
         else:
             rows = need
-        data = {**pop.data, "SPEA_F": spea_f, "SPEA_R": raw, "SPEA_D": density}
-        return Pop(pop.X, pop.F, pop.G, pop.CV, data).take(rows)
+        return pop.with_data(SPEA_F=spea_f, SPEA_R=raw, SPEA_D=density).take(rows)
 
 
 def violation_first_winners(
