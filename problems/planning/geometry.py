@@ -1,0 +1,70 @@
+"""Distances between the primitives a scene is made of, as CasADi SX expressions.
+
+:func:`segment_distance` is the core of a capsule–capsule clearance (a capsule is a segment
+with a radius: a link, a pole, a shelf or table edge): the clearance of two capsules is the
+distance of their axes minus both radii. It is groundwork for scenes with capsule obstacles and
+is not yet used by the rollout, whose obstacles are spheres
+(:func:`~problems.planning.point.clearances`).
+
+Every branch is an ``if_else`` on SX, so the expression can enter the rollout's graph (and
+with it every evaluation path) as it is; the divisions of the untaken branches are guarded (their denominator replaced
+by 1), so that no branch produces a NaN that an evaluation would have to skip.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+#: squared length (m²) below which a segment is treated as a point
+DEGENERATE = 1e-18
+
+
+def _clamp01(x: ca.SX) -> ca.SX:
+    return ca.fmin(ca.fmax(x, 0.0), 1.0)
+
+
+def _safe(den: ca.SX) -> ca.SX:
+    """``den``, or 1 where it is zero (the branch that divides by it is then not taken)."""
+    return ca.if_else(den == 0.0, 1.0, den)
+
+
+def closest_parameters(p0: ca.SX, p1: ca.SX, q0: ca.SX, q1: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """(s, t) in [0, 1]² such that p0 + s(p1 − p0) and q0 + t(q1 − q0) are closest points of
+    the two segments (3×1 each, m). Parallel segments get one of their closest pairs; a
+    segment shorter than √DEGENERATE is its start point.
+
+    The classical derivation: minimise ‖r + s·d1 − t·d2‖² (r = p0 − q0) over the square; the
+    unconstrained optimum in s is clamped, t follows from it and is clamped, and s is
+    recomputed from a clamped t.
+    """
+    d1, d2, r = p1 - p0, q1 - q0, p0 - q0
+    a, e = ca.dot(d1, d1), ca.dot(d2, d2)
+    b, c, f = ca.dot(d1, d2), ca.dot(d1, r), ca.dot(d2, r)
+    point_p, point_q = a <= DEGENERATE, e <= DEGENERATE
+    denom = a * e - b * b
+    # both segments proper: s from the unconstrained optimum (0 when parallel), then t
+    s_free = ca.if_else(denom > 0.0, _clamp01((b * f - c * e) / _safe(denom)), 0.0)
+    t_free = (b * s_free + f) / _safe(e)
+    s_low = _clamp01(-c / _safe(a))  # t clamped to 0
+    s_high = _clamp01((b - c) / _safe(a))  # t clamped to 1
+    s_both = ca.if_else(t_free < 0.0, s_low, ca.if_else(t_free > 1.0, s_high, s_free))
+    t_both = _clamp01(t_free)
+    # p a point: t is the foot of p0 on q; q a point: s is the foot of q0 on p
+    s = ca.if_else(point_p, 0.0, ca.if_else(point_q, s_low, s_both))
+    t = ca.if_else(
+        point_p, ca.if_else(point_q, 0.0, _clamp01(f / _safe(e))), ca.if_else(point_q, 0.0, t_both)
+    )
+    return s, t
+
+
+def segment_distance(p0: ca.SX, p1: ca.SX, q0: ca.SX, q1: ca.SX) -> ca.SX:
+    """Distance (m) between the segments p0p1 and q0q1 (3×1 each)."""
+    s, t = closest_parameters(p0, p1, q0, q1)
+    return ca.norm_2((p0 + s * (p1 - p0)) - (q0 + t * (q1 - q0)))
+
+
+def capsule_clearance(
+    p0: ca.SX, p1: ca.SX, radius_p: float | ca.SX, q0: ca.SX, q1: ca.SX, radius_q: float | ca.SX
+) -> ca.SX:
+    """Clearance (m) of two capsules (axis segment and radius each); ≤ 0 is a collision."""
+    return segment_distance(p0, p1, q0, q1) - radius_p - radius_q
