@@ -251,15 +251,22 @@ class ArrayGA(Algorithm):
 
     @property
     def opt(self) -> Population | None:
-        if self.arrays is None:
+        source = self._reported_source()
+        if source is None:
             return self.__dict__.get("_opt")
-        if self._front is None or self._front[0] is not self.arrays:
-            self._front = (self.arrays, _population(self.arrays.take(self._optimum_rows())))
+        if self._front is None or self._front[0] is not source:
+            self._front = (source, _population(self._reported(source)))
         return self._front[1]
 
     @opt.setter
     def opt(self, value: Population | None) -> None:
-        refuse_opt_during_run(self)
+        # derived from the state during a run: a value set then would be silently ignored, so
+        # it is refused (pymoo itself sets opt only before the first generation)
+        if self.__dict__.get("arrays") is not None:
+            raise AttributeError(
+                f"{type(self).__name__}.opt is derived from its population during a run; "
+                "assign pop instead"
+            )
         self.__dict__["_opt"] = value
 
     def _set_optimum(self) -> None:
@@ -276,6 +283,15 @@ class ArrayGA(Algorithm):
 
     def advance(self, *args: Any, **kwargs: Any) -> Any:
         raise NotImplementedError(_NO_ASK_TELL.format(type(self).__name__))
+
+    def _reported_source(self) -> Pop | None:
+        """The state ``opt`` is derived from, None before the run; ``opt`` is rebuilt when it
+        is replaced (its identity is the cache key): the population, for most algorithms."""
+        return self.arrays
+
+    def _reported(self, source: Pop) -> Pop:
+        """What ``opt`` reports of ``source``: its rows :meth:`_optimum_rows`."""
+        return source.take(self._optimum_rows())
 
     def _optimum_rows(self) -> np.ndarray:
         """Rows of the population reported as ``opt``: the feasible non-dominated ones in the
@@ -416,16 +432,6 @@ _NO_ASK_TELL = (
     "interface; for ask/tell use the pymoo flow it reproduces: "
     "algorithms.create_reference(name, ...)"
 )
-
-
-def refuse_opt_during_run(algorithm: Any) -> None:
-    """``opt`` of an array-native algorithm is derived from its population during a run:
-    setting it then would be silently ignored, so it is refused (pymoo sets it only before)."""
-    if getattr(algorithm, "arrays", None) is not None:
-        raise AttributeError(
-            f"{type(algorithm).__name__}.opt is derived from its population during a run; "
-            "assign pop instead"
-        )
 
 
 def from_population(objects: Population) -> Pop:

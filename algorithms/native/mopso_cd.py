@@ -24,13 +24,12 @@ from typing import Any
 
 import numpy as np
 from moocore import is_nondominated
-from pymoo.core.population import Population
 from pymoo.core.problem import Problem
 from pymoo.operators.survival.rank_and_crowding.metrics import get_crowding_function
 from scipy.spatial.distance import cdist
 
 from .._adapters import WholeIterations
-from .ga import ArrayGA, ArraySurvival, _candidates, _population, refuse_opt_during_run
+from .ga import ArrayGA, ArraySurvival, _candidates
 from .operators import _clamp
 from .pop import Pop
 
@@ -82,23 +81,14 @@ class MOPSOCD(WholeIterations, ArrayGA):
         self.leaders: Pop | None = None
         #: the archive as ``_update_archive`` left it, whose feasible front ``opt`` reports
         self.crowded: Pop | None = None
-        self._front: tuple[Pop, Population] | None = None
 
-    @property
-    def opt(self) -> Population | None:
-        crowded = self.crowded
-        if crowded is None:
-            return self.__dict__.get("_opt")
-        if self._front is None or self._front[0] is not crowded:
-            feas = np.flatnonzero(crowded.feasible)
-            rows = feas[is_nondominated(crowded.F[feas])] if len(feas) else feas
-            self._front = (crowded, _population(crowded.take(rows)))
-        return self._front[1]
+    def _reported_source(self) -> Pop | None:
+        return self.crowded
 
-    @opt.setter
-    def opt(self, value: Population | None) -> None:
-        refuse_opt_during_run(self)
-        self.__dict__["_opt"] = value
+    def _reported(self, source: Pop) -> Pop:
+        """The feasible non-dominated members of the crowded archive."""
+        feas = np.flatnonzero(source.feasible)
+        return source.take(feas[is_nondominated(source.F[feas])] if len(feas) else feas)
 
     # --- set-up and first swarm ----------------------------------------------------------
     def _setup(self, problem: Problem, **kwargs: Any) -> None:

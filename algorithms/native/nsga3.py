@@ -27,13 +27,12 @@ from typing import Any
 
 import numpy as np
 from pymoo.algorithms.moo.nsga3 import HyperplaneNormalization, associate_to_niches
-from pymoo.core.population import Population
 from pymoo.core.problem import Problem
 from pymoo.operators.crossover.sbx import SBX
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
 from .._adapters import das_dennis
-from .ga import ArrayGA, ArraySurvival, _population, coins, refuse_opt_during_run, tournament_pairs
+from .ga import ArrayGA, ArraySurvival, coins, tournament_pairs
 from .pop import Pop
 
 
@@ -180,7 +179,6 @@ class NSGA3(ArrayGA):
             advance_after_initial_infill=True,
             **kwargs,
         )
-        self._opt_of: tuple[Pop, Population] | None = None
 
     def _setup(self, problem: Problem, **kwargs: Any) -> None:
         # as LazyReferenceDirections: a new lattice (and survival) only for another dimension
@@ -202,19 +200,8 @@ class NSGA3(ArrayGA):
         return winners.reshape(n_select, n_parents)
 
     # pymoo's NSGA3._set_optimum: the survival's pick while a member is feasible
-    @property
-    def opt(self) -> Population | None:
-        pop = self.arrays
-        if pop is None:
-            return self.__dict__.get("_opt")
-        if self._opt_of is None or self._opt_of[0] is not pop:
-            self._opt_of = (pop, _population(self.arrays_opt()))
-        return self._opt_of[1]
-
-    @opt.setter
-    def opt(self, value: Population | None) -> None:
-        refuse_opt_during_run(self)
-        self.__dict__["_opt"] = value
+    def _reported(self, source: Pop) -> Pop:
+        return self.arrays_opt()
 
     def arrays_opt(self) -> Pop:
         """What pymoo reports as ``opt``, filtered as ``FeasibleFront`` does: the feasible

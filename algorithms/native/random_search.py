@@ -13,9 +13,8 @@ from typing import Any
 
 import numpy as np
 from moocore import is_nondominated
-from pymoo.core.population import Population
 
-from .ga import ArrayGA, ArraySurvival, _population, refuse_opt_during_run
+from .ga import ArrayGA, ArraySurvival
 from .pop import Pop
 
 
@@ -34,20 +33,13 @@ class RandomSearch(ArrayGA):
             raise ValueError(f"pop_size={pop_size!r} must be a positive integer")
         super().__init__(pop_size, _NoSurvival(), eliminate_duplicates=False, **kwargs)
         self.front: Pop | None = None
-        self._front_objects: tuple[Pop, Population] | None = None
 
-    @property
-    def opt(self) -> Population | None:
-        if self.front is None:
-            return self.__dict__.get("_opt")
-        if self._front_objects is None or self._front_objects[0] is not self.front:
-            self._front_objects = (self.front, _population(self.front))
-        return self._front_objects[1]
+    def _reported_source(self) -> Pop | None:
+        return self.front
 
-    @opt.setter
-    def opt(self, value: Population | None) -> None:
-        refuse_opt_during_run(self)
-        self.__dict__["_opt"] = value
+    def _reported(self, source: Pop) -> Pop:
+        """The archive itself."""
+        return source
 
     def _draw(self, rng: np.random.Generator) -> np.ndarray:
         """(n, n_var) uniform positions in the bounds."""
