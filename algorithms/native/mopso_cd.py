@@ -20,6 +20,7 @@ The reference's flow, which this module follows step by step:
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
@@ -199,17 +200,8 @@ class MOPSOCD(WholeIterations, ArrayGA):
 
 
 def _concat(parts: list[Pop]) -> Pop:
-    """The rows of ``parts`` in order, one array per attribute (no ``data``)."""
-    if len(parts) == 1:
-        return parts[0]
-    h = [p.H for p in parts]
-    return Pop(
-        np.concatenate([p.X for p in parts]),
-        np.concatenate([p.F for p in parts]),
-        np.concatenate([p.G for p in parts]),
-        np.concatenate([p.CV for p in parts]),
-        H=None if any(v is None for v in h) else np.concatenate(h),  # type: ignore[arg-type]
-    )
+    """The rows of ``parts`` in order, without their ``data`` (archives keep none)."""
+    return Pop.merge(*(dataclasses.replace(p, data={}) for p in parts))
 
 
 def repeats(x: np.ndarray, epsilon: float) -> np.ndarray:

@@ -53,27 +53,24 @@ class Pop:
         )
 
     @staticmethod
-    def merge(a: Pop, b: Pop) -> Pop:
-        """``a``'s rows, then ``b``'s (pymoo's ``Population.merge``). An attribute that only
-        one side has is filled with NaN on the other (pymoo's ``ind.get`` gives None)."""
+    def merge(*parts: Pop) -> Pop:
+        """The rows of ``parts`` in order (pymoo's ``Population.merge``). An attribute that
+        only some parts have is filled with NaN in the others (pymoo's ``ind.get`` gives
+        None); ``H`` is kept when every part has it."""
         data: dict[str, np.ndarray] = {}
-        for name in a.data.keys() | b.data.keys():
-            parts = []
-            for side in (a, b):
-                v = side.data.get(name)
-                if v is None:
-                    other = a.data.get(name, b.data.get(name))
-                    assert other is not None
-                    v = np.full((len(side), *other.shape[1:]), np.nan)
-                parts.append(v)
-            data[name] = np.concatenate(parts)
+        for name in set().union(*(p.data.keys() for p in parts)):
+            shape = next(p.data[name].shape[1:] for p in parts if name in p.data)
+            data[name] = np.concatenate(
+                [p.data.get(name, np.full((len(p), *shape), np.nan)) for p in parts]
+            )
+        h = [p.H for p in parts]
         return Pop(
-            np.concatenate([a.X, b.X]),
-            np.concatenate([a.F, b.F]),
-            np.concatenate([a.G, b.G]),
-            np.concatenate([a.CV, b.CV]),
+            np.concatenate([p.X for p in parts]),
+            np.concatenate([p.F for p in parts]),
+            np.concatenate([p.G for p in parts]),
+            np.concatenate([p.CV for p in parts]),
             data,
-            None if a.H is None or b.H is None else np.concatenate([a.H, b.H]),
+            None if any(v is None for v in h) else np.concatenate(h),  # type: ignore[arg-type]
         )
 
     @staticmethod
