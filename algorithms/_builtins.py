@@ -13,6 +13,7 @@ peers from :mod:`._peers`, our MOPSO, MOEA/D and random search from their module
 from __future__ import annotations
 
 import functools
+import importlib
 from typing import TYPE_CHECKING, Any
 
 from ._registry import register
@@ -27,6 +28,24 @@ if TYPE_CHECKING:
 
 def _pop(pop_size: Any) -> int:
     return check_pop_size(pop_size)
+
+
+def _class(path: str, *, pop_size: int = 100) -> Algorithm:
+    """``Class(pop_size=...)`` of ``path`` (``module:Class`` in this package), imported when
+    called: the factory of every entry whose only option is the population, and of its
+    reference (the same function with the pymoo flow's path)."""
+    size = _pop(pop_size)
+    module, name = path.split(":")
+    cls = getattr(importlib.import_module(f"{__package__}.{module}"), name)
+    return cls(pop_size=size)
+
+
+def _entry(native: str, reference: str) -> dict[str, Any]:
+    """The factory and reference of an entry built by :func:`_class`."""
+    return {
+        "factory": functools.partial(_class, native),
+        "reference": functools.partial(_class, reference),
+    }
 
 
 def _mopso(options: dict[str, Any]) -> MOPSO:
@@ -52,21 +71,6 @@ def mopso(
 ) -> MOPSO:  # fmt: skip
     """``archive_size`` defaults to ``pop_size``."""
     return _mopso(locals())
-
-
-def _nsga2(native: bool, *, pop_size: int) -> Algorithm:
-    size = _pop(pop_size)
-    if native:
-        from .native.nsga2 import NSGA2
-
-        return NSGA2(pop_size=size)
-    from . import _peers
-
-    return _peers.NSGA2(pop_size=size)
-
-
-def nsga2(*, pop_size: int = 100) -> Algorithm:
-    return _nsga2(True, pop_size=pop_size)
 
 
 def _nsga3(native: bool, *, pop_size: int) -> Algorithm:
@@ -109,51 +113,6 @@ def moead(
     )
 
 
-def _smsemoa(native: bool, *, pop_size: int) -> Algorithm:
-    size = _pop(pop_size)
-    if native:
-        from .native.smsemoa import SMSEMOA as Native
-
-        return Native(pop_size=size)
-    from . import _peers
-
-    return _peers.SMSEMOA(pop_size=size)
-
-
-def smsemoa(*, pop_size: int = 100) -> Algorithm:
-    return _smsemoa(True, pop_size=pop_size)
-
-
-def _spea2(native: bool, *, pop_size: int) -> Algorithm:
-    size = _pop(pop_size)
-    if native:
-        from .native.spea2 import SPEA2 as Native
-
-        return Native(pop_size=size)
-    from . import _peers
-
-    return _peers.SPEA2(pop_size=size)
-
-
-def spea2(*, pop_size: int = 100) -> Algorithm:
-    return _spea2(True, pop_size=pop_size)
-
-
-def _agemoea(native: bool, *, pop_size: int) -> Algorithm:
-    size = _pop(pop_size)
-    if native:
-        from .native.agemoea import AGEMOEA
-
-        return AGEMOEA(pop_size=size)
-    from . import _peers
-
-    return _peers.agemoea_class()(pop_size=size)
-
-
-def agemoea(*, pop_size: int = 100) -> Algorithm:
-    return _agemoea(True, pop_size=pop_size)
-
-
 def _mopso_cd(native: bool, *, pop_size: int, archive_size: int | None) -> Algorithm:
     size = _pop(pop_size)
     archive = size if archive_size is None else _pop(archive_size)
@@ -168,36 +127,6 @@ def _mopso_cd(native: bool, *, pop_size: int, archive_size: int | None) -> Algor
 
 def mopso_cd(*, pop_size: int = 100, archive_size: int | None = None) -> Algorithm:
     return _mopso_cd(True, pop_size=pop_size, archive_size=archive_size)
-
-
-def _cmopso(native: bool, *, pop_size: int) -> Algorithm:
-    size = _pop(pop_size)
-    if native:
-        from .native.cmopso import CMOPSO
-
-        return CMOPSO(pop_size=size)
-    from . import _peers
-
-    return _peers.CMOPSO(pop_size=size)
-
-
-def cmopso(*, pop_size: int = 100) -> Algorithm:
-    return _cmopso(True, pop_size=pop_size)
-
-
-def _random_search(native: bool, *, pop_size: int) -> Algorithm:
-    size = _pop(pop_size)
-    if native:
-        from .native.random_search import RandomSearch as NativeRandomSearch
-
-        return NativeRandomSearch(pop_size=size)
-    from .random_search import RandomSearch
-
-    return RandomSearch(pop_size=size)
-
-
-def random_search(*, pop_size: int = 100) -> Algorithm:
-    return _random_search(True, pop_size=pop_size)
 
 
 def register_builtins() -> None:
@@ -223,10 +152,9 @@ def register_builtins() -> None:
     )
     register(
         "nsga2",
-        nsga2,
+        **_entry("native.nsga2:NSGA2", "_peers:NSGA2"),
         description="NSGA-II (pymoo defaults: SBX η=15, PM η=20), on arrays",
         constraints="constrained domination in survival and tournaments",
-        reference=functools.partial(_nsga2, False),
     )
     register(
         "nsga3",
@@ -244,24 +172,21 @@ def register_builtins() -> None:
     )
     register(
         "smsemoa",
-        smsemoa,
+        **_entry("native.smsemoa:SMSEMOA", "_peers:SMSEMOA"),
         description="SMS-EMOA, generational: pop_size offspring per generation, on arrays",
         constraints="constrained domination in survival",
-        reference=functools.partial(_smsemoa, False),
     )
     register(
         "spea2",
-        spea2,
+        **_entry("native.spea2:SPEA2", "_peers:SPEA2"),
         description="SPEA2 (archive = population), on arrays",
         constraints="infeasible solutions filtered first in survival",
-        reference=functools.partial(_spea2, False),
     )
     register(
         "agemoea",
-        agemoea,
+        **_entry("native.agemoea:AGEMOEA", "_peers:AGEMOEA"),
         description="AGE-MOEA (adaptive geometry estimation), on arrays",
         constraints="constrained domination in survival",
-        reference=functools.partial(_agemoea, False),
     )
     register(
         "mopso-cd",
@@ -272,15 +197,13 @@ def register_builtins() -> None:
     )
     register(
         "cmopso",
-        cmopso,
+        **_entry("native.cmopso:CMOPSO", "_peers:CMOPSO"),
         description="pymoo's competitive-mechanism MOPSO (Zhang et al. 2018), on arrays",
         constraints="SPEA2 survival with infeasible solutions filtered first",
-        reference=functools.partial(_cmopso, False),
     )
     register(
         "random",
-        random_search,
+        **_entry("native.random_search:RandomSearch", "random_search:RandomSearch"),
         description="uniform random search in the bounds (the floor)",
         constraints="feasible non-dominated archive of all samples",
-        reference=functools.partial(_random_search, False),
     )
