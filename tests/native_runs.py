@@ -18,6 +18,8 @@ def assert_same_runs(
     budget: int,
 ) -> None:
     """Both factories' runs on ``problem`` are equal for every seed; the native one is
-    recorded as ``native``."""
+    recorded as ``native``, the reference is not."""
     assert getattr(native(), "implementation", None) == "native"
+    # the reference must be the pymoo flow, not the native class compared with itself
+    assert getattr(reference(), "implementation", "pymoo") != "native"
     check_equal_runs(reference, native, problem, list(seeds), budget)

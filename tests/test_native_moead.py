@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from pymoo.problems import get_problem
 
-from algorithms import _builtins
+import algorithms
 from algorithms.native.moead import MOEAD
 from algorithms.native.pop import Pop
 
@@ -20,7 +20,9 @@ CASES = [("zdt1", 3050), ("dtlz2", 2040), ("bnh", 2010), ("tnk", 2000), ("osy", 
 @pytest.mark.parametrize(("problem", "budget"), CASES)
 def test_native_moead_equals_reference(problem: str, budget: int) -> None:
     assert_same_runs(
-        lambda: _builtins.moead(pop_size=60, n_neighbors=10, prob_neighbor_mating=0.7),
+        lambda: algorithms.create_reference(
+            "moead", pop_size=60, n_neighbors=10, prob_neighbor_mating=0.7
+        ),
         lambda: MOEAD(pop_size=60, n_neighbors=10, prob_neighbor_mating=0.7),
         problem,
         seeds=(0, 1, 7),
@@ -29,7 +31,13 @@ def test_native_moead_equals_reference(problem: str, budget: int) -> None:
 
 
 def test_native_moead_defaults_equal_reference() -> None:
-    assert_same_runs(lambda: _builtins.moead(), lambda: MOEAD(), "dtlz2", seeds=(3,), budget=1500)
+    assert_same_runs(
+        lambda: algorithms.create_reference("moead"),
+        lambda: MOEAD(),
+        "dtlz2",
+        seeds=(3,),
+        budget=1500,
+    )
 
 
 def test_pbi_equals_pymoo_bit_for_bit() -> None:

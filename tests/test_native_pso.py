@@ -8,7 +8,7 @@ from pymoo.algorithms.moo.cmopso import angle_between
 from pymoo.core.duplicate import DefaultDuplicateElimination
 from pymoo.core.population import Population
 
-from algorithms import _builtins
+import algorithms
 from algorithms.native import mopso_cd
 from algorithms.native.cmopso import CMOPSO, winners_by_angle
 from algorithms.native.mopso_cd import (
@@ -28,7 +28,7 @@ CASES = [("zdt1", 3050), ("dtlz2", 2040), ("bnh", 2010), ("tnk", 2000), ("osy", 
 @pytest.mark.parametrize(("problem", "budget"), CASES)
 def test_native_mopso_cd_equals_reference(problem: str, budget: int) -> None:
     assert_same_runs(
-        lambda: _builtins.mopso_cd(pop_size=60),
+        lambda: algorithms.create_reference("mopso-cd", pop_size=60),
         lambda: MOPSOCD(pop_size=60, archive_size=60),
         problem,
         seeds=(0, 1, 7),
@@ -41,7 +41,7 @@ def test_native_mopso_cd_other_archive_sizes(archive_size: int) -> None:
     # a small archive is cut every iteration; above 100 ``Archive.add`` cuts to 100
     for problem in ("dtlz2", "bnh"):
         assert_same_runs(
-            lambda: _builtins.mopso_cd(pop_size=60, archive_size=archive_size),
+            lambda: algorithms.create_reference("mopso-cd", pop_size=60, archive_size=archive_size),
             lambda: MOPSOCD(pop_size=60, archive_size=archive_size),
             problem,
             seeds=(2, 3),
@@ -93,7 +93,7 @@ def test_repeats_equal_pymoo_elimination() -> None:
 @pytest.mark.parametrize(("problem", "budget"), CASES)
 def test_native_cmopso_equals_reference(problem: str, budget: int) -> None:
     assert_same_runs(
-        lambda: _builtins.cmopso(pop_size=60),
+        lambda: algorithms.create_reference("cmopso", pop_size=60),
         lambda: CMOPSO(pop_size=60),
         problem,
         seeds=(0, 1, 7),

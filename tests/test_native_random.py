@@ -7,7 +7,7 @@ import pytest
 from moocore import is_nondominated
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
-from algorithms import _builtins
+import algorithms
 from algorithms.native.random_search import RandomSearch
 
 from .native_runs import assert_same_runs
@@ -20,7 +20,7 @@ CASES = [("zdt1", 3050), ("dtlz2", 2040), ("bnh", 2010), ("tnk", 2000), ("osy", 
 @pytest.mark.parametrize(("problem", "budget"), CASES)
 def test_native_random_equals_reference(problem: str, budget: int) -> None:
     assert_same_runs(
-        lambda: _builtins.random_search(pop_size=60),
+        lambda: algorithms.create_reference("random", pop_size=60),
         lambda: RandomSearch(pop_size=60),
         problem,
         seeds=(0, 1, 7),
@@ -31,7 +31,7 @@ def test_native_random_equals_reference(problem: str, budget: int) -> None:
 def test_native_random_while_nothing_is_feasible() -> None:
     # one iteration on OSY rarely finds a feasible point: the least-violating one is kept
     assert_same_runs(
-        lambda: _builtins.random_search(pop_size=5),
+        lambda: algorithms.create_reference("random", pop_size=5),
         lambda: RandomSearch(pop_size=5),
         "osy",
         seeds=range(6),
