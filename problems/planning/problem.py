@@ -22,7 +22,7 @@ from pymoo.core.problem import Problem
 from algorithms.core.options import declared
 
 from ..robot.model import RobotModel
-from .settings import PlanningSettings, Sphere
+from .settings import CapsuleObstacle, PlanningSettings, Sphere
 
 if TYPE_CHECKING:
     import casadi as ca
@@ -331,7 +331,7 @@ def evaluator_options() -> dict[str, Any]:
 @cache
 def _kinds() -> dict[str, str]:
     """How each declared option converts, from its declared type: ``"int"``, ``"floats"`` (a
-    tuple of floats, possibly ``None``), ``"spheres"`` or ``"as-is"``."""
+    tuple of floats, possibly ``None``), ``"obstacles"`` or ``"as-is"``."""
     hints = get_type_hints(PlanningSettings)
     kinds = {}
     for f in declared(PlanningSettings):
@@ -344,8 +344,8 @@ def _kinds() -> dict[str, str]:
             kinds[f.name] = "int"
         elif inner and all(a in (float, Ellipsis) for a in inner):
             kinds[f.name] = "floats"
-        elif inner and inner[0] is Sphere:
-            kinds[f.name] = "spheres"
+        elif inner and get_args(inner[0]) and Sphere in get_args(inner[0]):
+            kinds[f.name] = "obstacles"
         else:
             kinds[f.name] = "as-is"
     return kinds
@@ -361,8 +361,8 @@ def _convert(name: str, value: Any) -> Any:
         if isinstance(value, float) and value.is_integer():
             return int(value)
         return value
-    if kind == "spheres":
-        return tuple(_sphere(i, obs) for i, obs in enumerate(value))
+    if kind == "obstacles":
+        return tuple(_obstacle(i, obs) for i, obs in enumerate(value))
     try:
         return tuple(float(v) for v in value)
     except (TypeError, ValueError):
@@ -372,10 +372,17 @@ def _convert(name: str, value: Any) -> Any:
         ) from None
 
 
-def _sphere(i: int, obs: Any) -> Sphere:
-    if isinstance(obs, Sphere):
+def _obstacle(i: int, obs: Any) -> Sphere | CapsuleObstacle:
+    """An obstacle from its Python or experiment-file form: a :class:`Sphere` or
+    :class:`CapsuleObstacle`, a ``{"center", "radius"}`` or ``{"start", "end", "radius"}``
+    table, or a ``((x, y, z), r)`` pair (a sphere)."""
+    if isinstance(obs, Sphere | CapsuleObstacle):
         return obs
     try:
+        if isinstance(obs, dict) and set(obs) == {"start", "end", "radius"}:
+            start = tuple(float(c) for c in obs["start"])
+            end = tuple(float(c) for c in obs["end"])
+            return CapsuleObstacle(start, end, float(obs["radius"]))  # type: ignore[arg-type]
         if isinstance(obs, dict) and set(obs) == {"center", "radius"}:
             center, radius = obs["center"], obs["radius"]
         else:
@@ -384,6 +391,8 @@ def _sphere(i: int, obs: Any) -> Sphere:
         return Sphere(center, float(radius))
     except (TypeError, ValueError):
         raise ValueError(
-            f"obstacles[{i}]={obs!r} is not allowed; give Sphere(center, radius), "
-            "{'center': (x, y, z), 'radius': r} or ((x, y, z), r) in metres"
+            f"obstacles[{i}]={obs!r} is not allowed; give a sphere as Sphere(center, radius), "
+            "{'center': (x, y, z), 'radius': r} or ((x, y, z), r), or a capsule as "
+            "CapsuleObstacle(start, end, radius) or {'start': (x, y, z), 'end': (x, y, z), "
+            "'radius': r}, in metres"
         ) from None

@@ -26,6 +26,20 @@ class Sphere:
     radius: float
 
 
+@dataclass(frozen=True)
+class CapsuleObstacle:
+    """A capsule obstacle: the points within ``radius`` (m) of the segment ``start``–``end``
+    (m, base frame), e.g. a pole, a shelf edge or a table edge. ``start == end`` is a sphere.
+    (The robot's links are capsules too: :class:`problems.robot.model.Capsule`.)"""
+
+    start: Vec3
+    end: Vec3
+    radius: float
+
+
+#: The obstacle primitives a scene is made of.
+Obstacle = Sphere | CapsuleObstacle
+
 #: The numerics versions of the rollout (``PlanningSettings.numerics``) and what they compute.
 NUMERICS_VERSIONS: dict[int, str] = {
     1: "libm sin/cos, as evaluated before December 2026",
@@ -80,11 +94,11 @@ class PlanningSettings:
             "number": (None, None),
         },
     )
-    obstacles: tuple[Sphere, ...] = field(
+    obstacles: tuple[Sphere | CapsuleObstacle, ...] = field(
         default=(PAPER_OBSTACLE,),
         metadata={
-            "help": "spherical obstacles (centre and radius, m, base frame), at least one; the "
-            "clearance is the minimum over all of them"
+            "help": "obstacles, at least one: spheres (centre and radius) and capsules (segment "
+            "start, end and radius), m, base frame; the clearance is the minimum over all of them"
         },
     )
     start_position: Vec3 = field(
@@ -241,22 +255,32 @@ def _check_structure(s: PlanningSettings) -> None:
     if not s.obstacles:
         raise ValueError(
             "obstacles=() is not allowed; give at least one Sphere(center=(x, y, z), radius=r) "
-            "in metres (a sphere far away from the arm if the task has none)"
+            "or CapsuleObstacle(start, end, radius) in metres (a sphere far away from the arm "
+            "if the task has none)"
         )
     for i, obs in enumerate(s.obstacles):
-        if not isinstance(obs, Sphere):
+        if isinstance(obs, Sphere):
+            points = {"center": obs.center}
+        elif isinstance(obs, CapsuleObstacle):
+            points = {"start": obs.start, "end": obs.end}
+        else:
             raise ValueError(
-                f"obstacles[{i}]={obs!r} is not a Sphere; use Sphere(center=(x, y, z), radius=r) "
-                "in metres"
+                f"obstacles[{i}]={obs!r} is neither a Sphere nor a CapsuleObstacle; use "
+                "Sphere(center=(x, y, z), radius=r) or CapsuleObstacle(start=(x, y, z), "
+                "end=(x, y, z), radius=r) in metres"
             )
-        if not _finite_numbers(obs.center, 3):
+        for attr, point in points.items():
+            if not _finite_numbers(point, 3):
+                raise ValueError(
+                    f"obstacles[{i}].{attr}={point!r} is not allowed; it must be 3 finite "
+                    "numbers (x, y, z) in metres"
+                )
+        if not (
+            isinstance(obs.radius, int | float) and math.isfinite(obs.radius) and obs.radius >= 0
+        ):
             raise ValueError(
-                f"obstacles[{i}].center={obs.center!r} is not allowed; it must be 3 finite "
-                "numbers (x, y, z) in metres"
-            )
-        if not obs.radius >= 0:
-            raise ValueError(
-                f"obstacles[{i}].radius={obs.radius!r} is not allowed; it must be a number >= 0 (m)"
+                f"obstacles[{i}].radius={obs.radius!r} is not allowed; it must be a finite "
+                "number >= 0 (m)"
             )
     for name in ("start_position", "start_rpy_deg", "goal_position", "goal_rpy_deg"):
         value = getattr(s, name)
