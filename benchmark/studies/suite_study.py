@@ -1,0 +1,102 @@
+"""Does a single-scene verdict carry over to a family of scenes? The suite study of
+``docs/suite.md``.
+
+The README's verdict on the ``paper`` problem is that the generational MOEAs tie at the top
+and beat every PSO. :func:`instance_verdicts` checks it on each instance of a suite from an
+experiment's summary table (``Results.summary()``): the best optimiser by median hypervolume,
+the optimisers the tests cannot separate from it, and whether the verdict holds there — the
+best is a generational MOEA and every PSO in the study is worse than the best at the given
+significance level (Holm-corrected Mann–Whitney, the summary's ``p_holm``).
+:func:`family_table` counts the verdicts per arm, family and tier.
+"""
+
+from __future__ import annotations
+
+import re
+from collections import Counter
+from collections.abc import Iterable
+
+import pandas as pd
+
+#: the optimisers of the study (docs/suite.md)
+STUDY_ALGORITHMS = ("mopso", "mopso-hv", "nsga2", "moead", "smsemoa", "agemoea", "random")
+#: generational MOEAs: the "top" of the README's verdict
+GENERATIONAL = frozenset({"nsga2", "nsga3", "smsemoa", "spea2", "agemoea"})
+#: particle swarms: what the verdict says the MOEAs beat
+SWARMS = frozenset({"mopso", "mopso-hv", "mopso-paper", "mopso-cd", "cmopso"})
+
+_INSTANCE = re.compile(r'instance="([^"]+)"')
+
+
+def instance_of(label: str) -> str:
+    """The instance id ``arm/family/tier/index`` in a problem label such as
+    ``trajectory-v1[instance="paper/pole/hard/1"]``; the label itself if it names none."""
+    match = _INSTANCE.search(label)
+    return match.group(1) if match else label
+
+
+def instance_verdicts(
+    summary: pd.DataFrame, indicator: str = "hv", alpha: float = 0.05
+) -> pd.DataFrame:
+    """One row per problem of ``summary`` (the columns of ``Results.summary()``): ``instance``,
+    ``arm``, ``family``, ``tier`` (from an ``arm/family/tier/index`` id, else empty),
+    ``best`` (the best median of ``indicator``), ``tied`` (the optimisers whose ``p_holm`` ≥
+    ``alpha`` against it, the best included, sorted), ``verdict`` (bool: the best is
+    generational and every swarm of the study has ``p_holm`` < ``alpha``; NaN-free: False
+    when the study has no swarm)."""
+    if not 0 < alpha < 1:
+        raise ValueError(f"alpha={alpha!r} is not allowed; it must be in (0, 1), e.g. 0.05")
+    rows = []
+    table = summary[summary.indicator == indicator]
+    if table.empty:
+        raise ValueError(
+            f"the summary has no {indicator!r} rows; indicators present: "
+            f"{', '.join(sorted(summary.indicator.unique())) or '(none)'}"
+        )
+    for problem, part in table.groupby("problem", sort=False):
+        part = part.set_index("algorithm")
+        best = str(part["best"].iloc[0])  # the summary names the best on every row
+        p = part["p_holm"].fillna(1.0)  # the best has no test against itself
+        tied = sorted(a for a in part.index if a == best or p[a] >= alpha)
+        swarms = [a for a in part.index if a in SWARMS]
+        verdict = best in GENERATIONAL and bool(swarms) and all(p[a] < alpha for a in swarms)
+        instance = instance_of(str(problem))
+        parts = instance.split("/")
+        arm, family, tier = parts[:3] if len(parts) == 4 else ("", "", "")
+        rows.append(
+            {
+                "instance": instance,
+                "arm": arm,
+                "family": family,
+                "tier": tier,
+                "best": best,
+                "tied": ", ".join(tied),
+                "verdict": verdict,
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def family_table(verdicts: pd.DataFrame) -> pd.DataFrame:
+    """Per (arm, family, tier) of :func:`instance_verdicts`' rows: ``instances``, ``best``
+    (the optimisers most often best, with their counts, e.g. ``nsga2 ×2, moead ×1``),
+    ``top`` (how often each optimiser is in the tied top group) and ``verdict`` (``k/n``
+    instances where the README's verdict holds)."""
+    rows = []
+    for (arm, family, tier), part in verdicts.groupby(["arm", "family", "tier"], sort=False):
+        rows.append(
+            {
+                "arm": arm,
+                "family": family,
+                "tier": tier,
+                "instances": len(part),
+                "best": _counts(part["best"]),
+                "top": _counts(a for tied in part["tied"] for a in tied.split(", ")),
+                "verdict": f"{int(part['verdict'].sum())}/{len(part)}",
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def _counts(values: Iterable[str]) -> str:
+    return ", ".join(f"{name} ×{n}" for name, n in Counter(values).most_common())
