@@ -1,14 +1,37 @@
-"""Benchmark problems: the paper's trajectory-planning MOP and the ZDT/DTLZ test suites.
+"""Benchmark problems: the paper's trajectory-planning MOP and pymoo's test suites.
 
 ``get_problem(name, **options)`` builds a pymoo ``Problem`` with a vectorised ``_evaluate``;
 ``names()`` lists the registered ones, ``describe(name)`` gives an entry's facts, and
-``register(name, factory, ...)`` adds your own. ``problems.testing`` holds the contract
-checks a plug-in's own tests can call.
+``register(name, factory, ...)`` adds your own. A *suite* is an ordered list of problem
+configurations run together (``suite_names()``, ``describe_suite(name)``,
+``suite_members(name)``, ``register_suite(name, members)``; built-ins: ``zdt``, ``dtlz``,
+``wfg``, ``mw``, ``dascmop``, ``cdtlz``). ``problems.testing`` holds the contract checks a
+plug-in's own tests can call.
 """
 
 from ._builtins import register_builtins
 from ._registry import ProblemEntry, describe, get_problem, names, register
+from ._suite_registry import (
+    SuiteEntry,
+    SuiteMember,
+    describe_suite,
+    register_suite,
+    suite_members,
+    suite_names,
+)
 
-__all__ = ["ProblemEntry", "describe", "get_problem", "names", "register"]
+__all__ = [
+    "ProblemEntry",
+    "SuiteEntry",
+    "SuiteMember",
+    "describe",
+    "describe_suite",
+    "get_problem",
+    "names",
+    "register",
+    "register_suite",
+    "suite_members",
+    "suite_names",
+]
 
 register_builtins()

@@ -13,7 +13,8 @@ from .planning.problem import (
     settings_from_options,
 )
 from .scenes import SCENES, Scene
-from .suites import suite_entries
+from ._suite_registry import SuiteMember, register_suite
+from .suites import HAS_FRONT, suite_definitions, suite_entries
 
 #: options of the compiled evaluator: they change how, never what, is computed
 EVALUATOR_OPTIONS = tuple(evaluator_options())
@@ -36,7 +37,8 @@ def _planning_factory(scene: Scene) -> Callable[..., TrajectoryProblem]:
 
 
 def register_builtins() -> None:
-    """Register the robot problems of :mod:`problems.scenes` and the ZDT/DTLZ suites."""
+    """Register the robot problems of :mod:`problems.scenes`, pymoo's test problems and
+    their suites (:mod:`problems.suites`)."""
     for scene in SCENES:
         register(
             scene.name,
@@ -53,6 +55,8 @@ def register_builtins() -> None:
             factory,
             description=description,
             options=options,
-            analytic_front=True,
+            analytic_front=name in HAS_FRONT,
             tags=("test-suite",),
         )
+    for suite, description, members in suite_definitions():
+        register_suite(suite, [SuiteMember(m, {}) for m in members], description=description)
