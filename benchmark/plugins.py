@@ -1,11 +1,13 @@
-"""Plug-ins: optimisers, problems and indicators from outside the project.
+"""Plug-ins: optimisers, problems, indicators and suites from outside the project.
 
 Two ways in, both registered into the same registries as the built-ins:
 
 * **Entry points** of an installed distribution, in the groups ``trajbench.algorithms``,
-  ``trajbench.problems`` and ``trajbench.indicators``; the entry's name is the registry name,
-  its object the factory (for indicators: the function). They are loaded once per process
-  on first use, in the main process and in every worker.
+  ``trajbench.problems``, ``trajbench.indicators`` and ``trajbench.suites``; the entry's name
+  is the registry name, its object the factory (for indicators: the function; for suites: the
+  members, a sequence of ``problems.SuiteMember`` or a zero-argument callable returning one).
+  They are loaded once per process on first use, in the main process and in every worker;
+  suites last, so that their members may be plug-in problems.
 * **Import paths** ``module:callable`` given where a name is expected (``--algo``,
   ``--problem``, TOML, the Python API), with the current folder on ``sys.path``; the
   registry name is the import path itself.
@@ -47,6 +49,7 @@ import problems
 from algorithms import _registry as _algorithm_registry
 from algorithms.core.registry import Registry
 from problems import _registry as _problem_registry
+from problems import _suite_registry
 
 from . import indicators
 
@@ -86,6 +89,7 @@ _KINDS: dict[str, _Kind] = {
         _Kind(_algorithm_registry.REGISTRY, algorithms.register),
         _Kind(_problem_registry.REGISTRY, problems.register),
         _Kind(indicators.REGISTRY, indicators.register),
+        _Kind(_suite_registry.REGISTRY, problems.register_suite),
     )
 }
 KINDS = tuple(_KINDS)
@@ -194,8 +198,8 @@ def is_import_path(name: str) -> bool:
 
 
 def resolve(kind: str, name: str) -> Any:
-    """The registry entry for ``name`` of ``kind`` (``algorithms``, ``problems`` or
-    ``indicators``), loading entry points and importing a ``module:callable`` path first.
+    """The registry entry for ``name`` of ``kind`` (``algorithms``, ``problems``,
+    ``indicators`` or ``suites``), loading entry points and importing a ``module:callable`` path first.
 
     Raises :class:`PluginError` for a broken plug-in or an import path that does not
     resolve, and the registry's ``ValueError`` for an unknown name.

@@ -303,6 +303,9 @@ def _list(args: argparse.Namespace) -> int:
     heading = {"name", "description", "origin"}
     for kind in plugins.KINDS:
         print(f"{kind}:")
+        if kind == "suites":
+            _list_suites(plugins.entries(kind), args.verbose)
+            continue
         for name, entry in plugins.entries(kind).items():
             print(f"  {name:14s} {entry.description}  [{entry.origin}]")
             if not args.verbose:
@@ -328,13 +331,35 @@ def _list(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _list_suites(entries: Any, verbose: bool) -> None:
+    """One line per suite with its size; with ``verbose`` every member (label, problem and
+    options). A suite whose members cannot be read says why on its line."""
+    import problems
+
+    for name, entry in entries.items():
+        try:
+            members = problems.suite_members(name)
+        except ValueError as exc:
+            print(f"  {name:14s} (members unreadable: {exc})  [{entry.origin}]")
+            continue
+        size = f"{len(members)} problem{'s' if len(members) != 1 else ''}"
+        print(f"  {name:14s} {size}: {entry.description}  [{entry.origin}]")
+        if verbose:
+            for m in members:
+                options = ", ".join(f"{k}={v!r}" for k, v in m.options.items())
+                shown = m.problem + (f"[{options}]" if options else "")
+                print(f"      {m.label}" + ("" if shown == m.label else f" = {shown}"))
+
+
 COMMANDS = (
     Command(
         "run",
         "run an experiment: problems x algorithms x seeds, stored under results/",
         "Run every (problem, algorithm, seed) cell at one evaluation budget and store each run "
         "under OUT/NAME/runs/. Finished runs are skipped, so re-running the same command after a "
-        "crash completes the experiment. Defaults: problem paper, algorithm mopso, 10 seeds, "
+        "crash completes the experiment. --suite NAME runs every member of a suite as a problem "
+        "(`bench list` shows the suites). Defaults: problem paper (none with --suite), "
+        "algorithm mopso, 10 seeds, "
         "budget 20000 evaluations, each algorithm's default population (100). A name may be an "
         "import path module:callable (the current folder is on the path).",
         _configure_run,
@@ -365,9 +390,10 @@ COMMANDS = (
     ),
     Command(
         "list",
-        "show the registered problems, algorithms and indicators, with their origin",
-        "List every registered problem, algorithm and indicator (built-in or from a plug-in, "
-        "with the distribution and version), and any plug-in that failed to load.",
+        "show the registered problems, algorithms, indicators and suites, with their origin",
+        "List every registered problem, algorithm, indicator and suite (built-in or from a "
+        "plug-in, with the distribution and version; suites with their size, and with -v their "
+        "members), and any plug-in that failed to load.",
         _configure_list,
         _list,
     ),

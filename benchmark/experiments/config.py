@@ -12,6 +12,7 @@ TOML layout::
     seeds = 10               # seed indices 0..9, or: seed_list = [0, 3, 7]
     master_seed = 0
     checkpoints = 20         # archive snapshots per run, for anytime curves
+    suites = ["zdt"]         # or suite = "zdt": every member is run as a problem
 
     [[problems]]
     name = "paper"
@@ -110,8 +111,12 @@ class Experiment(ExperimentOptions):
         if not isinstance(self.name, str) or not _NAME.match(self.name):
             raise ConfigError(f"name={self.name!r} is not allowed; {_meta('name')['remedy']}")
         put("out", results_dir() if self.out is None else Path(self.out))
+        suites = _suite_names(self.suites)
+        put("suites", suites)
         for kind in ("problems", "algorithms"):
             raw = getattr(self, kind)
+            if raw is None:  # problems not given: the paper's, unless suites give them
+                raw = [] if suites else ["paper"]
             if isinstance(raw, str | Mapping | Component) or (
                 isinstance(raw, tuple) and len(raw) == 2 and isinstance(raw[1], Mapping)
             ):
@@ -121,10 +126,16 @@ class Experiment(ExperimentOptions):
                     f"{kind}={raw!r} is not allowed; give a list of names or tables, e.g. "
                     f'{kind} = ["{"zdt1" if kind == "problems" else "nsga2"}"]'
                 )
-            if not raw:
-                flag = "--problem" if kind == "problems" else "--algo"
+            if kind == "problems":
+                raw = _own_problems(raw, self.problem_suites)
+            if not raw and not (kind == "problems" and suites):
+                flag = "--problem NAME or --suite" if kind == "problems" else "--algo"
                 raise ConfigError(f"no {kind[:-1]} given; use {flag} NAME (see `bench list`)")
             put(kind, tuple(_component(kind[:-1], r) for r in raw))
+        own = list(self.problem_components)
+        members = _expand_suites(suites, own)
+        put("problems", tuple(own) + tuple(c for c, _ in members))
+        put("problem_suites", ("",) * len(own) + tuple(s for _, s in members))
         algs = list(self.algorithm_components)
         for i, alg in enumerate(algs):
             extra = pre.get("algorithm_options", {}).get(alg.name, {})
@@ -173,6 +184,12 @@ class Experiment(ExperimentOptions):
     def resolved_budget(self) -> int:
         return int(self.budget or 0)
 
+    @property
+    def problem_origins(self) -> tuple[tuple[Component, str], ...]:
+        """Every problem with the suite it came from (``""`` when it was listed itself)."""
+        suites = tuple(self.problem_suites or ())
+        return tuple(zip(self.problem_components, suites, strict=True))
+
     def cells(self) -> list[tuple[Component, Component, int]]:
         """Every (problem, algorithm, seed index) of the campaign, in a fixed order."""
         pairs = [(p, a) for p in self.problem_components for a in self.algorithm_components]
@@ -183,6 +200,68 @@ def _as_component(value: Any) -> Component:
     if not isinstance(value, Component):  # only before __post_init__ has run
         raise TypeError(f"{value!r} is not a resolved component")
     return value
+
+
+def _suite_names(raw: Any) -> tuple[str, ...]:
+    """``suites`` as a tuple of registered suite names (a comma list is split)."""
+    if raw is None:
+        return ()
+    if isinstance(raw, str):
+        raw = [raw]
+    if not isinstance(raw, list | tuple) or not all(isinstance(s, str) for s in raw):
+        raise ConfigError(f'suites={raw!r} is not allowed; give suite names, e.g. suites = ["zdt"]')
+    names = _split_names(raw)
+    for name in names:
+        try:
+            plugins.resolve("suites", name)
+        except ValueError as exc:
+            raise ConfigError(str(exc)) from None
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise ConfigError(f"suite(s) {', '.join(map(repr, twice))} listed twice; list each once")
+    return tuple(names)
+
+
+def _own_problems(raw: Sequence[Any], origins: Sequence[str] | None) -> list[Any]:
+    """The problems listed themselves: an experiment made by ``dataclasses.replace`` carries
+    the expanded suite members too (``problem_suites`` says which), and they are expanded
+    again from ``suites``."""
+    if origins is None:
+        return list(raw)
+    if len(origins) != len(raw):
+        raise ConfigError(
+            f"problem_suites has {len(origins)} entries for {len(raw)} problems; it is set by "
+            "validation (leave it out)"
+        )
+    return [r for r, origin in zip(raw, origins, strict=True) if not origin]
+
+
+def _expand_suites(
+    suites: Sequence[str], own: Sequence[Component]
+) -> list[tuple[Component, str]]:
+    """Every member of ``suites`` as a problem component with its suite, in suite and member
+    order; a member that is also listed (or in an earlier suite) is an error naming both."""
+    seen = {c: "" for c in own}
+    out: list[tuple[Component, str]] = []
+    for suite in suites:
+        try:
+            members = problems.suite_members(suite)
+        except ValueError as exc:
+            raise ConfigError(str(exc)) from None
+        for member in members:
+            try:
+                comp = _component("problem", Component.of(member.problem, member.options))
+            except ConfigError as exc:
+                raise ConfigError(f"suite {suite!r}, member {member.label!r}: {exc}") from None
+            if comp in seen:
+                where = f"in suite {seen[comp]!r}" if seen[comp] else "as a problem itself"
+                raise ConfigError(
+                    f"problem {comp.label()} is listed twice: {where} and in suite {suite!r}; "
+                    "leave out one of them"
+                )
+            seen[comp] = suite
+            out.append((comp, suite))
+    return out
 
 
 def _seed_indices(seeds: Any, seed_list: Any) -> tuple[int, ...]:
@@ -212,10 +291,14 @@ def _seed_indices(seeds: Any, seed_list: Any) -> tuple[int, ...]:
 
 def _check_buildable(exp: Experiment) -> None:
     """Build every component once so bad option values fail here, not in every run."""
-    for comp in exp.problem_components:
-        _try_build(
-            "problem", comp, functools.partial(problems.get_problem, comp.name, **comp.options_dict)
-        )
+    for comp, suite in exp.problem_origins:
+        build = functools.partial(problems.get_problem, comp.name, **comp.options_dict)
+        try:
+            _try_build("problem", comp, build)
+        except ConfigError as exc:
+            if not suite:
+                raise
+            raise ConfigError(f"suite {suite!r}: {exc}") from None
     for comp in exp.algorithm_components:
         opts = comp.options_dict
         if exp.pop is not None and "pop_size" not in opts:
@@ -312,11 +395,24 @@ def load_toml(path: Path) -> dict[str, Any]:
         raise ConfigError(f"config file {str(path)!r} cannot be read: {exc.strerror}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"config file {str(path)!r} is not valid TOML: {exc}") from None
-    unknown = sorted(set(data) - set(TOML_KEYS))
+    unknown = sorted(set(data) - set(TOML_KEYS) - {"suite"})
     if unknown:
         raise ConfigError(
-            f"config file {str(path)!r}: unknown key(s) {', '.join(unknown)}; valid: {', '.join(sorted(TOML_KEYS))}"
+            f"config file {str(path)!r}: unknown key(s) {', '.join(unknown)}; valid: {', '.join(sorted([*TOML_KEYS, 'suite']))}"
         )
+    if "suite" in data:
+        if "suites" in data:
+            raise ConfigError(
+                f"config file {str(path)!r}: give either suite = \"NAME\" or suites = [...], "
+                "not both"
+            )
+        suite = data.pop("suite")
+        if not isinstance(suite, str):
+            raise ConfigError(
+                f"config file {str(path)!r}: suite = {suite!r} must be one name; use "
+                'suites = ["A", "B"] for several'
+            )
+        data["suites"] = [suite]
     return data
 
 
@@ -325,8 +421,9 @@ def build_experiment(
 ) -> Experiment:
     """Merge a parsed TOML mapping with command-line values (which win; ``None`` = not given)
     into a validated :class:`Experiment`. ``flags`` are keyed by the experiment's declared
-    options (:data:`TOML_KEYS`); ``problems`` and ``algorithms`` are the repeated flags'
-    values, each a name or a comma list."""
+    options (:data:`TOML_KEYS`); ``problems``, ``suites`` and ``algorithms`` are the repeated
+    flags' values, each a name or a comma list. Suites given as flags are added to the file's
+    (a suite in both is listed once); problems given as flags replace the file's."""
     unknown = sorted(set(flags) - set(TOML_KEYS))
     if unknown:
         raise TypeError(f"build_experiment: unknown option(s) {unknown}; valid: {list(TOML_KEYS)}")
@@ -336,11 +433,22 @@ def build_experiment(
     if flags.get("seeds") is not None or flags.get("seed_list") is not None:
         merged.pop("seeds", None)  # a flag replaces the file's seed choice
         merged.pop("seed_list", None)
-    for kind in ("problems", "algorithms"):
+    for kind in ("problems", "algorithms", "suites"):
         if flags.get(kind) is not None:
             flags[kind] = _split_names(flags[kind]) or None
+    if flags.get("suites") is not None and merged.get("suites") is not None:
+        file_suites = _split_names(_as_list(merged["suites"]))
+        flags["suites"] = file_suites + [s for s in flags["suites"] if s not in file_suites]
     merged |= {k: v for k, v in flags.items() if v is not None}
     return Experiment(**merged, source=source)
+
+
+def _as_list(value: Any) -> list[str]:
+    if isinstance(value, str):
+        return [value]
+    if isinstance(value, list | tuple) and all(isinstance(v, str) for v in value):
+        return list(value)
+    raise ConfigError(f'suites={value!r} is not allowed; give suite names, e.g. suites = ["zdt"]')
 
 
 def _try_build(kind: str, comp: Component, build: Callable[[], object]) -> None:

@@ -118,13 +118,24 @@ class ExperimentOptions:
             "default_text": "none",
         },
     )
-    problems: Sequence[ComponentSpec] = field(
-        default=("paper",),
+    problems: Sequence[ComponentSpec] | None = field(
+        default=None,
         metadata={
             "help": f"problem ({_NAMES})",
-            "default_text": "paper",
+            "default_text": "paper, none with --suite",
             "flag": "--problem",
             "metavar": "NAME",
+            "repeat": True,
+        },
+    )
+    suites: Sequence[str] | str | None = field(
+        default=None,
+        metadata={
+            "help": "suite of problems, each member run as a problem (repeatable or a comma "
+            "list; see `bench list`)",
+            "default_text": "none",
+            "flag": "--suite",
+            "metavar": "SUITE",
             "repeat": True,
         },
     )
@@ -138,6 +149,15 @@ class ExperimentOptions:
             "repeat": True,
         },
     )
+    problem_suites: Sequence[str] | None = field(
+        default=None,
+        metadata={
+            "help": "per problem, the suite it came from ('' when listed itself); set by "
+            "validation",
+            "cli": False,
+            "file": False,
+        },
+    )
     source: str = field(
         default="Python",
         compare=False,
@@ -145,5 +165,6 @@ class ExperimentOptions:
     )
 
 
-#: the keys of an experiment file: the declared options but ``source``
+#: the keys of an experiment file: the declared options but the derived ones (``source``,
+#: ``problem_suites``); ``suite = "NAME"`` is accepted as one entry of ``suites``
 TOML_KEYS = tuple(f.name for f in fields(ExperimentOptions) if f.metadata.get("file", True))
