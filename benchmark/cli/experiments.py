@@ -106,6 +106,9 @@ def _run(args: argparse.Namespace) -> int:
         f"{s.ran} run(s) done ({s.errors} error(s)), {s.skipped_done} already stored, "
         f"{s.skipped_busy} in progress elsewhere; {s.seconds:.1f} s; store: {exp.directory}"
     )
+    builds = s.builds.line()
+    if builds is not None:
+        print(builds)
     return EXIT_RUN_ERRORS if s.errors else EXIT_OK
 
 

@@ -63,10 +63,56 @@ def stop_on_sigterm() -> Iterator[None]:
 
 
 @dataclass
+class BuildLog:
+    """What the runs of a campaign compiled: the problem ``instances`` (distinct problem
+    labels) whose runs used a compiled evaluator, their distinct evaluator ``signatures``,
+    and the evaluator libraries ``compiled`` and ``loaded`` from the cache, summed over the
+    runs (each run reports its own, from whichever process ran it). ``counted`` says whether
+    any run reported build counts (an evaluator that does not count them reports none)."""
+
+    instances: set[str] = dataclasses.field(default_factory=set)
+    signatures: set[str] = dataclasses.field(default_factory=set)
+    compiled: int = 0
+    loaded: int = 0
+    counted: bool = False
+
+    def add(self, cell: Cell, result: RunResult) -> None:
+        """Count the run of ``cell`` (its ``details``: evaluator backend and signature, and
+        the ``builds`` it made)."""
+        details = result.details or {}
+        signature = details.get("evaluator_signature")
+        if signature is not None or details.get("evaluator_backend") is not None:
+            self.instances.add(cell.config.problem.label)
+        if signature is not None:
+            self.signatures.add(str(signature))
+        builds = details.get("builds")
+        if builds is not None:
+            self.counted = True
+            self.compiled += int(builds.get("compiled", 0))
+            self.loaded += int(builds.get("loaded", 0))
+
+    def line(self) -> str | None:
+        """The log line; ``None`` when no run used a compiled evaluator."""
+        if not self.instances and not (self.compiled or self.loaded):
+            return None
+        kinds = f"{len(self.signatures)}" if self.signatures else "unknown"
+        builds = (
+            f"{self.compiled} compiled, {self.loaded} loaded from the cache"
+            if self.counted
+            else "compiled and loaded not counted by this evaluator"
+        )
+        return (
+            f"evaluators: {len(self.instances)} problem instance(s), {kinds} evaluator "
+            f"signature(s); libraries: {builds}"
+        )
+
+
+@dataclass
 class CampaignSummary:
     """What one :func:`run_campaign` did: ``total`` cells planned, ``skipped_done`` already
     stored, ``skipped_busy`` claimed by another process, ``ran`` (of which ``errors``
-    failed) in ``seconds`` of wall time."""
+    failed) in ``seconds`` of wall time. ``builds`` is the compile log of the runs that ran
+    (:class:`BuildLog`)."""
 
     total: int
     skipped_done: int
@@ -74,6 +120,7 @@ class CampaignSummary:
     ran: int
     errors: int
     seconds: float
+    builds: BuildLog = dataclasses.field(default_factory=BuildLog)
 
 
 def run_campaign(
@@ -130,12 +177,16 @@ class _Campaign:
         self.progress = Progress(len(self.pending), progress)
         self.skipped = len(cells) - len(self.pending)
         self.busy = self.ran = self.errors = 0
+        self.builds = BuildLog()
 
     def open_store(self) -> None:
         """Make the store and record the experiment, once the backend is known to be able
         to run the cells (a refused Dask cluster writes nothing)."""
         self.store.ensure_writable()
-        record = jsonable(dataclasses.asdict(self.exp)) | {"cells": [c.key for c in self.cells]}
+        record = jsonable(dataclasses.asdict(self.exp)) | {
+            "cells": [c.key for c in self.cells],
+            "instances": instances(self.exp, self.cells),
+        }
         self.store.write_experiment(record)
 
     def claim(self, cell: Cell) -> Release | None:
@@ -167,6 +218,7 @@ class _Campaign:
             print(f"error: {result.error}", file=sys.stderr, flush=True)
         self.ran += 1
         self.errors += result.status != "ok"
+        self.builds.add(cell, result)
         self.progress.update(cell, result)
         if self.on_result:
             self.on_result(cell, result)
@@ -191,7 +243,21 @@ class _Campaign:
             ran=self.ran,
             errors=self.errors,
             seconds=time.perf_counter() - self.start,
+            builds=self.builds,
         )
+
+
+def instances(exp: Experiment, cells: list[Cell]) -> list[dict[str, str]]:
+    """The problems of ``exp`` as they appear in tables, in order: registry ``name``,
+    ``label`` and the ``suite`` each came from (``""`` when listed itself). ``cells`` are
+    :func:`~.cells.plan`'s, in the order of ``exp.cells()``."""
+    suite_of = dict(exp.problem_origins)
+    out: dict[str, dict[str, str]] = {}
+    for cell, (problem, _algorithm, _seed) in zip(cells, exp.cells(), strict=True):
+        label = cell.config.problem.label
+        if label not in out:
+            out[label] = {"name": problem.name, "label": label, "suite": suite_of[problem]}
+    return list(out.values())
 
 
 def _storage_failure(result: RunResult, exc: OSError) -> RunResult:

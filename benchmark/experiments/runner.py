@@ -9,6 +9,7 @@ the :class:`RunResult` (see :mod:`benchmark.store`).
 
 from __future__ import annotations
 
+import sys
 import time
 import traceback
 from collections.abc import Mapping
@@ -277,6 +278,7 @@ def run_result(
     run_seconds: float,
     started: float,
     keep_algorithm: bool = False,
+    builds: Mapping[str, int] | None = None,
 ) -> RunResult:
     """The :class:`RunResult` of a finished run. Timings in seconds: ``wall_seconds`` =
     ``setup_seconds`` (building the problem and the algorithm) + ``evaluation_seconds`` (the
@@ -310,6 +312,8 @@ def run_result(
                 getattr(res.algorithm, "config", None), "archive_size", None
             ),
             "implementation": getattr(res.algorithm, "implementation", "pymoo"),
+            "evaluator_signature": _signature_of(inner),
+            "builds": dict(builds) if builds else None,
         },
         timings={
             "wall_seconds": setup_seconds + run_seconds,
@@ -338,6 +342,7 @@ def execute(
     """
     started = time.time()
     wall = time.perf_counter()
+    before = build_counts()
     try:
         inner = build_problem(config, threads)
         alg = build_algorithm(config)
@@ -352,6 +357,7 @@ def execute(
             run_seconds=time.perf_counter() - built,
             started=started,
             keep_algorithm=keep_algorithm,
+            builds=_difference(build_counts(), before),
         )
     except Exception:
         return RunResult(
@@ -377,6 +383,29 @@ def _check_same_code(kind: str, name: str, planned: Mapping[str, Any] | None) ->
                 f"({fact} {here.get(fact)!r} here, {planned.get(fact)!r} planned); run the "
                 "experiment again so that its key follows the code"
             )
+
+
+def build_counts() -> dict[str, int]:
+    """This process's compiled evaluator libraries and cache loads so far
+    (``problems.planning.toolchain.build_counts()``: ``{"compiled": C, "loaded": L}``); empty
+    when no robot problem was built here (the toolchain is not even imported) or the toolchain
+    does not count."""
+    toolchain = sys.modules.get("problems.planning.toolchain")
+    counts = getattr(toolchain, "build_counts", None)
+    if counts is None:
+        return {}
+    return {str(k): int(v) for k, v in dict(counts()).items()}
+
+
+def _difference(after: Mapping[str, int], before: Mapping[str, int]) -> dict[str, int]:
+    return {k: int(v) - int(before.get(k, 0)) for k, v in after.items()}
+
+
+def _signature_of(problem: Problem) -> str | None:
+    """The robot problem's evaluator signature (equal for two problems that share a compiled
+    library); ``None`` for other problems."""
+    signature = getattr(problem, "evaluator_signature", None)
+    return None if signature is None else str(signature)
 
 
 def _evaluator_of(problem: Problem) -> Any:
