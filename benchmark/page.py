@@ -1,6 +1,7 @@
 """One self-contained HTML page per experiment (``bench report --html``).
 
 The page ties together what ``bench report`` and ``bench plot`` produce: the experiment's
+problems (each instance's registry name, table label and the suite it came from), its
 configuration, the summary table, the per-run table, the figures (fronts, anytime curves,
 minimum objectives, indicator boxes, attainment functions where the results offer them, and the
 trajectories and arm snapshots of chosen solutions of robot problems: the figures of the figure
@@ -69,7 +70,8 @@ def cell(value: Any) -> str:
 
 def table(frame: pd.DataFrame, table_id: str) -> str:
     """``frame`` as an HTML table with ``id``; text columns left-aligned."""
-    text_cols = {c for c in frame.columns if frame[c].dtype == object}
+    # pandas 3 gives text columns a string dtype, older pandas object: both are "not numeric"
+    text_cols = {c for c in frame.columns if not pd.api.types.is_numeric_dtype(frame[c])}
     head = "".join(
         f'<th class="{"text" if c in text_cols else "num"}">{html.escape(str(c))}</th>'
         for c in frame.columns
@@ -119,16 +121,43 @@ def _figures(results: Results) -> list[str]:
     return parts
 
 
+def instances(results: Results, experiment: dict[str, Any] | None) -> pd.DataFrame:
+    """The problems of the page, one row per table label in order: ``problem`` (the label),
+    ``name`` (registry name), ``suite`` (``""`` when listed itself) and ``runs`` (finished
+    runs). From ``experiment.json``'s ``instances`` (written by ``bench run`` since suites
+    exist); stores written before list every label of the runs, suite unknown (``""``)."""
+    counts: dict[str, int] = {}
+    names: dict[str, str] = {}
+    for run in results.runs:
+        problem = run.record.get("config", {}).get("problem", {})
+        label = str(problem.get("label", ""))
+        counts[label] = counts.get(label, 0) + 1
+        names.setdefault(label, str(problem.get("name", label)))
+    listed = (experiment or {}).get("instances")
+    if not isinstance(listed, list):
+        listed = [{"name": names[label], "label": label, "suite": ""} for label in counts]
+    rows = [
+        {
+            "problem": str(item.get("label", "")),
+            "name": str(item.get("name", "")),
+            "suite": str(item.get("suite") or ""),
+            "runs": counts.get(str(item.get("label", "")), 0),
+        }
+        for item in listed
+        if isinstance(item, dict)
+    ]
+    return pd.DataFrame(rows, columns=["problem", "name", "suite", "runs"])
+
+
 def render(results: Results) -> str:
     """The page of ``results`` as one HTML document (a string)."""
     results.require_runs()
     name = results.directory.name
     experiment = results.directory / "experiment.json"
-    config = (
-        json.dumps(json.loads(experiment.read_text()), indent=2)
-        if experiment.is_file()
-        else "(no experiment.json)"
-    )
+    recorded = json.loads(experiment.read_text()) if experiment.is_file() else None
+    config = json.dumps(recorded, indent=2) if recorded is not None else "(no experiment.json)"
+    problems = instances(results, recorded)
+    suites = sorted({s for s in problems["suite"] if s})
     records = results.records()
     runs = records[[c for c in RUN_COLUMNS if c in records.columns]]
     refs = results.reference_sets()
@@ -157,6 +186,11 @@ def render(results: Results) -> str:
         f"{now} from <code>{html.escape(str(results.directory))}</code> "
         f"(git {html.escape(str(env.get('git_commit', 'unknown')))}). Tables equal "
         "<code>report/summary.csv</code> and <code>report/indicators.csv</code>.</p>",
+        "<h2>Problems</h2>",
+        f'<p class="note">{len(problems)} problem instance(s)'
+        + (f" from suite(s) {html.escape(', '.join(suites))}" if suites else "")
+        + ": table label, registry name, the suite it came from and its finished runs.</p>",
+        table(problems, "problems"),
         "<h2>Summary</h2>",
         '<p class="note">Per problem, indicator and algorithm: median, IQR, mean, std, best; '
         "p_holm = Holm-corrected Wilcoxon rank-sum p-value against the best algorithm, a12 = "
