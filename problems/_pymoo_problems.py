@@ -13,9 +13,11 @@ network access, and cached per argument set (as in :mod:`problems._suite_problem
 
 * WFG4-WFG9: the concave front ``sum((f_i / S_i)**2) = 1``, ``S_i = 2 i`` (Huband et al. 2006),
   on Das-Dennis directions for any number of objectives;
-* WFG1-WFG3: pymoo's optimal decision vectors (its ``_positional_to_optimal``, a fixed-seed
-  sample of position parameters plus the corners of the position cube) evaluated and kept
-  where non-dominated (WFG1's position sample is biased as pymoo's is, so its points crowd
+* WFG1-WFG3: pymoo's own ``_evaluate`` on optimal normalised decision vectors (a fixed-seed
+  sample of position parameters as pymoo draws them, plus the corners of the position cube,
+  with every distance variable at its optimum 0.35), 20 times the front size, kept where
+  non-dominated and thinned to the front size: a sample, whose points may be dominated by
+  the true front by about 1e-4 of its range near the ends of WFG2's pieces (WFG1's position sample is biased as pymoo's is, so its points crowd
   towards one end);
 * MW1, MW2, MW3, MW4, MW6, MW8, MW12 and C1-DTLZ1, C1-DTLZ3, C2-DTLZ2, C3-DTLZ4: pymoo's own
   formula, given a Das-Dennis lattice of the default front size (pymoo's has 100 or 136
@@ -28,6 +30,7 @@ network access, and cached per argument set (as in :mod:`problems._suite_problem
 
 from __future__ import annotations
 
+import copy
 import itertools
 from typing import Any
 
@@ -45,6 +48,8 @@ from ._suite_problems import FloatArray, _front_size, _LocalFront, _simplex_poin
 # the position cube are added to it.
 _WFG_SEED = 20_060_101
 _WFG_MAX_CORNER_K = 12
+# Position samples per front point for WFG1-3 (then thinned to the front size).
+_WFG_OVERSAMPLE = 20
 
 
 class _ColumnG:
@@ -103,14 +108,26 @@ class _WFGSampledFront(_LocalFront):
     def _calc_pareto_front(self, n_pareto_points: int | None = None) -> FloatArray:
         n = _front_size(n_pareto_points, self.n_obj)
         rng = np.random.default_rng(_WFG_SEED)
-        positions = self._rand_optimal_position(n, random_state=rng)  # type: ignore[attr-defined]
+        # oversampled, so that few dominated points (WFG2's pieces' ends) survive the filter
+        draw = self._rand_optimal_position  # type: ignore[attr-defined]
+        positions = draw(_WFG_OVERSAMPLE * n, random_state=rng)
         if self.k <= _WFG_MAX_CORNER_K:
             corners = np.array(list(itertools.product((0.0, 1.0), repeat=self.k)))
             positions = np.vstack([corners, positions])
-        x = self._positional_to_optimal(positions)  # type: ignore[attr-defined]
-        f = np.asarray(self.evaluate(x, return_values_of=["F"]), dtype=float)  # type: ignore[attr-defined]
-        f = np.unique(f, axis=0)
-        return f[moocore.is_nondominated(f)]
+        # pymoo's _evaluate divides x by xu first: with xu = 1 the optimal distance value 0.35
+        # arrives exactly. Through 0.35 * xu_i / xu_i it can miss by an ulp, which WFG1's
+        # polynomial bias (y ** 0.02) turns into about 0.46: every "optimal" point would sit
+        # 0.07 off the front in each objective.
+        unit = copy.copy(self)
+        unit.xu = np.ones(self.n_var)  # type: ignore[attr-defined]
+        x = np.column_stack([positions, np.full((len(positions), self.n_var - self.k), 0.35)])  # type: ignore[attr-defined]
+        out: dict[str, Any] = {}
+        unit._evaluate(x, out)  # type: ignore[attr-defined]
+        f = np.unique(np.asarray(out["F"], dtype=float), axis=0)
+        f = f[moocore.is_nondominated(f)]
+        if len(f) > n:  # a fixed-seed subset of the requested size
+            f = f[np.sort(rng.choice(len(f), size=n, replace=False))]
+        return f
 
 
 class WFG1(_WFGSampledFront, _wfg.WFG1):
