@@ -150,12 +150,14 @@ def surface_residual(name: str, f: Array) -> float:
 
 def test_entries_cover_the_suites() -> None:
     entries = suite_entries()
-    assert [e[0] for e in entries] == ZDT + DTLZ
+    # ZDT and DTLZ first, as before; the other pymoo problems follow (tests/test_pymoo_suites.py)
+    assert [e[0] for e in entries][: len(ZDT + DTLZ)] == ZDT + DTLZ
     for name, factory, text, options in entries:
         assert callable(factory)
         assert text.strip() and "\n" not in text
-        expected = {"n_var"} if name in ZDT else {"n_var", "n_obj"}
-        assert set(options) == expected
+        if name in ZDT + DTLZ:
+            expected = {"n_var"} if name in ZDT else {"n_var", "n_obj"}
+            assert set(options) == expected
 
 
 @pytest.mark.parametrize("name", ZDT + DTLZ)
