@@ -1,10 +1,18 @@
-"""The Python API's two entry points; the ``bench`` command calls the same functions."""
+"""The Python API's entry points; the ``bench`` command calls the same functions.
+
+A suite runs by name: ``Experiment(suites=["zdt"], algorithms=["nsga2"])`` expands every
+member into a problem (in member order, after the problems listed themselves);
+:func:`suites` lists what can be named there.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Any
 
+import problems
+
+from . import plugins
 from .experiments.campaign import run_campaign
 from .experiments.config import Experiment
 from .paths import results_dir
@@ -43,3 +51,10 @@ def open_results(
     ``Results.damaged`` lists them)."""
     folder = (Path(out) if out is not None else results_dir()) / name
     return Results(folder, skip_damaged=skip_damaged).require_runs()
+
+
+def suites() -> dict[str, tuple[problems.SuiteMember, ...]]:
+    """Every registered suite (built-ins, then plug-ins from the ``trajbench.suites`` entry
+    points, sorted) with its members in order, as ``bench list`` shows them. Raises
+    ``ValueError`` when a suite's members cannot be read (a lazy suite whose callable fails)."""
+    return {name: problems.suite_members(name) for name in plugins.entries("suites")}
