@@ -6,6 +6,7 @@ from collections.abc import Callable
 from typing import Any
 
 from ._registry import register
+from ._suite_registry import SuiteMember, register_suite
 from .planning.problem import (
     TrajectoryProblem,
     default_options,
@@ -13,7 +14,6 @@ from .planning.problem import (
     settings_from_options,
 )
 from .scenes import SCENES, Scene
-from ._suite_registry import SuiteMember, register_suite
 from .suites import HAS_FRONT, suite_definitions, suite_entries
 
 #: options of the compiled evaluator: they change how, never what, is computed

@@ -312,4 +312,3 @@ class DC3DTLZ1(_NoLocalFront, _dcdtlz.DC3DTLZ1):
 
 class DC3DTLZ3(_NoLocalFront, _dcdtlz.DC3DTLZ3):
     """pymoo's DC3-DTLZ3 (n_obj constraints); no local front."""
-

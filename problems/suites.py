@@ -296,6 +296,7 @@ def suite_entries() -> list[Entry]:
         ("dc3dtlz3", 10, "DTLZ3 with n_obj constraints on x and g"),
     ]
     entries: list[Entry] = []
+    options: dict[str, Any]
     for name, n_var, text in zdt:
         description = f"{name.upper()}: 2 objectives, {text}"
         entries.append((name, _zdt_factory(name, n_var), description, {"n_var": n_var}))
@@ -313,7 +314,7 @@ def suite_entries() -> list[Entry]:
         scalable = i in (4, 8, 14)
         shape = "scalable (n_obj, n_var = n_obj + 12)" if scalable else "2 objectives, n_var"
         description = f"MW{i}: constrained, {shape}"
-        options: dict[str, Any] = {"n_var": 15, "n_obj": 3} if scalable else {"n_var": 15}
+        options = {"n_var": 15, "n_obj": 3} if scalable else {"n_var": 15}
         entries.append((name, _mw_factory(name, scalable), description, options))
     for i in range(1, 10):
         name = f"dascmop{i}"

@@ -259,8 +259,8 @@ def test_the_suites_hold_the_problems_in_order_with_default_options() -> None:
         "wfg": [f"wfg{i}" for i in range(1, 10)],
         "mw": [f"mw{i}" for i in range(1, 15)],
         "dascmop": [f"dascmop{i}" for i in range(1, 10)],
-        "cdtlz": ["c1dtlz1", "c1dtlz3", "c2dtlz2", "c3dtlz1", "c3dtlz4"]
-        + ["dc1dtlz1", "dc1dtlz3", "dc2dtlz1", "dc2dtlz3", "dc3dtlz1", "dc3dtlz3"],
+        "cdtlz": "c1dtlz1 c1dtlz3 c2dtlz2 c3dtlz1 c3dtlz4".split()
+        + "dc1dtlz1 dc1dtlz3 dc2dtlz1 dc2dtlz3 dc3dtlz1 dc3dtlz3".split(),
     }
     assert problems.suite_names()[: len(expected)] == list(expected)
     for suite, names in expected.items():

@@ -198,7 +198,10 @@ def test_bench_run_suite_flags_run_every_member(
     start = page.index('<table id="problems">')
     rows = page[start : page.index("</table>", start)]
     assert rows.count("<tr>") == 1 + 11
-    assert f'<td class="text">zdt1[n_var=5]</td><td class="text">zdt1</td><td class="text">{SMALL}</td>' in rows
+    assert (
+        f'<td class="text">zdt1[n_var=5]</td><td class="text">zdt1</td><td class="text">{SMALL}</td>'
+        in rows
+    )
 
 
 def test_an_unknown_suite_is_one_line_exit_2_and_nothing_written(

@@ -84,7 +84,7 @@ def _run(args: argparse.Namespace) -> int:
     try:
         if not args.quiet:
             print(
-                f"experiment {exp.name!r}: {len(exp.problems)} problem(s) x {len(exp.algorithms)} "
+                f"experiment {exp.name!r}: {len(exp.problem_components)} problem(s) x {len(exp.algorithms)} "
                 f"algorithm(s) x {len(exp.seed_indices)} seed(s) = {len(exp.cells())} runs, budget {exp.budget}, "
                 f"pop {exp.pop if exp.pop is not None else 'per algorithm'} -> {exp.directory}",
                 file=sys.stderr,

@@ -142,9 +142,8 @@ class Experiment(ExperimentOptions):
             if extra:
                 algs[i] = Component.of(alg.name, dict(extra) | alg.options)
         put("algorithms", tuple(algs))
-        if len(set(self.problems)) != len(self.problems) or len(set(self.algorithms)) != len(
-            self.algorithms
-        ):
+        every = self.problem_components
+        if len(set(every)) != len(every) or len(set(self.algorithms)) != len(self.algorithms):
             raise ConfigError(
                 "the same problem or algorithm (with the same options) is listed twice"
             )
@@ -174,7 +173,7 @@ class Experiment(ExperimentOptions):
 
     @property
     def problem_components(self) -> tuple[Component, ...]:
-        return tuple(_as_component(c) for c in self.problems)
+        return tuple(_as_component(c) for c in self.problems or ())
 
     @property
     def algorithm_components(self) -> tuple[Component, ...]:
@@ -236,9 +235,7 @@ def _own_problems(raw: Sequence[Any], origins: Sequence[str] | None) -> list[Any
     return [r for r, origin in zip(raw, origins, strict=True) if not origin]
 
 
-def _expand_suites(
-    suites: Sequence[str], own: Sequence[Component]
-) -> list[tuple[Component, str]]:
+def _expand_suites(suites: Sequence[str], own: Sequence[Component]) -> list[tuple[Component, str]]:
     """Every member of ``suites`` as a problem component with its suite, in suite and member
     order; a member that is also listed (or in an earlier suite) is an error naming both."""
     seen = {c: "" for c in own}
@@ -403,8 +400,7 @@ def load_toml(path: Path) -> dict[str, Any]:
     if "suite" in data:
         if "suites" in data:
             raise ConfigError(
-                f"config file {str(path)!r}: give either suite = \"NAME\" or suites = [...], "
-                "not both"
+                f'config file {str(path)!r}: give either suite = "NAME" or suites = [...], not both'
             )
         suite = data.pop("suite")
         if not isinstance(suite, str):
