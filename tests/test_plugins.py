@@ -577,9 +577,10 @@ def test_the_trajbench_info_keys_are_the_register_keywords_and_entry_fields() ->
     assert plugins.facts("algorithms") == ("description", "constraints", "tags",
                                            "execution_options", "reference")  # fmt: skip
     entry_types = {"algorithms": algorithms.AlgorithmEntry, "problems": problems.ProblemEntry,
-                   "indicators": indicators.IndicatorEntry}  # fmt: skip
+                   "indicators": indicators.IndicatorEntry,
+                   "suites": problems.SuiteEntry}  # fmt: skip
     registers = {"algorithms": algorithms.register, "problems": problems.register,
-                 "indicators": indicators.register}  # fmt: skip
+                 "indicators": indicators.register, "suites": problems.register_suite}  # fmt: skip
     for kind in plugins.KINDS:
         keywords = [
             p.name
