@@ -123,8 +123,8 @@ def _figures(results: Results) -> list[str]:
 
 def instances(results: Results, experiment: dict[str, Any] | None) -> pd.DataFrame:
     """The problems of the page, one row per table label in order: ``problem`` (the label),
-    ``name`` (registry name), ``suite`` (``""`` when listed itself) and ``runs`` (finished
-    runs). From ``experiment.json``'s ``instances`` (written by ``bench run`` since suites
+    ``name`` (registry name), ``suite`` (``""`` when listed itself), ``member`` (the suite's
+    label for it) and ``runs`` (finished runs). From ``experiment.json``'s ``instances`` (written by ``bench run`` since suites
     exist); stores written before list every label of the runs, suite unknown (``""``)."""
     counts: dict[str, int] = {}
     names: dict[str, str] = {}
@@ -141,12 +141,13 @@ def instances(results: Results, experiment: dict[str, Any] | None) -> pd.DataFra
             "problem": str(item.get("label", "")),
             "name": str(item.get("name", "")),
             "suite": str(item.get("suite") or ""),
+            "member": str(item.get("member") or ""),
             "runs": counts.get(str(item.get("label", "")), 0),
         }
         for item in listed
         if isinstance(item, dict)
     ]
-    return pd.DataFrame(rows, columns=["problem", "name", "suite", "runs"])
+    return pd.DataFrame(rows, columns=["problem", "name", "suite", "member", "runs"])
 
 
 def render(results: Results) -> str:
@@ -189,7 +190,8 @@ def render(results: Results) -> str:
         "<h2>Problems</h2>",
         f'<p class="note">{len(problems)} problem instance(s)'
         + (f" from suite(s) {html.escape(', '.join(suites))}" if suites else "")
-        + ": table label, registry name, the suite it came from and its finished runs.</p>",
+        + ": table label, registry name, the suite it came from with the suite's name for it, "
+        "and its finished runs.</p>",
         table(problems, "problems"),
         "<h2>Summary</h2>",
         '<p class="note">Per problem, indicator and algorithm: median, IQR, mean, std, best; '

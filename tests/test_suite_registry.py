@@ -199,9 +199,9 @@ def test_bench_run_suite_flags_run_every_member(
     rows = page[start : page.index("</table>", start)]
     assert rows.count("<tr>") == 1 + 11
     assert (
-        f'<td class="text">zdt1[n_var=5]</td><td class="text">zdt1</td><td class="text">{SMALL}</td>'
-        in rows
-    )
+        f'<td class="text">zdt1[n_var=5]</td><td class="text">zdt1</td><td class="text">{SMALL}'
+        '</td><td class="text">zdt1/5</td><td class="num">1</td>'
+    ) in rows
 
 
 def test_an_unknown_suite_is_one_line_exit_2_and_nothing_written(
@@ -315,11 +315,13 @@ def test_an_entry_point_suite_is_listed_and_runs_with_jobs_2(tmp_path: Path) -> 
     assert run.returncode == 0, run.stderr
     assert "6 run(s) done (0 error(s))" in run.stdout
     record = json.loads((tmp_path / "pl" / "experiment.json").read_text())
-    assert [(i["label"], i["suite"]) for i in record["instances"]] == [
-        ("zdt1[n_var=4]", "pair"),
-        ("zdt3", "pair"),
-        ("dtlz1[n_obj=2,n_var=4]", "lazy-one"),
+    assert [(i["label"], i["suite"], i["member"]) for i in record["instances"]] == [
+        ("zdt1[n_var=4]", "pair", "zdt1-4"),
+        ("zdt3", "pair", "zdt3"),
+        ("dtlz1[n_obj=2,n_var=4]", "lazy-one", "d1"),
     ]
+    provenance = record["instances"][0]["suite_plugin"]
+    assert provenance["distribution"] == "suite-plugin" and provenance["version"] == "2.0"
     asked = bench("run", "--suite", "broken-suite", "--algo", "nsga2", "--out", str(tmp_path))
     assert asked.returncode == 2
     assert "suite-plugin 2.0" in asked.stderr and "failed to load" in asked.stderr

@@ -247,16 +247,34 @@ class _Campaign:
         )
 
 
-def instances(exp: Experiment, cells: list[Cell]) -> list[dict[str, str]]:
+def instances(exp: Experiment, cells: list[Cell]) -> list[dict[str, Any]]:
     """The problems of ``exp`` as they appear in tables, in order: registry ``name``,
-    ``label`` and the ``suite`` each came from (``""`` when listed itself). ``cells`` are
-    :func:`~.cells.plan`'s, in the order of ``exp.cells()``."""
+    ``label``, the ``suite`` each came from (``""`` when listed itself), the suite's own
+    ``member`` label for it, and for a plug-in suite its ``suite_plugin`` provenance.
+    ``cells`` are :func:`~.cells.plan`'s, in the order of ``exp.cells()``."""
+    import problems
+
+    from .. import plugins
+    from .config import Component
+
     suite_of = dict(exp.problem_origins)
-    out: dict[str, dict[str, str]] = {}
+    member_of: dict[Component, str] = {}
+    for suite in dict.fromkeys(s for s in suite_of.values() if s):
+        for m in problems.suite_members(suite):
+            member_of.setdefault(Component.of(m.problem, m.options), m.label)
+    out: dict[str, dict[str, Any]] = {}
     for cell, (problem, _algorithm, _seed) in zip(cells, exp.cells(), strict=True):
         label = cell.config.problem.label
-        if label not in out:
-            out[label] = {"name": problem.name, "label": label, "suite": suite_of[problem]}
+        if label in out:
+            continue
+        suite = suite_of[problem]
+        item: dict[str, Any] = {"name": problem.name, "label": label, "suite": suite}
+        if suite:
+            item["member"] = member_of.get(problem, label)
+            provenance = plugins.provenance("suites", suite)
+            if provenance is not None:
+                item["suite_plugin"] = provenance
+        out[label] = item
     return list(out.values())
 
 
