@@ -101,7 +101,11 @@ class Experiment(ExperimentOptions):
     construction every field holds its resolved value (``problems``/``algorithms`` as
     :class:`Component`, ``out`` as a ``Path``; of ``seeds`` and ``seed_list`` the one in use,
     the other ``None``), so ``dataclasses.replace`` works (to switch between a count and a
-    list, set the other one to ``None``). Invalid values raise :class:`ConfigError` (a
+    list, set the other one to ``None``). ``suites`` names registered suites
+    (``problems.suite_names()``): their members are appended to ``problems`` in suite and
+    member order (``problems`` defaults to the paper's problem only when no suite is given),
+    and ``problem_suites`` says, per problem, which suite it came from (``""``: listed
+    itself); a problem listed twice, itself or by two suites, is an error. Invalid values raise :class:`ConfigError` (a
     ``ValueError``) with the message the command line prints.
     """
 
