@@ -225,7 +225,7 @@ def test_a_short_nsga2_never_beats_a_provided_front() -> None:
     from pymoo.algorithms.moo.nsga2 import NSGA2
     from pymoo.optimize import minimize
 
-    for name in ("mw2", "mw3", "mw6", "mw12", "wfg4", "c2dtlz2"):
+    for name in ("mw2", "mw3", "mw4", "mw6", "mw8", "mw12", "wfg4", "c2dtlz2"):
         p = problems.get_problem(name)
         res = minimize(p, NSGA2(pop_size=60), ("n_eval", 6000), seed=1)
         pop = res.pop

@@ -135,6 +135,10 @@ def test_replace_keeps_the_expansion_and_can_drop_the_suite() -> None:
     assert again.problems == exp.problems and again.problem_suites == exp.problem_suites
     plain = dataclasses.replace(exp, suites=None)
     assert [c.name for c in plain.problem_components] == ["zdt6"]
+    # problems given anew replace the listed ones; the suite's members follow again
+    other = dataclasses.replace(exp, problems=["zdt3"])
+    assert [c.label() for c in other.problem_components][:2] == ["zdt3", "zdt1[n_var=5]"]
+    assert other.problem_suites == ("", SMALL, SMALL, SMALL)
 
 
 def test_a_problem_in_a_suite_and_listed_itself_is_an_error() -> None:

@@ -105,8 +105,8 @@ class Experiment(ExperimentOptions):
     (``problems.suite_names()``): their members are appended to ``problems`` in suite and
     member order (``problems`` defaults to the paper's problem only when no suite is given),
     and ``problem_suites`` says, per problem, which suite it came from (``""``: listed
-    itself); a problem listed twice, itself or by two suites, is an error. Invalid values raise :class:`ConfigError` (a
-    ``ValueError``) with the message the command line prints.
+    itself); a problem listed twice, itself or by two suites, is an error. Invalid values
+    raise :class:`ConfigError` (a ``ValueError``) with the message the command line prints.
     """
 
     def __post_init__(self) -> None:
@@ -226,16 +226,13 @@ def _suite_names(raw: Any) -> tuple[str, ...]:
 
 
 def _own_problems(raw: Sequence[Any], origins: Sequence[str] | None) -> list[Any]:
-    """The problems listed themselves: an experiment made by ``dataclasses.replace`` carries
-    the expanded suite members too (``problem_suites`` says which), and they are expanded
-    again from ``suites``."""
-    if origins is None:
+    """The problems listed themselves. An experiment made by ``dataclasses.replace`` carries
+    its resolved problems, the expanded suite members among them (``problem_suites`` says
+    which), and those are expanded again from ``suites``; problems given anew (a replaced
+    ``problems``, not the resolved components) are all taken as listed."""
+    resolved = all(isinstance(r, Component) for r in raw)
+    if origins is None or len(origins) != len(raw) or not resolved:
         return list(raw)
-    if len(origins) != len(raw):
-        raise ConfigError(
-            f"problem_suites has {len(origins)} entries for {len(raw)} problems; it is set by "
-            "validation (leave it out)"
-        )
     return [r for r, origin in zip(raw, origins, strict=True) if not origin]
 
 
