@@ -24,6 +24,8 @@ from benchmark.experiments.backends.dask import check_worker_versions, installed
 from benchmark.experiments.cells import Cell, plan
 from benchmark.store import RunConfig, RunStore
 
+from .distributions import write_distribution
+
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "trajbench-example-plugin"
 
@@ -60,12 +62,12 @@ def installed(tmp_path_factory: pytest.TempPathFactory) -> Path:
          "--no-index", "--target", str(target), str(source)],
         check=True, capture_output=True, text=True, timeout=600,
     )  # fmt: skip
-    info = target / "broken_plugin-1.0.dist-info"
-    info.mkdir()
-    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: broken-plugin\nVersion: 1.0\n")
-    (info / "entry_points.txt").write_text(
+    write_distribution(
+        target,
+        "broken-plugin",
+        "1.0",
         "[trajbench.algorithms]\nbroken-algo = no_such_module_here:make\n"
-        "[trajbench.problems]\nzdt1 = trajbench_example:make_truss\n"
+        "[trajbench.problems]\nzdt1 = trajbench_example:make_truss\n",
     )
     return target
 

@@ -22,6 +22,8 @@ from benchmark.cli import main
 from benchmark.experiments.config import ConfigError, build_experiment, load_toml
 from problems import SuiteMember
 
+from .distributions import write_distribution
+
 ROOT = Path(__file__).resolve().parent.parent
 
 #: a small suite of built-in problems with options, registered once for this module
@@ -284,12 +286,12 @@ def test_an_entry_point_suite_is_listed_and_runs_with_jobs_2(tmp_path: Path) -> 
             """
         )
     )
-    info = site / "suite_plugin-2.0.dist-info"
-    info.mkdir()
-    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: suite-plugin\nVersion: 2.0\n")
-    (info / "entry_points.txt").write_text(
+    write_distribution(
+        site,
+        "suite-plugin",
+        "2.0",
         "[trajbench.suites]\npair = suite_plugin:PAIR\nlazy-one = suite_plugin:lazy\n"
-        "zdt = suite_plugin:PAIR\nbroken-suite = suite_plugin:MISSING\n"
+        "zdt = suite_plugin:PAIR\nbroken-suite = suite_plugin:MISSING\n",
     )
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(site), str(ROOT)]))
 
