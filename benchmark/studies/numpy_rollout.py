@@ -22,7 +22,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from problems.planning.settings import PlanningSettings
+from problems.planning.settings import PlanningSettings, Sphere
 from problems.robot.model import RobotModel
 
 FloatArray = NDArray[np.float64]
@@ -134,7 +134,15 @@ def link_clearances(
 
     Per link: the minimum over obstacles of the capsule's point-to-segment distance minus both
     radii, and of the distances of the node spheres reported with that link (docs/spec.md §5).
+    Spheres only: a scene with capsule obstacles raises ``ValueError``.
     """
+    spheres_only = [obs for obs in settings.obstacles if isinstance(obs, Sphere)]
+    if len(spheres_only) != len(settings.obstacles):
+        raise ValueError(
+            "the NumPy reference rollout handles sphere obstacles only; this scene has "
+            f"{len(settings.obstacles) - len(spheres_only)} capsule obstacle(s): compare it on "
+            "a scene of spheres, or evaluate capsules with the CasADi rollout"
+        )
     nodes = node_positions(model, rot, pos)
     out = []
     for cap in model.capsules:
@@ -143,7 +151,7 @@ def link_clearances(
         ab_sq = np.sum(ab * ab, axis=-1)
         spheres = [s for s in model.spheres if s.link == cap.name]
         best: FloatArray | None = None
-        for obs in settings.obstacles:
+        for obs in spheres_only:
             z = np.asarray(obs.center, dtype=float)
             # a zero-length capsule is a sphere: λ = 0 instead of 0/0
             lam = (

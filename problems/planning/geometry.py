@@ -2,8 +2,9 @@
 
 :func:`segment_distance` is the core of a capsule–capsule clearance (a capsule is a segment
 with a radius: a link, a pole, a shelf or table edge): the clearance of two capsules is the
-distance of their axes minus both radii. It is groundwork for scenes with capsule obstacles and
-is not yet used by the rollout, whose obstacles are spheres
+distance of their axes minus both radii. :func:`point_segment_distance` is the same for a point
+(a node sphere, a zero-length link) against a capsule. The rollout's clearance of a link to a
+:class:`~problems.planning.settings.CapsuleObstacle` is built from them
 (:func:`~problems.planning.point.clearances`).
 
 Every branch is an ``if_else`` on SX, so the expression can enter the rollout's graph (and
@@ -55,6 +56,15 @@ def closest_parameters(p0: ca.SX, p1: ca.SX, q0: ca.SX, q1: ca.SX) -> tuple[ca.S
         point_p, ca.if_else(point_q, 0.0, _clamp01(f / _safe(e))), ca.if_else(point_q, 0.0, t_both)
     )
     return s, t
+
+
+def point_segment_distance(z: ca.SX, q0: ca.SX, q1: ca.SX) -> ca.SX:
+    """Distance (m) of the point ``z`` from the segment q0q1 (3×1 each); a segment shorter than
+    √DEGENERATE is its start point."""
+    d = q1 - q0
+    e = ca.dot(d, d)
+    t = ca.if_else(e <= DEGENERATE, 0.0, _clamp01(ca.dot(z - q0, d) / _safe(e)))
+    return ca.norm_2(z - (q0 + t * d))
 
 
 def segment_distance(p0: ca.SX, p1: ca.SX, q0: ca.SX, q1: ca.SX) -> ca.SX:

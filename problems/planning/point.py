@@ -46,6 +46,8 @@ from ..robot.kinematics import (
 )
 from ..robot.model import RobotModel
 from ..robot.trig import ATAN2_BY_NUMERICS, Atan2, sincos_for
+from .geometry import point_segment_distance, segment_distance
+from .scene import ObstacleTerms, constant_obstacles
 from .settings import PlanningSettings
 
 
@@ -126,29 +128,51 @@ def _limit_gradient(model: RobotModel, settings: PlanningSettings, q: ca.SX) -> 
     return ca.vertcat(*grads)
 
 
-def clearances(model: RobotModel, settings: PlanningSettings, nodes: dict[str, ca.SX]) -> ca.SX:
+def clearances(
+    model: RobotModel,
+    settings: PlanningSettings,
+    nodes: dict[str, ca.SX],
+    obstacles: list[ObstacleTerms] | None = None,
+) -> ca.SX:
     """Clearance d_i of every link to the nearest obstacle (n_links×1, m); ≤ 0 is a collision.
 
-    Capsule: ‖Z − P_v‖ − r_i − r_s with P_v the foot of Z on segment P_a P_b (Eqs. 14–15);
-    a zero-length capsule (``start == end``) is a sphere; a node sphere is reported with the
-    link it belongs to.
+    Link capsule against a sphere: ‖Z − P_v‖ − r_i − r_s with P_v the foot of Z on segment
+    P_a P_b (Eqs. 14–15); against a capsule obstacle: the distance of the two axes minus both
+    radii (:func:`~problems.planning.geometry.segment_distance`). A zero-length link capsule
+    (``start == end``) and a node sphere are points with a radius; a node sphere is reported
+    with the link it belongs to. ``obstacles`` defaults to those of ``settings`` as constants
+    (:func:`~problems.planning.scene.constant_obstacles`).
     """
+    if obstacles is None:
+        obstacles = constant_obstacles(settings)
     out = []
     for cap in model.capsules:
         a, b = nodes[cap.start], nodes[cap.end]
         ab = b - a
         spheres = [s for s in model.spheres if s.link == cap.name]
         values = []
-        for obs in settings.obstacles:
-            z = ca.SX(np.asarray(obs.center, dtype=float))
-            if cap.start == cap.end:  # a sphere: the foot is the node (no 0/0)
-                offset = z - a
+        for obs in obstacles:
+            if obs.kind == "sphere":
+                (z,) = obs.points
+                if cap.start == cap.end:  # a sphere: the foot is the node (no 0/0)
+                    offset = z - a
+                else:
+                    lam = ca.fmin(ca.fmax(ca.dot(z - a, ab) / ca.dot(ab, ab), 0), 1)
+                    offset = z - a - lam * ab
+                values.append(ca.norm_2(offset) - cap.radius - obs.radius)
+                for sph in spheres:
+                    values.append(ca.norm_2(z - nodes[sph.node]) - sph.radius - obs.radius)
+                continue
+            s0, s1 = obs.points
+            if cap.start == cap.end:
+                axis = point_segment_distance(a, s0, s1)
             else:
-                lam = ca.fmin(ca.fmax(ca.dot(z - a, ab) / ca.dot(ab, ab), 0), 1)
-                offset = z - a - lam * ab
-            values.append(ca.norm_2(offset) - cap.radius - obs.radius)
+                axis = segment_distance(a, b, s0, s1)
+            values.append(axis - cap.radius - obs.radius)
             for sph in spheres:
-                values.append(ca.norm_2(z - nodes[sph.node]) - sph.radius - obs.radius)
+                values.append(
+                    point_segment_distance(nodes[sph.node], s0, s1) - sph.radius - obs.radius
+                )
         d = values[0]
         for v in values[1:]:
             d = ca.fmin(d, v)
