@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 import sys
 from pathlib import Path
 
@@ -70,6 +71,22 @@ def _configure_calibrate(p: argparse.ArgumentParser) -> None:
         help="robot problem, repeatable: paper, paper-tight, panda, panda-shelf "
         "(default: paper and paper-tight)",
     )
+    p.add_argument(
+        "--suite",
+        help="a frozen trajectory suite (trajectory-v1): print its per-instance calibration "
+        "table (the recorded figures, docs/suite.md) instead",
+    )
+    p.add_argument(
+        "--instance",
+        action="append",
+        help="with --suite: only this instance, repeatable (e.g. paper/sphere/easy/0)",
+    )
+    p.add_argument(
+        "--remeasure",
+        action="store_true",
+        help="with --suite: replay and evaluate every instance again and say whether its "
+        "figures equal the recorded ones (exit 1 if any differs)",
+    )
     p.add_argument("--samples", type=positive_int, default=400, help="random ξ (default 400)")
     p.add_argument(
         "--seed", type=int, default=0, help="seed of numpy.random.default_rng (default 0)"
@@ -77,11 +94,72 @@ def _configure_calibrate(p: argparse.ArgumentParser) -> None:
 
 
 def _calibrate(args: argparse.Namespace) -> int:
-    from ..studies.calibration import calibrate
+    from ..studies.calibration import calibrate, suite_table
 
-    for name in args.problem or ["paper", "paper-tight"]:
-        with usage_errors():
-            print("\n".join(calibrate(name, n=args.samples, seed=args.seed).lines()))
+    if args.suite is None:
+        if args.instance or args.remeasure:
+            raise UsageError("--instance and --remeasure need --suite (e.g. --suite trajectory-v1)")
+        for name in args.problem or ["paper", "paper-tight"]:
+            with usage_errors():
+                print("\n".join(calibrate(name, n=args.samples, seed=args.seed).lines()))
+        return EXIT_OK
+    if args.problem:
+        raise UsageError("give --suite or --problem, not both")
+    with usage_errors():
+        from problems.families.suite import check_suite_name, load_suite, parse_id
+
+        check_suite_name(args.suite)
+        for ident in args.instance or ():
+            parse_id(args.suite, ident)
+        load_suite(args.suite)
+    lines, differ = suite_table(args.suite, remeasure=args.remeasure, instances=args.instance)
+    print("\n".join(lines))
+    if args.remeasure:
+        n = len(lines) - 2
+        print(f"re-measured {n} instance(s): {n - differ} equal, {differ} differ")
+        return 1 if differ else EXIT_OK
+    return EXIT_OK
+
+
+def _configure_scenes(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--suite", default="trajectory-v1", help="frozen suite (default trajectory-v1)")
+    p.add_argument(
+        "--out",
+        type=Path,
+        help="folder for the figures (default: <results>/scenes, see docs/store.md)",
+    )
+    p.add_argument(
+        "--instances",
+        type=positive_int,
+        default=3,
+        help="instances drawn beside each family's nominal scene (default 3: one per tier)",
+    )
+
+
+def _scenes(args: argparse.Namespace) -> int:
+    from ..figures.output import save_figure
+    from ..paths import results_dir
+
+    with usage_errors():
+        from problems.families import ARMS, FAMILIES, TIERS
+        from problems.families.suite import load_suite
+
+        suite = load_suite(args.suite)
+    out = args.out if args.out is not None else results_dir() / "scenes"
+    existing = next(p for p in (out, *out.parents) if p.exists())
+    if not (existing.is_dir() and os.access(existing, os.W_OK)):
+        raise UsageError(f"--out {str(out)!r} cannot be written; choose another folder")
+    from ..figures.scenes import family_figure
+
+    out.mkdir(parents=True, exist_ok=True)
+    for arm in ARMS:
+        for family in FAMILIES:
+            # one instance per tier in turn (index 0 first), so the few drawn span the tiers
+            ids = [f"{arm}/{family}/{t}/{i}" for i in range(99) for t in TIERS]
+            picked = [suite[i] for i in ids if i in suite][: args.instances]
+            fig = family_figure(arm, family, picked)
+            for path in save_figure(fig, out, f"{args.suite}_{arm}_{family}"):
+                print(path)
     return EXIT_OK
 
 
@@ -376,6 +454,15 @@ COMMANDS = (
         "correlations of the objectives, measured on uniform random decision vectors.",
         _configure_calibrate,
         _calibrate,
+    ),
+    Command(
+        "scenes",
+        "draw each family's nominal scene and a few instances of a suite at true scale",
+        "Per arm and family of a frozen trajectory suite, one figure: the nominal scene and "
+        "instances of it (one per tier), each with the arm at its start pose, the obstacles "
+        "and the straight decision vector's tool path, in metres at true scale; PNG and PDF.",
+        _configure_scenes,
+        _scenes,
     ),
     Command(
         "convergence",

@@ -15,6 +15,7 @@ import functools
 import json
 import threading
 from collections import OrderedDict
+from collections.abc import Sequence
 from typing import Any
 
 import casadi as ca
@@ -25,7 +26,7 @@ from matplotlib.ticker import MaxNLocator, MultipleLocator
 
 import problems
 from problems.planning.problem import Simulation, TrajectoryProblem
-from problems.planning.settings import PlanningSettings
+from problems.planning.settings import CapsuleObstacle, Obstacle, PlanningSettings, Sphere
 from problems.robot.kinematics import forward_kinematics, node_positions
 from problems.robot.model import RobotModel
 from problems.robot.trig import sincos_for
@@ -223,40 +224,67 @@ def arm_figure(
                 label=f"t = {sim.t[n]:.3g} s" if cap is robot.capsules[0] else None,
             )
     ax.plot(*sim.ee_position.T, color="k", lw=1, ls="--", label="tool path")
-    u, v = np.mgrid[0 : 2 * np.pi : 24j, 0 : np.pi : 12j]
-    obstacles = problem.settings.obstacles
-    for obs in obstacles:
-        cx, cy, cz = obs.center
-        r = obs.radius
-        ax.plot_surface(
-            cx + r * np.cos(u) * np.sin(v),
-            cy + r * np.sin(u) * np.sin(v),
-            cz + r * np.cos(v),
-            color="r",
-            alpha=0.35,
-        )
-    # true scale: limits around everything drawn (plus the links' radius, which the lines do
-    # not show), and a box whose sides are proportional to the limits' spans
-    points = [*nodes.values(), sim.ee_position]
-    points += [
-        np.asarray(o.center) + o.radius * np.vstack([-np.eye(3), np.eye(3)]) for o in obstacles
-    ]
-    cloud = np.vstack(points)
+    draw_obstacles(ax, problem.settings.obstacles)
     radius = max([c.radius for c in robot.capsules] + [s.radius for s in robot.spheres] + [0.0])
+    points = [*nodes.values(), sim.ee_position, obstacle_points(problem.settings.obstacles)]
+    true_scale(ax, np.vstack(points), radius)
+    ax.legend(fontsize=7, loc="upper left")
+    ax.set_title(f"{title}: arm snapshots and obstacle, true scale")
+    return fig
+
+
+def draw_obstacles(ax: Any, obstacles: Sequence[Obstacle], color: str = "r") -> None:
+    """Draw spheres and capsules (m) as translucent surfaces on the 3-D axes ``ax``."""
+    u, v = np.mgrid[0 : 2 * np.pi : 24j, 0 : np.pi : 12j]
+    ball = np.stack([np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v)])
+    for obs in obstacles:
+        ends = [obs.center] if isinstance(obs, Sphere) else [obs.start, obs.end]
+        for c in ends:
+            x, y, z = np.asarray(c)[:, None, None] + obs.radius * ball
+            ax.plot_surface(x, y, z, color=color, alpha=0.35, lw=0)
+        if isinstance(obs, CapsuleObstacle):
+            a, b = np.asarray(obs.start), np.asarray(obs.end)
+            axis = b - a
+            if np.linalg.norm(axis) == 0:
+                continue
+            e = axis / np.linalg.norm(axis)
+            n1 = np.cross(e, [1.0, 0.0, 0.0] if abs(e[0]) < 0.9 else [0.0, 1.0, 0.0])
+            n1 /= np.linalg.norm(n1)
+            n2 = np.cross(e, n1)
+            phi, s = np.mgrid[0 : 2 * np.pi : 24j, 0:1:2j]
+            ring = obs.radius * (
+                np.cos(phi)[None] * n1[:, None, None] + np.sin(phi)[None] * n2[:, None, None]
+            )
+            x, y, z = a[:, None, None] + s[None] * axis[:, None, None] + ring
+            ax.plot_surface(x, y, z, color=color, alpha=0.35, lw=0)
+
+
+def obstacle_points(obstacles: Sequence[Obstacle]) -> np.ndarray:
+    """Points (k, 3) m whose bounding box holds every obstacle (for the axes' limits)."""
+    box = np.vstack([-np.eye(3), np.eye(3)])
+    ends = [
+        np.asarray(c) + o.radius * box
+        for o in obstacles
+        for c in ([o.center] if isinstance(o, Sphere) else [o.start, o.end])
+    ]
+    return np.vstack(ends)
+
+
+def true_scale(ax: Any, cloud: np.ndarray, radius: float) -> None:
+    """Limits of the 3-D axes ``ax`` around the points ``cloud`` (k, 3) m plus ``radius``
+    (the links' thickness, which lines do not show), a box proportional to the limits' spans
+    and one tick spacing on all three axes, so a sphere looks like a sphere and the grid cells
+    are squares."""
     pad = radius + 0.03 * float(np.ptp(cloud, axis=0).max())
     lo, hi = cloud.min(axis=0) - pad, cloud.max(axis=0) + pad
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     ax.set_zlim(lo[2], hi[2])
     ax.set_box_aspect(tuple(np.maximum(hi - lo, 1e-6)))
-    # one tick spacing on all three axes, so the grid cells are squares (the scale made
-    # visible); the shortest side, which has room for the fewest labels, sets it
+    # the shortest side, which has room for the fewest labels, sets the spacing
     step = MaxNLocator(nbins=4, steps=[1, 2, 2.5, 5, 10]).tick_values(0, float(np.min(hi - lo)))
     for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
         axis.set_major_locator(MultipleLocator(float(step[1] - step[0])))
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_zlabel("z (m)")
-    ax.legend(fontsize=7, loc="upper left")
-    ax.set_title(f"{title}: arm snapshots and obstacle, true scale")
-    return fig

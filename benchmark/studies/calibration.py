@@ -11,6 +11,7 @@ import numpy as np
 from scipy.stats import spearmanr
 
 import problems
+from problems.families import straight_path
 from problems.planning.problem import TrajectoryProblem
 
 #: docs/spec.md §9 calibration table (400 uniform ξ, seed 0, dt = 0.1 s, numpy reference).
@@ -59,13 +60,6 @@ PAPER_S2 = np.r_[
 PAPER_S3 = np.r_[
     np.array([3.29, 5.12, 6.80, 2.90, 8.05, 6.25]) * 1e3, [-1.39, -0.27, -1.57, 1.51, 0.86, -1.58]
 ]
-
-
-def straight_path(problem: TrajectoryProblem) -> np.ndarray:
-    """The decision vector of the (nearly) straight Cartesian path: every coordinate with the
-    same period 125·t_f (the paper's 5000 s for t_f = 40 s) and phase −π/2, so all six share one
-    time law that is linear to first order in ω·t_f. Shape (12,)."""
-    return np.r_[np.full(6, 125.0 * problem.settings.t_final), np.full(6, -np.pi / 2)]
 
 
 def uniform_sample(problem: TrajectoryProblem, n: int, seed: int) -> np.ndarray:
@@ -276,3 +270,42 @@ def convergence(
             )
         )
     return rows
+
+
+#: the columns of the suite calibration table: (heading, recorded figure, format)
+_SUITE_COLUMNS = (
+    ("draws", "draws", "d"),
+    ("free", "free_fraction", ".1%"),
+    ("feasible", "feasible_fraction", ".1%"),
+    ("straight d_min (m)", "straight_d_min", "+.4f"),
+)
+
+
+def suite_table(
+    suite: str = "trajectory-v1", remeasure: bool = False, instances: list[str] | None = None
+) -> tuple[list[str], int]:
+    """The per-instance calibration table of a frozen suite as markdown lines, and the number
+    of instances whose re-measured figures differ from the recorded ones (``remeasure``: each
+    instance's accepted attempt replayed and evaluated again; a column "re-measured" says
+    ``equal`` or lists the figures that differ)."""
+    from problems.families import instances as draw
+    from problems.families.suite import get_instance, instance_ids
+
+    ids = instances or instance_ids(suite)
+    head = ["instance", *(h for h, _, _ in _SUITE_COLUMNS), "ρ f1-f2", "ρ f1-f3", "ρ f2-f3"]
+    head += ["SHA-256"] + (["re-measured"] if remeasure else [])
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    differ = 0
+    for ident in ids:
+        inst = get_instance(suite, ident)
+        fig = inst.figures
+        rho = fig["rank_correlations"]
+        cells = [ident, *(format(fig[key], fmt) for _, key, fmt in _SUITE_COLUMNS)]
+        cells += [f"{rho[k]:+.2f}" for k in ("f1_f2", "f1_f3", "f2_f3")] + [inst.sha256[:12]]
+        if remeasure:
+            again = draw.remeasure(suite, ident, inst.settings, fig["draws"])
+            bad = sorted(k for k in fig if again.get(k) != fig[k])
+            differ += bool(bad)
+            cells.append("equal" if not bad else "differ: " + ", ".join(bad))
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines, differ
