@@ -132,3 +132,29 @@ def check_threads(threads: int | None) -> int:
     if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
         raise ValueError(f"threads={threads!r} must be a positive integer (or None for all cores)")
     return threads
+
+
+class BoundEvaluator:
+    """A shared :class:`BatchEvaluator` whose input rows are ``[x; p]``, bound to one ``p``:
+    ``evaluate(X (P, k))`` appends ``p`` (n_p,) to every row. Many problems of one compiled
+    rollout (the same graph with other scene parameters) share the evaluator this way; its
+    ``backend``, ``path``, ``lanes``, ``threads`` and ``library`` are the shared one's."""
+
+    def __init__(self, shared: BatchEvaluator, fixed: np.ndarray) -> None:
+        self.shared = shared
+        self.fixed = np.asarray(fixed, dtype=float).ravel()
+
+    backend = property(lambda self: self.shared.backend)
+    path = property(lambda self: self.shared.path)
+    lanes = property(lambda self: self.shared.lanes)
+    threads = property(lambda self: self.shared.threads)
+    library = property(lambda self: self.shared.library)
+
+    def rows(self, x: np.ndarray) -> np.ndarray:
+        """``[x; p]`` for every row of ``x`` (P, k): (P, k + n_p)."""
+        x = np.asarray(x, dtype=float)
+        return np.hstack([x, np.broadcast_to(self.fixed, (x.shape[0], self.fixed.size))])
+
+    def evaluate(self, x: np.ndarray) -> list[np.ndarray]:
+        """Outputs for every row of ``x`` (P, k) with ``p`` appended; each output (P, m_k)."""
+        return self.shared.evaluate(self.rows(x))

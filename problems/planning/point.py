@@ -29,6 +29,7 @@ bits on every machine. Only the trace outputs' roll-pitch-yaw (plots) still call
 from __future__ import annotations
 
 import functools
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -47,7 +48,7 @@ from ..robot.kinematics import (
 from ..robot.model import RobotModel
 from ..robot.trig import ATAN2_BY_NUMERICS, Atan2, sincos_for
 from .geometry import point_segment_distance, segment_distance
-from .scene import ObstacleTerms, constant_obstacles
+from .scene import ObstacleTerms, SceneLayout, constant_obstacles, folded_dot
 from .settings import PlanningSettings
 
 
@@ -96,14 +97,24 @@ def trajectory_constants(settings: PlanningSettings, xi: ca.SX) -> tuple[ca.SX, 
 
 
 def target(
-    settings: PlanningSettings, consts: ca.SX, cos_theta: ca.SX, sin_theta: ca.SX
+    settings: PlanningSettings,
+    consts: ca.SX,
+    cos_theta: ca.SX,
+    sin_theta: ca.SX,
+    start_delta: tuple[ca.SX, ca.SX] | None = None,
 ) -> tuple[ca.SX, ca.SX]:
     """Pose x(t) (6: m, rad) and rate ẋ(t) (6: m/s, rad/s) of the cosine polynomial at a grid
     point whose phase angles θ_j = ω_j t + φ_j have the given cosines and sines (6×1 each).
 
-    x_j = x_ini + Δx·s(u), s(u) = 10u³ − 15u⁴ + 6u⁵, u = (cos θ − cos φ)/den.
+    x_j = x_ini + Δx·s(u), s(u) = 10u³ − 15u⁴ + 6u⁵, u = (cos θ − cos φ)/den; x_ini and Δx are
+    the settings' constants, or the scene parameters ``start_delta`` (6×1 SX each).
     """
-    start, delta = settings.start_pose, settings.goal_pose - settings.start_pose
+    start: Any
+    delta: Any
+    if start_delta is None:
+        start, delta = settings.start_pose, settings.goal_pose - settings.start_pose
+    else:
+        start, delta = start_delta
     pose, rate = [], []
     for j in range(6):
         omega, cos_phase, inv_den = consts[2, j], consts[3, j], consts[4, j]
@@ -143,6 +154,7 @@ def clearances(
     with the link it belongs to. ``obstacles`` defaults to those of ``settings`` as constants
     (:func:`~problems.planning.scene.constant_obstacles`).
     """
+    constant = obstacles is None
     if obstacles is None:
         obstacles = constant_obstacles(settings)
     out = []
@@ -157,7 +169,8 @@ def clearances(
                 if cap.start == cap.end:  # a sphere: the foot is the node (no 0/0)
                     offset = z - a
                 else:
-                    lam = ca.fmin(ca.fmax(ca.dot(z - a, ab) / ca.dot(ab, ab), 0), 1)
+                    along = ca.dot(z - a, ab) if constant else folded_dot(z - a, ab, a)
+                    lam = ca.fmin(ca.fmax(along / ca.dot(ab, ab), 0), 1)
                     offset = z - a - lam * ab
                 values.append(ca.norm_2(offset) - cap.radius - obs.radius)
                 for sph in spheres:
@@ -208,9 +221,13 @@ def orientation_error_rotvec(rot_des: ca.SX, rot: ca.SX, atan2: Atan2 = ca.atan2
 _ORIENTATION_ERRORS = {"vee": orientation_error_vee, "rotvec": orientation_error_rotvec}
 
 
-def ik_point(model: RobotModel, settings: PlanningSettings, trace: bool) -> ca.Function:
+def ik_point(
+    model: RobotModel, settings: PlanningSettings, trace: bool, scene: SceneLayout | None = None
+) -> ca.Function:
     """The IK at one grid point: ``(q, cos θ, sin θ, consts) -> q̇, cos q, sin q, clearance``
-    (n, n, n, n_links), plus the achieved and commanded tool pose with ``trace``.
+    (n, n, n, n_links), plus the achieved and commanded tool pose with ``trace``. With a
+    ``scene`` layout a fifth input ``scene`` (``scene.fold_size``) carries the obstacles, start
+    pose and goal − start; without, they are the settings' constants.
 
     q̇ = J⁺(ẋ_d + K_p e) + k(I − J⁺J)∇H = Jᵀ y + k∇H with (JJᵀ + λ²I) y = ẋ_d + K_p e − J k∇H,
     one 6×6 SPD solve and no explicit inverse (docs/spec.md §4).
@@ -219,11 +236,18 @@ def ik_point(model: RobotModel, settings: PlanningSettings, trace: bool) -> ca.F
     q = ca.SX.sym("q", n)
     cos_theta, sin_theta = ca.SX.sym("cos_theta", 6), ca.SX.sym("sin_theta", 6)
     consts = ca.SX.sym("c", 5, 6)
+    inputs, labels = [q, cos_theta, sin_theta, consts], ["q", "cos_theta", "sin_theta", "c"]
+    obstacles, start_delta = None, None
+    if scene is not None:
+        fold = ca.SX.sym("scene", scene.fold_size)
+        obstacles, start_delta = scene.obstacles(fold), scene.target_terms(fold)
+        inputs.append(fold)
+        labels.append("scene")
     sincos = sincos_for(settings.numerics)
     cos_q, sin_q = sincos(q)
     frames = chain_frames(model, local_rotations(model, cos_q, sin_q))
     jac = geometric_jacobian(model, frames)
-    pose, rate = target(settings, consts, cos_theta, sin_theta)
+    pose, rate = target(settings, consts, cos_theta, sin_theta, start_delta)
     cos_rpy, sin_rpy = sincos(pose[3:])
     rot_des = rpy_to_matrix(pose[3:], cos_rpy, sin_rpy)
     omega_des = rpy_rate_matrix(cos_rpy, sin_rpy) @ rate[3:]
@@ -235,19 +259,13 @@ def ik_point(model: RobotModel, settings: PlanningSettings, trace: bool) -> ca.F
     null = settings.k_null * _limit_gradient(model, settings, q)
     a = jac @ jac.T + settings.damping**2 * ca.SX.eye(6)
     qd = jac.T @ spd_solve(a, v - jac @ null) + null
-    clear = clearances(model, settings, node_positions(model, frames))
+    clear = clearances(model, settings, node_positions(model, frames), obstacles)
     outs = [qd, cos_q, sin_q, clear]
     names = ["qd", "cos_q", "sin_q", "clearance"]
     if trace:
         outs += [frames.tool_position, matrix_to_rpy(frames.tool_rotation), pose[:3], pose[3:]]
         names += ["ee_position", "ee_rpy", "target_position", "target_rpy"]
-    return ca.Function(
-        "ik_point",
-        [q, cos_theta, sin_theta, consts],
-        outs,
-        ["q", "cos_theta", "sin_theta", "c"],
-        names,
-    )
+    return ca.Function("ik_point", inputs, outs, labels, names)
 
 
 def sample_costs(model: RobotModel, trace: bool) -> ca.Function:
@@ -285,18 +303,32 @@ def _ratio_excess(values: ca.SX, limits: np.ndarray) -> ca.SX:
     return functools.reduce(ca.fmax, ratios) if ratios else ca.SX(-1.0)
 
 
-def final_pose_error(model: RobotModel, settings: PlanningSettings) -> ca.Function:
+def final_pose_error(
+    model: RobotModel, settings: PlanningSettings, parametric: bool = False
+) -> ca.Function:
     """At t_f: ``q (n) -> pos_err (m), ang_err (rad)``, the distance of the tool from the goal
-    position and the angle of R_des·R(t_f)ᵀ (its atan2 by the numerics' version)."""
+    position and the angle of R_des·R(t_f)ᵀ (its atan2 by the numerics' version). With
+    ``parametric`` the goal is two more inputs, ``goal_position`` (3, m) and ``goal_rotation``
+    (3×3, :func:`~problems.planning.scene.goal_rotation`), instead of the settings' constants."""
     sincos = sincos_for(settings.numerics)
     q = ca.SX.sym("q", model.n_joints)
     frames = forward_kinematics(model, q, sincos)
-    goal = settings.goal_pose
-    pos_err = ca.norm_2(frames.tool_position - goal[:3])
-    goal_rpy = ca.SX(goal[3:])  # constants: SX folds their cos/sin when the graph is built
-    rot_goal = rpy_to_matrix(goal_rpy, *sincos(goal_rpy))
+    inputs, labels = [q], ["q"]
+    goal_position: Any
+    if parametric:
+        goal_position, rot_goal = ca.SX.sym("goal_position", 3), ca.SX.sym("goal_rotation", 3, 3)
+        inputs += [goal_position, rot_goal]
+        labels += ["goal_position", "goal_rotation"]
+    else:
+        goal = settings.goal_pose
+        goal_position = goal[:3]
+        goal_rpy = ca.SX(goal[3:])  # constants: SX folds their cos/sin when the graph is built
+        rot_goal = rpy_to_matrix(goal_rpy, *sincos(goal_rpy))
+    pos_err = ca.norm_2(frames.tool_position - goal_position)
     ang_err = rotation_angle(rot_goal, frames.tool_rotation, ATAN2_BY_NUMERICS[settings.numerics])
-    return ca.Function("final_pose_error", [q], [pos_err, ang_err], ["q"], ["pos_err", "ang_err"])
+    return ca.Function(
+        "final_pose_error", inputs, [pos_err, ang_err], labels, ["pos_err", "ang_err"]
+    )
 
 
 def step_operations(model: RobotModel, settings: PlanningSettings) -> dict[str, int]:

@@ -9,7 +9,9 @@ definitions are in :mod:`problems.planning.rollout`.
 
 from __future__ import annotations
 
+import hashlib
 import inspect
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from functools import cache
 from pathlib import Path
@@ -27,11 +29,21 @@ from .settings import CapsuleObstacle, PlanningSettings, Sphere
 if TYPE_CHECKING:
     import casadi as ca
 
-    from .compiled import Backend, BatchEvaluator
+    from .compiled import Backend, BoundEvaluator
 
 # The numerical core (CasADi, the rollout graph, the evaluators) is imported where an instance
 # is built or evaluated, not with the module: registering the problems reads only the options
 # below (the settings' declaration and this class's signature), so `bench list` needs none of it.
+
+#: The settings fields that are the scene, run-time parameters of the compiled rollout
+#: (:class:`~problems.planning.scene.SceneLayout`), not constants of its source.
+SCENE_FIELDS = frozenset(
+    ("obstacles", "start_position", "start_rpy_deg", "goal_position", "goal_rpy_deg", "q_init_deg")
+)
+
+#: This process's built evaluators and trace functions, by graph and evaluator options
+#: (:meth:`TrajectoryProblem._built`): a new scene of a known signature costs no build.
+_BUILT: dict[tuple[Any, ...], Any] = {}
 
 #: Value given to every objective and constraint of a rollout that produced a non-finite
 #: number (singular Jacobian, blown-up cosine denominator): finite, worse than any real value.
@@ -95,6 +107,16 @@ class TrajectoryProblem(Problem):
         never what, is computed.
     cache_dir:
         Where compiled libraries are cached (default :func:`~problems.planning.toolchain.default_cache_dir`).
+    identity:
+        Items merged into :attr:`configuration` (and so into run keys) that name where the
+        instance comes from, e.g. a suite and an instance id with its hash; not an evaluator
+        option. A key that is also a settings field is refused.
+
+    The scene (obstacles, start and goal pose, q_init) is a run-time parameter of the compiled
+    rollout (:class:`~problems.planning.scene.SceneLayout`): every problem of this process with
+    the same robot, the same other settings and the same obstacle signature
+    (:attr:`evaluator_signature`) and evaluator options shares one built evaluator, and across
+    processes one compiled library.
 
     Attributes ``n_evaluated`` and ``n_nonfinite`` count rollouts since construction.
     """
@@ -108,6 +130,7 @@ class TrajectoryProblem(Problem):
         cache_dir: str | Path | None = None,
         name: str = "paper",
         lanes: int | None = None,
+        identity: Mapping[str, Any] | None = None,
     ) -> None:
         from .compiled import BACKENDS, check_threads
         from .rollout import N_OBJ, N_VAR, constraint_names
@@ -125,6 +148,13 @@ class TrajectoryProblem(Problem):
             raise ValueError(f"backend={backend!r} is not one of {', '.join(BACKENDS)}")
         check_threads(threads)
         check_lanes(lanes)
+        identity = dict(identity or {})
+        clash = sorted(set(identity) & set(settings.as_dict()) | ({"robot_source"} & set(identity)))
+        if clash:
+            raise ValueError(
+                f"identity key(s) {', '.join(map(repr, clash))} would hide a setting of the "
+                "problem's configuration; name the instance with other keys (e.g. 'instance')"
+            )
         _check_start_pose(robot, settings)
         (t_lo, t_hi), (p_lo, p_hi) = settings.period_bounds, settings.phase_bounds
         super().__init__(
@@ -142,10 +172,16 @@ class TrajectoryProblem(Problem):
         self.threads = threads
         self.lanes = lanes
         self.cache_dir = Path(cache_dir) if cache_dir is not None else None
+        self.identity = identity
         self.n_evaluated = 0
         self.n_nonfinite = 0
-        self._evaluator: BatchEvaluator | None = None
+        self._evaluator: BoundEvaluator | None = None
         self._trace: ca.Function | None = None
+        from .scene import SceneLayout
+
+        self.scene_layout = SceneLayout.of(settings, robot.n_joints)
+        #: the scene parameters p appended to every row of the compiled rollout's input
+        self.scene_values = self.scene_layout.values(settings)
 
     @property
     def configuration(self) -> dict[str, Any]:
@@ -155,7 +191,7 @@ class TrajectoryProblem(Problem):
         out = self.settings.as_dict()
         if self.robot.source:
             out["robot_source"] = self.robot.source
-        return out
+        return out | self.identity
 
     # --- pymoo ---------------------------------------------------------------------------------
     @property
@@ -163,17 +199,55 @@ class TrajectoryProblem(Problem):
         """Number of IK steps N of the time grid (N + 1 samples)."""
         return self.settings.n_steps
 
+    def _graph_key(self) -> tuple[Any, ...]:
+        """Everything that determines the generated source of the rollout except the scene's
+        values: the robot's data, every other setting, the obstacle signature, the joint count."""
+        settings = {k: v for k, v in self.settings.as_dict().items() if k not in SCENE_FIELDS}
+        return (self.robot.digest(), repr(sorted(settings.items())), self.scene_layout.signature)
+
     @property
-    def evaluator(self) -> BatchEvaluator:
-        """The batch evaluator, built (and compiled, if needed) on first use."""
-        if self._evaluator is None:
+    def evaluator_signature(self) -> str:
+        """Which compiled rollout this problem uses, in words: equal for two problems that
+        share one (same arm, same settings but the scene's numbers, same obstacle kinds in
+        order), e.g. ``"paper/7 joints, obstacles sphere, graph 3f9a02c1d4e5"``."""
+        digest = hashlib.sha256(repr(self._graph_key()).encode()).hexdigest()
+        return (
+            f"{self.robot.name}/{self.robot.n_joints} joints, obstacles "
+            f"{'+'.join(self.scene_layout.signature)}, graph {digest[:12]}"
+        )
+
+    def _built(self, trace: bool) -> Any:
+        """The evaluator (or, with ``trace``, the trace function) of this problem's graph,
+        from this process's memo when a problem of the same graph built it before."""
+        key = (*self._graph_key(), trace)
+        if not trace:
+            key += (self.backend_requested, self.threads, self.cache_dir, self.lanes)
+        built = _BUILT.get(key)
+        if built is None:
             from .compiled import BatchEvaluator
             from .rollout import build_rollout
 
-            fast = build_rollout(self.robot, self.settings).function
-            self._evaluator = BatchEvaluator(
-                fast, self.backend_requested, self.threads, self.cache_dir, self.lanes
+            function = build_rollout(
+                self.robot, self.settings, trace=trace, scene=self.scene_layout
+            ).function
+            built = (
+                function
+                if trace
+                else BatchEvaluator(
+                    function, self.backend_requested, self.threads, self.cache_dir, self.lanes
+                )
             )
+            _BUILT[key] = built
+        return built
+
+    @property
+    def evaluator(self) -> BoundEvaluator:
+        """The batch evaluator ``X (P, 12) -> F, G``, built (and compiled, if needed) on first
+        use: the shared evaluator of this problem's graph, bound to its :attr:`scene_values`."""
+        if self._evaluator is None:
+            from .compiled import BoundEvaluator
+
+            self._evaluator = BoundEvaluator(self._built(trace=False), self.scene_values)
         return self._evaluator
 
     def evaluate(self, X: Any, *args: Any, **kwargs: Any) -> Any:
@@ -231,13 +305,14 @@ class TrajectoryProblem(Problem):
 
     # --- analysis ------------------------------------------------------------------------------
     def simulate(self, x: np.ndarray) -> Simulation:
-        """Decode one decision vector ``x`` (12,) into time histories (CasADi VM path)."""
-        from .rollout import N_OBJ, TRACE_OUTPUTS, build_rollout
+        """Decode one decision vector ``x`` (12,) into time histories (CasADi VM path, the
+        scene as parameters like the evaluator's)."""
+        from .rollout import N_OBJ, TRACE_OUTPUTS
 
         xi = self.check_decisions(np.asarray(x, dtype=float).reshape(1, -1))[0]
         if self._trace is None:
-            self._trace = build_rollout(self.robot, self.settings, trace=True).function
-        out = self._trace(xi)
+            self._trace = self._built(trace=True)
+        out = self._trace(np.r_[xi, self.scene_values])
         f = np.array(out[0], dtype=float).ravel()
         g = np.array(out[1], dtype=float).ravel()
         bad = not (np.isfinite(f).all() and np.isfinite(g).all())
@@ -259,7 +334,7 @@ class TrajectoryProblem(Problem):
             **arrays,
         )
 
-    # --- pickling: CasADi objects are rebuilt on demand in the receiving process --------------
+    # --- pickling: CasADi objects are rebuilt (or found in its memo) in the receiving process --
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         state["_evaluator"] = None
@@ -318,13 +393,13 @@ def default_options(base: PlanningSettings | None = None) -> dict[str, Any]:
 
 def evaluator_options() -> dict[str, Any]:
     """The evaluator options of :class:`TrajectoryProblem` with their defaults, read from its
-    signature (every keyword argument but ``name``): they change how, never what, is computed,
+    signature (every keyword argument but ``name`` and ``identity``): they change how, never what, is computed,
     so they stay out of the problem's configuration and its run keys."""
     params = inspect.signature(TrajectoryProblem.__init__).parameters.values()
     return {
         p.name: p.default
         for p in params
-        if p.default is not inspect.Parameter.empty and p.name != "name"
+        if p.default is not inspect.Parameter.empty and p.name not in ("name", "identity")
     }
 
 

@@ -47,6 +47,7 @@ import numpy as np
 
 from ..robot.model import RobotModel
 from .point import final_pose_error, ik_point, sample_costs, trajectory_constants
+from .scene import SceneLayout
 from .settings import PlanningSettings
 from .step import StateLayout, advance_phase, fold_body, one_sided
 
@@ -123,14 +124,18 @@ class _StepFunctions:
     body: ca.Function
 
 
-def _step_functions(model: RobotModel, settings: PlanningSettings, trace: bool) -> _StepFunctions:
-    """The SX stages of the rollout of ``model`` under ``settings``."""
+def _step_functions(
+    model: RobotModel, settings: PlanningSettings, trace: bool, scene: SceneLayout | None
+) -> _StepFunctions:
+    """The SX stages of the rollout of ``model`` under ``settings`` (the scene as parameters
+    of ``scene``'s layout, or as the settings' constants)."""
     xi = ca.SX.sym("xi", N_VAR)
     constants = ca.Function("trajectory_constants", [xi], list(trajectory_constants(settings, xi)))
-    ik = ik_point(model, settings, trace)
+    ik = ik_point(model, settings, trace, scene)
     costs = sample_costs(model, trace)
-    final = final_pose_error(model, settings)
-    layout = StateLayout(model.n_joints, model.has_actuator_limits)
+    final = final_pose_error(model, settings, parametric=scene is not None)
+    fold_scene = 0 if scene is None else scene.fold_size
+    layout = StateLayout(model.n_joints, model.has_actuator_limits, fold_scene)
     body = fold_body(model, settings, layout, ik, costs, trace)
     return _StepFunctions(constants, ik, costs, final, layout, body)
 
@@ -155,16 +160,18 @@ class _Prologue:
     sin_theta2: Any
 
 
-def _prologue(ik: ca.Function, settings: PlanningSettings, consts: Any, phase0: Any) -> _Prologue:
+def _prologue(
+    ik: ca.Function, settings: PlanningSettings, consts: Any, phase0: Any, scene: _SceneInputs
+) -> _Prologue:
     """Grid points 0..3 by the same IK function (calls, not copies, in the C code): the t_0
     stencil needs q̇_0..q̇_3, and the fold takes over at t_2 with q_1, q̇_0, q̇_1 behind it."""
     dt = settings.dt
     c_step, s_step = consts[0, :].T, consts[1, :].T
     q_pts, qd_pts, cq_pts, sq_pts, clears, poses = [], [], [], [], [], []
-    q = ca.MX(ca.DM(settings.q_init))
+    q = scene.q_init
     cos_t, sin_t = phase0[:6], phase0[6:]
     for m in range(4):
-        out = ik(q, cos_t, sin_t, consts)
+        out = ik(q, cos_t, sin_t, consts, *scene.fold)
         q_pts.append(q)
         qd_pts.append(out[0])
         cq_pts.append(out[1])
@@ -203,7 +210,9 @@ def _final_sample(costs: ca.Function, s: dict[str, Any], dt: float) -> _EndSampl
     return _EndSample(qdd, qddd, cost)
 
 
-def _initial_state(layout: StateLayout, pro: _Prologue, start: _EndSample, consts: Any) -> Any:
+def _initial_state(
+    layout: StateLayout, pro: _Prologue, start: _EndSample, consts: Any, scene: _SceneInputs
+) -> Any:
     """The fold's state at m = 2 (``layout.size``×1 MX): sample 0's costs already summed, and
     the clearances of t_0 and t_1 in the minimum."""
     zeros = ca.MX.zeros(pro.qd[0].shape[0], 1)
@@ -226,6 +235,8 @@ def _initial_state(layout: StateLayout, pro: _Prologue, start: _EndSample, const
     }
     if "actuator" in layout.slices:
         parts["actuator"] = ca.vertcat(cost[4], cost[5])
+    if scene.fold:
+        parts["scene"] = scene.fold[0]
     return layout.join(parts)
 
 
@@ -251,10 +262,12 @@ def _objectives(settings: PlanningSettings, s: dict[str, Any], start: Any, end: 
     return ca.vertcat(f1, f2, f3)
 
 
-def _final_pose_constraint(settings: PlanningSettings, final: ca.Function, q_final: Any) -> Any:
+def _final_pose_constraint(
+    settings: PlanningSettings, final: ca.Function, q_final: Any, scene: _SceneInputs
+) -> Any:
     """g3 (m): the position error beyond tol_p, or the orientation error beyond tol_θ scaled to
     metres, whichever is larger, at the joint angles ``q_final`` (n×1) of t_f."""
-    pos_err, ang_err = final(q_final)
+    pos_err, ang_err = final(q_final, *scene.goal)
     tol_ang = np.deg2rad(settings.tol_orientation_deg)
     return ca.fmax(
         pos_err - settings.tol_position,
@@ -291,10 +304,43 @@ def _trace_histories(
     return [q_all, qd_all, qdd_all, qddd_all, tau_all, *pose_all, clear_all]
 
 
-def build_rollout(model: RobotModel, settings: PlanningSettings, trace: bool = False) -> Rollout:
+@dataclass(frozen=True)
+class _SceneInputs:
+    """The scene as the MX graph takes it: ``q_init`` (n×1), ``fold`` (the extra IK input:
+    empty, or ``[scene.fold_size × 1]``) and ``goal`` (the extra inputs of the final-pose error:
+    empty, or ``[position 3×1, rotation 3×3]``)."""
+
+    q_init: Any
+    fold: list[Any]
+    goal: list[Any]
+
+    @classmethod
+    def constant(cls, settings: PlanningSettings) -> _SceneInputs:
+        return cls(ca.MX(ca.DM(settings.q_init)), [], [])
+
+    @classmethod
+    def parameters(cls, scene: SceneLayout, p: Any) -> _SceneInputs:
+        parts = scene.split(p)
+        rotation = ca.reshape(parts["goal_rotation"], 3, 3)
+        return cls(parts["q_init"], [p[: scene.fold_size]], [parts["goal_position"], rotation])
+
+
+def build_rollout(
+    model: RobotModel,
+    settings: PlanningSettings,
+    trace: bool = False,
+    scene: SceneLayout | None = None,
+) -> Rollout:
     """The whole rollout of one decision vector ξ = [T_1..T_6 (s), φ_1..φ_6 (rad)] as an MX
     Function. With ``trace`` it also returns the arrays of :data:`TRACE_OUTPUTS`, each
     (k × (N+1)) with k = 7 for joint quantities, 3 for poses and n_links for clearances.
+
+    Without ``scene`` the obstacles, start and goal pose and q_init of ``settings`` are
+    constants of the graph (and of its generated source) and the input is ``xi`` (12×1). With a
+    :class:`~problems.planning.scene.SceneLayout` they are run-time parameters: the input is
+    ``xp = [ξ; p]`` (12 + ``scene.size``) with p = ``scene.values(settings)``, and one compiled
+    function serves every scene of the layout's signature (same F and G bits as the constant
+    graph of the same scene: tested).
 
     Structure: a prologue evaluates the IK at t_0..t_3 (the t_0 stencil needs q̇_0..q̇_3) and
     the costs of sample 0; a ``fold`` (``mapaccum`` with ``trace``) of the SX step function runs
@@ -302,20 +348,27 @@ def build_rollout(model: RobotModel, settings: PlanningSettings, trace: bool = F
     t_f stencil and the final-pose error. Only running sums cross the loop, so the compiled
     rollout needs a few hundred bytes of state whatever N is.
     """
-    fns = _step_functions(model, settings, trace)
-    xi = ca.MX.sym("xi", N_VAR)
+    fns = _step_functions(model, settings, trace, scene)
+    if scene is None:
+        arg = xi = ca.MX.sym("xi", N_VAR)
+        inputs = _SceneInputs.constant(settings)
+    else:
+        arg = ca.MX.sym("xp", N_VAR + scene.size)
+        xi = arg[:N_VAR]
+        inputs = _SceneInputs.parameters(scene, arg[N_VAR:])
     consts, phase0 = fns.constants(xi)
-    pro = _prologue(fns.ik, settings, consts, phase0)
+    pro = _prologue(fns.ik, settings, consts, phase0, inputs)
     start = _start_sample(fns.costs, pro, settings.dt)
-    init = _initial_state(fns.layout, pro, start, consts)
+    init = _initial_state(fns.layout, pro, start, consts, inputs)
     last, loop = _time_loop(fns.body, init, settings.n_steps - 1, trace)  # m = 2..N
     s = fns.layout.split(last)
     end = _final_sample(fns.costs, s, settings.dt)
     f = _objectives(settings, s, start.cost, end.cost)
-    g3 = _final_pose_constraint(settings, fns.final, s["q_prev"])
+    g3 = _final_pose_constraint(settings, fns.final, s["q_prev"], inputs)
     g = _constraints(s, end.cost, g3, model.has_actuator_limits)
     outs, names = [f, g], ["F", "G"]
     if trace:
         outs += _trace_histories(fns.body, loop, pro, start, end)
         names += list(TRACE_OUTPUTS)
-    return Rollout(ca.Function("rollout", [xi], outs, ["xi"], names), trace)
+    name = "xi" if scene is None else "xp"
+    return Rollout(ca.Function("rollout", [arg], outs, [name], names), trace)

@@ -31,6 +31,29 @@ class ObstacleTerms:
     radius: Any
 
 
+def folded_dot(u: ca.SX, v: ca.SX, base: ca.SX) -> ca.SX:
+    """u·v (3×1 each) as the graph of a constant scene computes it, where u = z − ``base`` with
+    z an obstacle's parameters: if ``base`` is constant (a node fixed to the robot's base), u is
+    a constant there, and SX folds a constant c times a product d·x into (c·d)·x when it builds
+    the graph; a parameter's product is ordered the same way so the bits agree. Otherwise the
+    plain ``ca.dot``."""
+    if not base.is_constant():
+        return ca.dot(u, v)
+    terms = []
+    for i in range(u.numel()):
+        vi = v[i]
+        if vi.is_op(ca.OP_MUL) and vi.dep(0).is_constant():
+            terms.append((u[i] * vi.dep(0)) * vi.dep(1))
+        elif vi.is_op(ca.OP_MUL) and vi.dep(1).is_constant():
+            terms.append((u[i] * vi.dep(1)) * vi.dep(0))
+        else:
+            terms.append(u[i] * vi)
+    total = terms[0]
+    for term in terms[1:]:
+        total = total + term
+    return total
+
+
 def obstacle_signature(settings: PlanningSettings) -> tuple[str, ...]:
     """The kinds of the obstacles in order, e.g. ``("sphere", "capsule")``."""
     return tuple(KINDS[type(obs)] for obs in settings.obstacles)
@@ -49,3 +72,108 @@ def constant_obstacles(settings: PlanningSettings) -> list[ObstacleTerms]:
             )
         out.append(ObstacleTerms(KINDS[type(obs)], points, obs.radius))
     return out
+
+
+#: Parameter slots of each obstacle kind: a sphere's centre and radius, a capsule's axis start,
+#: end and radius (m).
+_SLOTS: dict[str, int] = {"sphere": 4, "capsule": 7}
+
+
+def goal_rotation(settings: PlanningSettings) -> np.ndarray:
+    """R_des (3×3) of the goal's roll-pitch-yaw, by the same SX expression of the numerics'
+    sin/cos that a constant scene's graph folds when it is built, so a parameter carrying it
+    holds the very bits the constant graph computes with."""
+    from ..robot.kinematics import rpy_to_matrix
+    from ..robot.trig import sincos_for
+
+    rpy = ca.SX(settings.goal_pose[3:])
+    rot = rpy_to_matrix(rpy, *sincos_for(settings.numerics)(rpy))
+    return np.array(ca.evalf(rot), dtype=float)
+
+
+class SceneLayout:
+    """The scene of a problem as a run-time parameter vector p (docs/robot-problem.md).
+
+    One layout per *obstacle signature* (the kinds in order) and joint count; its
+    :meth:`values` for a scene is ``p`` (``size``,), in this order:
+
+    * per obstacle, a sphere's centre (3) and radius (1), or a capsule's start (3), end (3)
+      and radius (1) (m);
+    * ``start`` (6): the start pose [x, y, z (m), α, β, γ (rad)], and ``delta`` (6): goal −
+      start, the two numbers the cosine polynomial's target uses;
+    * ``goal_position`` (3, m) and ``goal_rotation`` (9: R_des column-major, :func:`goal_rotation`);
+    * ``q_init`` (n, rad).
+
+    The first ``fold_size`` values (obstacles, start, delta) are what one step of the time loop
+    needs: they ride along in the fold's state, like the trajectory constants
+    (:class:`~problems.planning.step.StateLayout`).
+    """
+
+    def __init__(self, signature: tuple[str, ...], n_joints: int) -> None:
+        unknown = [k for k in signature if k not in _SLOTS]
+        if unknown or not signature:
+            raise ValueError(
+                f"obstacle signature {signature!r} is not allowed; it must be a non-empty tuple "
+                f"of {', '.join(map(repr, _SLOTS))}"
+            )
+        self.signature = signature
+        self.n_joints = n_joints
+        sizes = [(f"obstacle{i}", _SLOTS[kind]) for i, kind in enumerate(signature)]
+        sizes += [("start", 6), ("delta", 6)]
+        self.fold_size = sum(size for _, size in sizes)
+        sizes += [("goal_position", 3), ("goal_rotation", 9), ("q_init", n_joints)]
+        self.slices: dict[str, slice] = {}
+        start = 0
+        for name, size in sizes:
+            self.slices[name] = slice(start, start + size)
+            start += size
+        self.size = start
+
+    @classmethod
+    def of(cls, settings: PlanningSettings, n_joints: int) -> SceneLayout:
+        """The layout of the scene of ``settings`` for an arm of ``n_joints`` joints."""
+        return cls(obstacle_signature(settings), n_joints)
+
+    def values(self, settings: PlanningSettings) -> np.ndarray:
+        """p (``size``,) for the scene of ``settings``, whose signature must be this layout's."""
+        if obstacle_signature(settings) != self.signature or len(settings.q_init) != self.n_joints:
+            raise ValueError(
+                f"the scene with obstacles {obstacle_signature(settings)} and "
+                f"{len(settings.q_init)} joint angles does not fit the layout "
+                f"{self.signature} with {self.n_joints} joints; build the layout from these settings"
+            )
+        parts: list[np.ndarray] = []
+        for obs in settings.obstacles:
+            if isinstance(obs, Sphere):
+                parts += [np.asarray(obs.center, dtype=float), np.array([obs.radius], float)]
+            else:
+                parts += [
+                    np.asarray(obs.start, dtype=float),
+                    np.asarray(obs.end, dtype=float),
+                    np.array([obs.radius], float),
+                ]
+        start, goal = settings.start_pose, settings.goal_pose
+        parts += [start, goal - start, goal[:3], goal_rotation(settings).ravel(order="F")]
+        parts.append(settings.q_init)
+        return np.concatenate(parts)
+
+    def split(self, p: Any) -> dict[str, Any]:
+        """The named slices of ``p`` (SX, MX or an array)."""
+        return {name: p[s] for name, s in self.slices.items()}
+
+    def obstacles(self, fold: Any) -> list[ObstacleTerms]:
+        """The obstacles as graph terms, from the first ``fold_size`` values (SX)."""
+        out = []
+        for i, kind in enumerate(self.signature):
+            v = fold[self.slices[f"obstacle{i}"]]
+            points = (v[0:3],) if kind == "sphere" else (v[0:3], v[3:6])
+            out.append(ObstacleTerms(kind, points, v[-1]))
+        return out
+
+    def target_terms(self, fold: Any) -> tuple[Any, Any]:
+        """The start pose and goal − start (6×1 each) from the first ``fold_size`` values."""
+        return fold[self.slices["start"]], fold[self.slices["delta"]]
+
+    def describe(self) -> str:
+        """The signature in words, e.g. ``"sphere+capsule, 7 joints"``."""
+        return f"{'+'.join(self.signature)}, {self.n_joints} joints"

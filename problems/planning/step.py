@@ -46,9 +46,10 @@ def advance_phase(cos_t: Any, sin_t: Any, c_step: Any, s_step: Any) -> tuple[Any
 
 
 class StateLayout:
-    """Layout of the fold's state vector (all SX/MX columns)."""
+    """Layout of the fold's state vector (all SX/MX columns); ``scene`` > 0 adds the scene
+    parameters of a parametric rollout."""
 
-    def __init__(self, n: int, actuator: bool = False) -> None:
+    def __init__(self, n: int, actuator: bool = False, scene: int = 0) -> None:
         sizes = [
             ("q", n),  # q_m
             ("cos_theta", 6),  # phase angles at t_m
@@ -70,6 +71,9 @@ class StateLayout:
         ]
         if actuator:
             sizes.append(("actuator", 2))  # running maxima of the speed and torque excesses
+        if scene:
+            # the scene parameters one step needs (SceneLayout.fold_size), for the same reason
+            sizes.append(("scene", scene))
         self.slices: dict[str, slice] = {}
         start = 0
         for name, size in sizes:
@@ -99,7 +103,8 @@ def fold_body(
     x = ca.SX.sym("state", state.size)
     s = state.split(x)
     consts = ca.reshape(s["consts"], 5, 6)
-    ik_out = ik(s["q"], s["cos_theta"], s["sin_theta"], consts)
+    scene = [s["scene"]] if "scene" in state.slices else []
+    ik_out = ik(s["q"], s["cos_theta"], s["sin_theta"], consts, *scene)
     qd, cos_q, sin_q, clear = ik_out[:4]
     qdd, qddd = _central(qd, s["qd1"], s["qd2"], dt)
     cost = costs(s["q_prev"], s["cos_prev"], s["sin_prev"], s["qd1"], qdd, qddd)
@@ -124,6 +129,8 @@ def fold_body(
     }
     if "actuator" in state.slices:
         nxt["actuator"] = ca.fmax(s["actuator"], ca.vertcat(cost[4], cost[5]))
+    if scene:
+        nxt["scene"] = s["scene"]
     outs = [state.join(nxt)]
     names = ["next_state"]
     if trace:

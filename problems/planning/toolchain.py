@@ -169,9 +169,11 @@ def compile_source(
     key = hashlib.sha256(source + json.dumps(identity, sort_keys=True).encode()).hexdigest()
     target = cache / f"{name}-{key[:24]}.so"
     if target.exists():
+        _BUILDS["loaded"] += 1
         return CompiledLibrary(target, key, time.perf_counter() - start, False)
     with _locked(cache / f"{name}-{key[:24]}.lock"):
         if target.exists():  # another process compiled it while we waited
+            _BUILDS["loaded"] += 1
             return CompiledLibrary(target, key, time.perf_counter() - start, False)
         with tempfile.TemporaryDirectory(dir=cache, prefix=BUILD_PREFIX) as tmp:
             source_path = Path(tmp) / f"{name}{suffix}"
@@ -191,7 +193,18 @@ def compile_source(
                 staged.unlink(missing_ok=True)  # gone after the rename; a failed copy's part
         meta = dict(identity, key=key, source_bytes=len(source))
         (cache / f"{target.stem}.json").write_text(json.dumps(meta, indent=2))
+    _BUILDS["compiled"] += 1
     return CompiledLibrary(target, key, time.perf_counter() - start, True)
+
+
+#: libraries this process compiled and found in a cache (:func:`build_counts`)
+_BUILDS: dict[str, int] = {"compiled": 0, "loaded": 0}
+
+
+def build_counts() -> dict[str, int]:
+    """How many libraries this process has compiled and how many it found already built in
+    a cache (scalar C and SIMD libraries alike), e.g. ``{"compiled": 2, "loaded": 5}``."""
+    return dict(_BUILDS)
 
 
 #: topics warned about in this process (each fallback is announced once, not per problem)

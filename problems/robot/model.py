@@ -21,6 +21,7 @@ Conventions (units: m, rad, kg, kg m²):
 
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass, field, replace
 
@@ -215,6 +216,12 @@ class RobotModel:
             if node.name == name:
                 return node
         raise KeyError(name)
+
+    def digest(self) -> str:
+        """SHA-256 (hex) of the model's data, its free-text ``description`` left out: equal for
+        two models that give the same graphs, in any process (``repr`` of frozen dataclasses of
+        tuples, strings and floats, which round-trip exactly)."""
+        return hashlib.sha256(repr(replace(self, description="")).encode()).hexdigest()
 
     def with_limits(self, q_min: np.ndarray, q_max: np.ndarray) -> RobotModel:
         """A copy with other joint limits (rad), shape (n,) each."""
