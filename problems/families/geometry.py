@@ -26,11 +26,15 @@ from ..scenes import PANDA_SETTINGS
 
 Obstacle = Sphere | CapsuleObstacle
 
-#: tiers and the collision-free fraction band (lower, upper) each must measure
+#: tiers and the collision-free fraction band (lower, upper) each must measure. Lower than
+#: the issue's first guess (40–70, 15–40, 3–15 %) because the measurements force it: the random
+#: tool paths stay close to the straight one, so an obstacle that the straight path touches
+#: at all already blocks over 40 % of them (at most 57 % of 400 stayed free on the paper's arm,
+#: 44 % on the Panda, docs/suite.md "Tiers")
 TIER_BANDS: dict[str, tuple[float, float]] = {
-    "easy": (0.40, 0.70),
-    "medium": (0.15, 0.40),
-    "hard": (0.03, 0.15),
+    "easy": (0.25, 0.60),
+    "medium": (0.10, 0.25),
+    "hard": (0.03, 0.10),
 }
 TIERS: tuple[str, ...] = tuple(TIER_BANDS)
 
@@ -213,8 +217,8 @@ FAMILIES: dict[str, Family] = {
             3,
             _place_sphere,
             _offsets(
-                ((0.040, 0.050), (0.015, 0.040), (-0.030, 0.015)),
-                ((0.020, 0.030), (0.000, 0.020), (-0.040, 0.000)),
+                ((0.035, 0.055), (0.005, 0.030), (-0.060, -0.010)),
+                ((0.025, 0.035), (0.015, 0.025), (-0.040, 0.010)),
             ),
         ),
         Family(
@@ -224,8 +228,8 @@ FAMILIES: dict[str, Family] = {
             12,
             _place_cluster,
             _offsets(
-                ((0.035, 0.050), (0.010, 0.035), (-0.030, 0.010)),
-                ((0.015, 0.030), (0.000, 0.020), (-0.040, 0.000)),
+                ((0.035, 0.050), (0.010, 0.035), (-0.060, 0.000)),
+                ((0.025, 0.040), (0.010, 0.025), (-0.040, 0.000)),
             ),
         ),
         Family(
@@ -235,8 +239,8 @@ FAMILIES: dict[str, Family] = {
             5,
             _place_bar,
             _offsets(
-                ((0.045, 0.050), (0.025, 0.045), (-0.020, 0.025)),
-                ((0.025, 0.040), (0.005, 0.025), (-0.040, 0.000)),
+                ((0.040, 0.055), (0.010, 0.035), (-0.060, 0.000)),
+                ((0.020, 0.035), (0.000, 0.030), (-0.030, 0.000)),
             ),
         ),
         Family(
@@ -246,8 +250,8 @@ FAMILIES: dict[str, Family] = {
             5,
             _place_gap,
             _offsets(
-                ((0.020, 0.045), (0.000, 0.030), (-0.040, 0.000)),
-                ((0.000, 0.015), (-0.015, 0.005), (-0.050, -0.015)),
+                ((0.010, 0.050), (-0.030, 0.010), (-0.060, -0.020)),
+                ((0.000, 0.020), (-0.010, 0.010), (-0.050, -0.010)),
             ),
         ),
     )

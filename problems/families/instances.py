@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from ..planning.problem import TrajectoryProblem
+from ..planning.problem import NONFINITE_PENALTY, TrajectoryProblem
 from ..planning.settings import PlanningSettings
 from .geometry import ARMS, FAMILIES, TIER_BANDS, scene
 
@@ -71,8 +71,9 @@ def attempts(suite: str, arm: str, family: str, tier: str, index: int) -> Iterat
 
 def measure(problem: TrajectoryProblem, x: np.ndarray) -> dict[str, Any]:
     """The recorded figures of a scene on the random ξ ``x`` (n, 12): collision-free fraction
-    (d_min > 0, i.e. g1 < 0... precisely G[:, 0] <= 0 as the problem judges it), feasible
-    fraction (all G <= 0), the straight path's d_min (m) and its worst other constraint, and the
+    (d_min > 0 as the problem judges it: G[:, 0] <= 0), feasible
+    fraction (all G <= 0), the straight path's d_min (m), g2 (joint limits) and g3 (final pose),
+    and the
     Spearman rank correlations of f1, f2, f3 over the feasible ξ (None with fewer than
     MIN_FEASIBLE)."""
     from scipy.stats import spearmanr
@@ -89,7 +90,8 @@ def measure(problem: TrajectoryProblem, x: np.ndarray) -> dict[str, Any]:
         "feasible_fraction": float(feasible.mean()),
         "feasible_count": int(feasible.sum()),
         "straight_d_min": float(-g_straight[0]),
-        "straight_other_max": float(g_straight[1:].max()),
+        "straight_g2": float(g_straight[1]),
+        "straight_g3": float(g_straight[2]),
         "rank_correlations": rho,
         "samples": len(x),
     }
@@ -98,14 +100,15 @@ def measure(problem: TrajectoryProblem, x: np.ndarray) -> dict[str, Any]:
 def rejection(figures: dict[str, Any], tier: str) -> str | None:
     """Why an attempt fails the acceptance checks (docs/suite.md), or None if it passes."""
     lo, hi = TIER_BANDS[tier]
-    if not np.isfinite(figures["straight_d_min"]) or not np.isfinite(figures["straight_other_max"]):
+    straight = [figures[k] for k in ("straight_d_min", "straight_g2", "straight_g3")]
+    if not all(np.isfinite(v) and abs(v) < NONFINITE_PENALTY for v in straight):
         return "the straight path's rollout is not finite (IK divergence)"
     if figures["straight_d_min"] >= 0:
         return f"the straight path does not collide (d_min {figures['straight_d_min']:+.4f} m)"
-    if figures["straight_other_max"] > 0:
+    if figures["straight_g2"] > 0 or figures["straight_g3"] > 0:
         return (
-            "the straight path violates a constraint besides the collision (max g2.. "
-            f"{figures['straight_other_max']:+.3g}): the goal is not reached cleanly"
+            f"the straight path leaves the joint limits (g2 {figures['straight_g2']:+.3g}) or "
+            f"misses the goal (g3 {figures['straight_g3']:+.3g})"
         )
     if figures["feasible_count"] < MIN_FEASIBLE:
         return f"only {figures['feasible_count']} of {figures['samples']} random ξ are feasible"

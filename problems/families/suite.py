@@ -24,7 +24,10 @@ from .geometry import ARMS, FAMILIES, TIERS
 
 #: the suites, each with its file in this package and the file's pinned SHA-256
 SUITE_FILES: dict[str, tuple[str, str]] = {
-    "trajectory-v1": ("trajectory-v1.json", "PENDING"),
+    "trajectory-v1": (
+        "trajectory-v1.json",
+        "b2b71864300810594d9442b042c8f38fe6c44629e91f2e64a4fd8c73e3ed8516",
+    ),
 }
 #: instances per arm × family × tier
 PER_TIER: dict[str, int] = {"trajectory-v1": 2}
