@@ -58,6 +58,7 @@ nav:
       - Specification: spec.md
       - The robot problems: robot-problem.md
       - The Panda problems: panda.md
+      - The trajectory suite: suite.md
       - Deviations: deviations.md
   - Results:
       - Optimisers: optimisers.md

@@ -80,10 +80,23 @@ def test_every_accepted_attempt_replays_to_the_stored_scene(frozen):
         assert suite.spec_sha256(spec) == inst.sha256, ident
 
 
+@pytest.mark.slow
 def test_the_generator_reproduces_the_whole_file():
-    # every attempt of every instance drawn and measured again (about 10 s with the compiled
-    # libraries cached): the same bytes, so every hash and every figure
+    # every attempt of every instance drawn and measured again: the same bytes, so every hash
+    # and every figure (about 10 s with the 8 signatures' libraries cached, 75 s when the
+    # session compiles them, hence slow)
     assert suite.generate(SUITE).encode() == _file_bytes()
+
+
+@pytest.mark.parametrize("ident", ["paper/bar/hard/0", "panda/gap/medium/0"])
+def test_the_generator_draws_the_frozen_instance_on_the_vm(frozen, ident):
+    # from scratch, on CasADi's VM (a second evaluation path, bit-identical by the numerics
+    # rule): the same specification hash and the same figures
+    arm, family, tier, index = ident.split("/")
+    settings, figures = instances.draw(SUITE, arm, family, tier, int(index), backend="vm")
+    spec = suite.spec_of(SUITE, arm, family, tier, int(index), settings)
+    assert suite.spec_sha256(spec) == frozen[ident].sha256
+    assert figures == frozen[ident].figures
 
 
 def test_acceptance_checks_hold_for_every_instance(frozen):
@@ -106,8 +119,8 @@ def test_recorded_figures_remeasure_exactly(frozen, ident):
     inst = frozen[ident]
     again = instances.remeasure(SUITE, ident, inst.settings, inst.figures["draws"])
     assert again == inst.figures
-    # and by a second path: the registered problem's own evaluate on the replayed sample
-    problem = suite.build_problem(SUITE, ident, backend="vm")
+    # and through the suite's own problem (built from the file, not the generator)
+    problem = suite.build_problem(SUITE, ident)
     arm, family, tier, index = ident.split("/")
     x = instances.replay(SUITE, arm, family, tier, int(index), inst.figures["draws"]).x
     g = problem.evaluate(x, return_values_of=["G"])
@@ -145,7 +158,7 @@ def test_a_changed_number_is_refused():
     row = json.loads(text)["instances"][0]
     radius = row["spec"]["settings"]["obstacles"][0]["radius"]
     damaged = _damage(text, f'"radius": {json.dumps(radius)}', f'"radius": {radius + 0.001!r}')
-    with pytest.raises(ValueError, match="damaged or edited.*reinstall"):
+    with pytest.raises(ValueError, match=r"damaged or edited.*reinstall"):
         suite.parse(damaged, SUITE, suite.SUITE_FILES[SUITE][1])
     # past the file hash (as if it were re-pinned), the instance's own hash still refuses it
     with pytest.raises(ValueError, match=f"instance {row['id']} has specification SHA-256"):
@@ -167,7 +180,7 @@ def test_a_changed_hash_is_refused():
     [
         (
             "paper/pole/hard/1",
-            "unknown family 'pole'; the familys of trajectory-v1 are sphere, cluster",
+            "unknown family 'pole'; the families of trajectory-v1 are sphere, cluster",
         ),
         ("paper/sphere/extreme/0", "unknown tier 'extreme'.*easy, medium, hard"),
         ("paper/sphere/easy/2", "index '2' is not one of 0..1"),
@@ -183,14 +196,16 @@ def test_bad_instance_ids_are_named(ident, message):
 
 
 def test_unknown_suite_is_named():
-    with pytest.raises(ValueError, match="unknown trajectory suite 'trajectory-v9'.*trajectory-v1"):
+    with pytest.raises(
+        ValueError, match=r"unknown trajectory suite 'trajectory-v9'.*trajectory-v1"
+    ):
         suite.load_suite("trajectory-v9")
 
 
 def test_the_draw_limit_names_the_instance(monkeypatch):
     monkeypatch.setattr(instances, "DRAW_LIMIT", 2)
     monkeypatch.setitem(instances.TIER_BANDS, "easy", (0.99, 1.0))
-    with pytest.raises(RuntimeError, match="paper/sphere/easy/0 .*draw limit of 2"):
+    with pytest.raises(RuntimeError, match=r"paper/sphere/easy/0 .*draw limit of 2"):
         instances.draw(SUITE, "paper", "sphere", "easy", 0)
 
 

@@ -173,14 +173,14 @@ def parse_id(suite: str, ident: Any) -> tuple[str, str, str, int]:
             f"--suite {suite}` lists them)"
         )
     arm, family, tier, index = ident.split("/")
-    for what, value, valid in (
-        ("arm", arm, list(ARMS)),
-        ("family", family, list(FAMILIES)),
-        ("tier", tier, list(TIERS)),
+    for what, plural, value, valid in (
+        ("arm", "arms", arm, list(ARMS)),
+        ("family", "families", family, list(FAMILIES)),
+        ("tier", "tiers", tier, list(TIERS)),
     ):
         if value not in valid:
             raise ValueError(
-                f"instance={ident!r}: unknown {what} {value!r}; the {what}s of {suite} are "
+                f"instance={ident!r}: unknown {what} {value!r}; the {plural} of {suite} are "
                 f"{', '.join(valid)}"
             )
     n = PER_TIER[suite]
