@@ -132,7 +132,7 @@ class PathFrame:
         return self.across(math.radians(self.side_deg + 120.0 * (v - 0.5)))
 
 
-def _m(v: Sequence[float]) -> tuple[float, float, float]:
+def _m(v: Sequence[float] | np.ndarray) -> tuple[float, float, float]:
     return tuple(round(float(c), _M_DECIMALS) for c in v)  # type: ignore[return-value]
 
 
