@@ -16,7 +16,13 @@ trajectory problem it measures:
    equals NaN), the NumPy implementation's agreement, the default path and peak memory;
 6. where one time step's arithmetic goes (SX instruction counts of kinematics, Jacobian,
    clearance, IK solve, RNEA: :func:`problems.planning.point.step_operations`), which is
-   what separates two arms on the same code path (the Panda's 13 capsules against 4).
+   what separates two arms on the same code path (the Panda's 13 capsules against 4);
+7. the scene as run-time parameters (:class:`~problems.planning.scene.SceneLayout`): rollouts
+   per second of the problem's parametric evaluator on the default path next to the
+   constant-scene rollout compiled for the same scene (the baseline: the scene's numbers baked
+   into the source), repeats interleaved, whether their F and G agree bit for bit, and the
+   setup seconds of a first problem (compiling its library into the empty cache) and of a
+   second instance of the same signature (the first obstacle moved 5 cm: no build, no compile).
 """
 
 from __future__ import annotations
@@ -28,7 +34,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import casadi as ca
@@ -36,12 +42,12 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 import problems
-from problems.planning import simd
+from problems.planning import simd, toolchain
 from problems.planning.compiled import BatchEvaluator
 from problems.planning.point import step_operations
 from problems.planning.problem import TrajectoryProblem
 from problems.planning.rollout import build_rollout
-from problems.planning.settings import PlanningSettings
+from problems.planning.settings import CapsuleObstacle, PlanningSettings, Sphere
 from problems.robot.model import RobotModel
 
 from .numpy_rollout import numpy_rollout
@@ -60,6 +66,22 @@ class PathFigures:
 
 
 @dataclass(frozen=True)
+class SceneFigures:
+    """The parametric evaluator against the constant-scene baseline on the default path:
+    rollouts/s of each (best of interleaved repeats), rows with the same bits, the length of p,
+    and the setup seconds (construction to a ready evaluator) of a first problem and of a
+    second instance of the same signature."""
+
+    constant_per_s: float
+    parametric_per_s: float
+    identical_rows: int
+    n_parameters: int
+    first_setup_seconds: float
+    second_setup_seconds: float
+    second_compiled: int
+
+
+@dataclass(frozen=True)
 class PerfReport:
     problem: str
     n_steps: int
@@ -75,6 +97,7 @@ class PerfReport:
     rows_left_out_numpy: int
     peak_rss_mb: float
     step_operations: dict[str, int]
+    scene: SceneFigures
 
     def figures(self, path: str) -> PathFigures:
         return next(p for p in self.paths if p.path == path)
@@ -106,6 +129,20 @@ class PerfReport:
             f"  NumPy vs scalar C: max relative difference of F {r.max_rel_diff_numpy:.1e} "
             f"({r.rows_left_out_numpy} diverged/chaotic rows left out)",
             f"  peak resident memory {r.peak_rss_mb:.0f} MB",
+        ]
+        sc = r.scene
+        same = (
+            "same F, G bits"
+            if sc.identical_rows == r.population
+            else f"{r.population - sc.identical_rows} of {r.population} rows differ"
+        )
+        out += [
+            f"  scene as parameters ({sc.n_parameters} values), {r.default_path}: "
+            f"{sc.parametric_per_s:,.0f}/s against {sc.constant_per_s:,.0f}/s with the scene "
+            f"compiled in ({sc.parametric_per_s / sc.constant_per_s:.3f}x; {same})",
+            f"  setup: first problem {sc.first_setup_seconds:.2f} s (its library compiled), a "
+            f"second scene of the signature {sc.second_setup_seconds:.3f} s "
+            f"({sc.second_compiled} compiled)",
         ]
         total = sum(r.step_operations.values())
         out.append(
@@ -192,6 +229,8 @@ def measure(
         outputs = {name: ev.evaluate(x) for name, (ev, _) in evaluators.items()}
         say(f"timing {', '.join(evaluators)} ({repeats} interleaved repeats) ...")
         best = _interleaved_best_seconds(evaluators, x, repeats)
+        say("timing the scene as parameters against the constant scene ...")
+        scene = _scene_parameters(problem, evaluators[default.path][0], x, cache, repeats)
         say("timing the CasADi virtual machine ...")
         outputs["vm"], vm_rates = _time_vm(fast, x, threads)
 
@@ -227,6 +266,62 @@ def measure(
         rows_left_out_numpy=left_out,
         peak_rss_mb=_peak_rss_mb(),
         step_operations=step_operations(robot, settings),
+        scene=scene,
+    )
+
+
+def moved_first_obstacle(settings: PlanningSettings, shift: float = 0.05) -> PlanningSettings:
+    """``settings`` with the first obstacle moved ``shift`` m along x: another scene of the
+    same obstacle signature."""
+    first, *rest = settings.obstacles
+    dx = np.array([shift, 0.0, 0.0])
+    moved: Sphere | CapsuleObstacle
+    if isinstance(first, Sphere):
+        moved = replace(first, center=tuple(np.add(first.center, dx)))
+    else:
+        moved = replace(
+            first, start=tuple(np.add(first.start, dx)), end=tuple(np.add(first.end, dx))
+        )
+    return replace(settings, obstacles=(moved, *rest))
+
+
+def _scene_parameters(
+    problem: TrajectoryProblem,
+    constant: BatchEvaluator,
+    x: np.ndarray,
+    cache: Path,
+    repeats: int,
+) -> SceneFigures:
+    """Item 7 of the module docstring: ``constant`` is the constant-scene rollout on the
+    default path (compiled into ``cache``), the parametric problems are built fresh there."""
+
+    def setup(settings: PlanningSettings) -> tuple[TrajectoryProblem, float, int]:
+        start, before = time.perf_counter(), toolchain.build_counts()["compiled"]
+        built = TrajectoryProblem(
+            problem.robot, settings, threads=problem.threads, cache_dir=cache, name=problem.name
+        )
+        built.evaluator  # noqa: B018 - building it is what is timed
+        compiled = toolchain.build_counts()["compiled"] - before
+        return built, time.perf_counter() - start, compiled
+
+    first, first_s, _ = setup(problem.settings)
+    _, second_s, second_compiled = setup(moved_first_obstacle(problem.settings))
+    parametric = first.evaluator
+    same = _identical_rows(parametric.evaluate(x), constant.evaluate(x))
+    best = {"constant": np.inf, "parametric": np.inf}
+    for _ in range(repeats):
+        for name, ev in (("constant", constant), ("parametric", parametric)):
+            t0 = time.perf_counter()
+            ev.evaluate(x)
+            best[name] = min(best[name], time.perf_counter() - t0)
+    return SceneFigures(
+        constant_per_s=len(x) / best["constant"],
+        parametric_per_s=len(x) / best["parametric"],
+        identical_rows=same,
+        n_parameters=first.scene_values.size,
+        first_setup_seconds=first_s,
+        second_setup_seconds=second_s,
+        second_compiled=second_compiled,
     )
 
 

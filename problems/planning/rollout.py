@@ -135,7 +135,9 @@ def _step_functions(
     costs = sample_costs(model, trace)
     final = final_pose_error(model, settings, parametric=scene is not None)
     fold_scene = 0 if scene is None else scene.fold_size
-    layout = StateLayout(model.n_joints, model.has_actuator_limits, fold_scene)
+    # the constant graph keeps its layout (its source must not change), the trace its mapaccum
+    ends = scene is None or trace
+    layout = StateLayout(model.n_joints, model.has_actuator_limits, fold_scene, ends)
     body = fold_body(model, settings, layout, ik, costs, trace)
     return _StepFunctions(constants, ik, costs, final, layout, body)
 
@@ -237,16 +239,26 @@ def _initial_state(
         parts["actuator"] = ca.vertcat(cost[4], cost[5])
     if scene.fold:
         parts["scene"] = scene.fold[0]
-    return layout.join(parts)
+    return layout.join({k: v for k, v in parts.items() if k in layout.slices})
 
 
-def _time_loop(body: ca.Function, init: Any, n_iter: int, trace: bool) -> tuple[Any, list[Any]]:
-    """Run ``body`` for ``n_iter`` steps from ``init``: the last state, and with ``trace`` the
-    per-step outputs of ``mapaccum`` (each k × n_iter; empty without)."""
+def _time_loop(
+    body: ca.Function, layout: StateLayout, init: Any, n_iter: int, trace: bool
+) -> tuple[dict[str, Any], list[Any]]:
+    """Run ``body`` for ``n_iter`` steps from ``init``: the last state (split by ``layout``),
+    and with ``trace`` the per-step outputs of ``mapaccum`` (each k × n_iter; empty without).
+
+    A layout without q̇_{m-3}, q̇_{m-4} folds ``n_iter − 2`` steps and calls ``body`` twice
+    more, taking them from those states: the same operations on the same numbers."""
     if trace:
         loop = body.mapaccum("time_loop", n_iter)(init)
-        return loop[0][:, n_iter - 1], loop
-    return body.fold(n_iter)(init), []
+        return layout.split(loop[0][:, n_iter - 1]), loop
+    if "qd3" in layout.slices:
+        return layout.split(body.fold(n_iter)(init)), []
+    before = layout.split(body.fold(n_iter - 2)(init))  # q̇_{N-2}, q̇_{N-3} in qd1, qd2
+    middle = layout.split(body(layout.join(before)))
+    last = layout.split(body(layout.join(middle)))
+    return last | {"qd3": middle["qd2"], "qd4": before["qd2"]}, []
 
 
 def _objectives(settings: PlanningSettings, s: dict[str, Any], start: Any, end: Any) -> Any:
@@ -360,8 +372,7 @@ def build_rollout(
     pro = _prologue(fns.ik, settings, consts, phase0, inputs)
     start = _start_sample(fns.costs, pro, settings.dt)
     init = _initial_state(fns.layout, pro, start, consts, inputs)
-    last, loop = _time_loop(fns.body, init, settings.n_steps - 1, trace)  # m = 2..N
-    s = fns.layout.split(last)
+    s, loop = _time_loop(fns.body, fns.layout, init, settings.n_steps - 1, trace)  # m = 2..N
     end = _final_sample(fns.costs, s, settings.dt)
     f = _objectives(settings, s, start.cost, end.cost)
     g3 = _final_pose_constraint(settings, fns.final, s["q_prev"], inputs)

@@ -47,9 +47,9 @@ def advance_phase(cos_t: Any, sin_t: Any, c_step: Any, s_step: Any) -> tuple[Any
 
 class StateLayout:
     """Layout of the fold's state vector (all SX/MX columns); ``scene`` > 0 adds the scene
-    parameters of a parametric rollout."""
+    parameters of a parametric rollout, ``ends=False`` leaves out q̇_{m-3}, q̇_{m-4}."""
 
-    def __init__(self, n: int, actuator: bool = False, scene: int = 0) -> None:
+    def __init__(self, n: int, actuator: bool = False, scene: int = 0, ends: bool = True) -> None:
         sizes = [
             ("q", n),  # q_m
             ("cos_theta", 6),  # phase angles at t_m
@@ -74,6 +74,11 @@ class StateLayout:
         if scene:
             # the scene parameters one step needs (SceneLayout.fold_size), for the same reason
             sizes.append(("scene", scene))
+        if not ends:
+            # every value of the state costs time in each step (the fold's nested loops pass it
+            # on): without them the t_f stencil takes q̇_{N-2}, q̇_{N-3} from the states of two
+            # last steps run outside the fold (rollout._time_loop)
+            sizes = [(name, size) for name, size in sizes if name not in ("qd3", "qd4")]
         self.slices: dict[str, slice] = {}
         start = 0
         for name, size in sizes:
@@ -120,13 +125,13 @@ def fold_body(
         "sin_prev": sin_q,
         "qd1": qd,
         "qd2": s["qd1"],
-        "qd3": s["qd2"],
-        "qd4": s["qd3"],
         "sums": s["sums"] + ca.vertcat(cost[0], cost[1], cost[2]),
         "d_min": ca.fmin(s["d_min"], ca.mmin(clear)),
         "excursion": ca.fmax(s["excursion"], cost[3]),
         "consts": s["consts"],
     }
+    if "qd3" in state.slices:
+        nxt["qd3"], nxt["qd4"] = s["qd2"], s["qd3"]
     if "actuator" in state.slices:
         nxt["actuator"] = ca.fmax(s["actuator"], ca.vertcat(cost[4], cost[5]))
     if scene:
