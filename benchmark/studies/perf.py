@@ -43,7 +43,7 @@ from threadpoolctl import threadpool_limits
 
 import problems
 from problems.planning import simd, toolchain
-from problems.planning.compiled import BatchEvaluator
+from problems.planning.compiled import BatchEvaluator, BoundEvaluator
 from problems.planning.point import step_operations
 from problems.planning.problem import TrajectoryProblem
 from problems.planning.rollout import build_rollout
@@ -68,12 +68,15 @@ class PathFigures:
 @dataclass(frozen=True)
 class SceneFigures:
     """The parametric evaluator against the constant-scene baseline on the default path:
-    rollouts/s of each (best of interleaved repeats), rows with the same bits, the length of p,
+    rollouts/s of each at all threads and at one (best of interleaved repeats; the one-thread
+    ratio is the steadier on a loaded machine), rows with the same bits, the length of p,
     and the setup seconds (construction to a ready evaluator) of a first problem and of a
     second instance of the same signature."""
 
     constant_per_s: float
     parametric_per_s: float
+    constant_per_s_1thread: float
+    parametric_per_s_1thread: float
     identical_rows: int
     n_parameters: int
     first_setup_seconds: float
@@ -139,7 +142,9 @@ class PerfReport:
         out += [
             f"  scene as parameters ({sc.n_parameters} values), {r.default_path}: "
             f"{sc.parametric_per_s:,.0f}/s against {sc.constant_per_s:,.0f}/s with the scene "
-            f"compiled in ({sc.parametric_per_s / sc.constant_per_s:.3f}x; {same})",
+            f"compiled in ({sc.parametric_per_s / sc.constant_per_s:.3f}x), at 1 thread "
+            f"{sc.parametric_per_s_1thread:,.0f}/s against {sc.constant_per_s_1thread:,.0f}/s "
+            f"({sc.parametric_per_s_1thread / sc.constant_per_s_1thread:.3f}x); {same}",
             f"  setup: first problem {sc.first_setup_seconds:.2f} s (its library compiled), a "
             f"second scene of the signature {sc.second_setup_seconds:.3f} s "
             f"({sc.second_compiled} compiled)",
@@ -230,7 +235,7 @@ def measure(
         say(f"timing {', '.join(evaluators)} ({repeats} interleaved repeats) ...")
         best = _interleaved_best_seconds(evaluators, x, repeats)
         say("timing the scene as parameters against the constant scene ...")
-        scene = _scene_parameters(problem, evaluators[default.path][0], x, cache, repeats)
+        scene = _scene_parameters(problem, evaluators[default.path], x, cache, repeats)
         say("timing the CasADi virtual machine ...")
         outputs["vm"], vm_rates = _time_vm(fast, x, threads)
 
@@ -287,18 +292,21 @@ def moved_first_obstacle(settings: PlanningSettings, shift: float = 0.05) -> Pla
 
 def _scene_parameters(
     problem: TrajectoryProblem,
-    constant: BatchEvaluator,
+    constant: Pair,
     x: np.ndarray,
     cache: Path,
     repeats: int,
 ) -> SceneFigures:
     """Item 7 of the module docstring: ``constant`` is the constant-scene rollout on the
-    default path (compiled into ``cache``), the parametric problems are built fresh there."""
+    default path at all threads and at one (compiled into ``cache``), the parametric problems
+    are built fresh there."""
 
-    def setup(settings: PlanningSettings) -> tuple[TrajectoryProblem, float, int]:
+    def setup(
+        settings: PlanningSettings, threads: int | None = problem.threads
+    ) -> tuple[TrajectoryProblem, float, int]:
         start, before = time.perf_counter(), toolchain.build_counts()["compiled"]
         built = TrajectoryProblem(
-            problem.robot, settings, threads=problem.threads, cache_dir=cache, name=problem.name
+            problem.robot, settings, threads=threads, cache_dir=cache, name=problem.name
         )
         built.evaluator  # noqa: B018 - building it is what is timed
         compiled = toolchain.build_counts()["compiled"] - before
@@ -306,17 +314,26 @@ def _scene_parameters(
 
     first, first_s, _ = setup(problem.settings)
     _, second_s, second_compiled = setup(moved_first_obstacle(problem.settings))
-    parametric = first.evaluator
-    same = _identical_rows(parametric.evaluate(x), constant.evaluate(x))
-    best = {"constant": np.inf, "parametric": np.inf}
+    one_thread = setup(problem.settings, threads=1)[0].evaluator
+    timed: dict[tuple[str, int], BatchEvaluator | BoundEvaluator] = {
+        ("constant", 0): constant[0],
+        ("parametric", 0): first.evaluator,
+        ("constant", 1): constant[1],
+        ("parametric", 1): one_thread,
+    }
+    same = _identical_rows(first.evaluator.evaluate(x), constant[0].evaluate(x))
+    best = dict.fromkeys(timed, np.inf)
     for _ in range(repeats):
-        for name, ev in (("constant", constant), ("parametric", parametric)):
+        for key, ev in timed.items():
             t0 = time.perf_counter()
             ev.evaluate(x)
-            best[name] = min(best[name], time.perf_counter() - t0)
+            best[key] = min(best[key], time.perf_counter() - t0)
+    rate = {key: len(x) / seconds for key, seconds in best.items()}
     return SceneFigures(
-        constant_per_s=len(x) / best["constant"],
-        parametric_per_s=len(x) / best["parametric"],
+        constant_per_s=rate[("constant", 0)],
+        parametric_per_s=rate[("parametric", 0)],
+        constant_per_s_1thread=rate[("constant", 1)],
+        parametric_per_s_1thread=rate[("parametric", 1)],
         identical_rows=same,
         n_parameters=first.scene_values.size,
         first_setup_seconds=first_s,
