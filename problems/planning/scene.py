@@ -16,6 +16,7 @@ import casadi as ca
 import numpy as np
 
 from .settings import CapsuleObstacle, PlanningSettings, Sphere
+from .step import named_slices
 
 #: The obstacle kinds of a scene, by class.
 KINDS: dict[type, str] = {Sphere: "sphere", CapsuleObstacle: "capsule"}
@@ -122,12 +123,7 @@ class SceneLayout:
         sizes += [("start", 6), ("delta", 6)]
         self.fold_size = sum(size for _, size in sizes)
         sizes += [("goal_position", 3), ("goal_rotation", 9), ("q_init", n_joints)]
-        self.slices: dict[str, slice] = {}
-        start = 0
-        for name, size in sizes:
-            self.slices[name] = slice(start, start + size)
-            start += size
-        self.size = start
+        self.slices, self.size = named_slices(sizes)
 
     @classmethod
     def of(cls, settings: PlanningSettings, n_joints: int) -> SceneLayout:

@@ -45,6 +45,16 @@ def advance_phase(cos_t: Any, sin_t: Any, c_step: Any, s_step: Any) -> tuple[Any
     return cos_t * c_step - sin_t * s_step, sin_t * c_step + cos_t * s_step
 
 
+def named_slices(sizes: list[tuple[str, int]]) -> tuple[dict[str, slice], int]:
+    """Consecutive slices of a vector for ``(name, size)`` parts in order, and its length."""
+    slices: dict[str, slice] = {}
+    start = 0
+    for name, size in sizes:
+        slices[name] = slice(start, start + size)
+        start += size
+    return slices, start
+
+
 class StateLayout:
     """Layout of the fold's state vector (all SX/MX columns); ``scene`` > 0 adds the scene
     parameters of a parametric rollout, ``ends=False`` leaves out q̇_{m-3}, q̇_{m-4}."""
@@ -79,12 +89,7 @@ class StateLayout:
             # on): without them the t_f stencil takes q̇_{N-2}, q̇_{N-3} from the states of two
             # last steps run outside the fold (rollout._time_loop)
             sizes = [(name, size) for name, size in sizes if name not in ("qd3", "qd4")]
-        self.slices: dict[str, slice] = {}
-        start = 0
-        for name, size in sizes:
-            self.slices[name] = slice(start, start + size)
-            start += size
-        self.size = start
+        self.slices, self.size = named_slices(sizes)
 
     def split(self, x: Any) -> dict[str, Any]:
         return {k: x[s] for k, s in self.slices.items()}
