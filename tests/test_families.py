@@ -259,3 +259,63 @@ def test_capsule_families_are_capsules(frozen):
     for ident, inst in frozen.items():
         if ident.split("/")[1] in ("bar", "gap"):
             assert all(isinstance(o, CapsuleObstacle) for o in inst.settings.obstacles)
+
+
+def test_bench_calibrate_suite_prints_the_recorded_table(frozen, capsys):
+    from benchmark.cli import main
+
+    assert main(["calibrate", "--suite", SUITE]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 2 + len(frozen)
+    row = next(line for line in lines if line.startswith("| panda/bar/hard/0 |"))
+    fig = frozen["panda/bar/hard/0"].figures
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert cells[1:5] == [
+        str(fig["draws"]),
+        f"{fig['free_fraction']:.1%}",
+        f"{fig['feasible_fraction']:.1%}",
+        f"{fig['straight_d_min']:+.4f}",
+    ]
+    assert (
+        main(["calibrate", "--suite", SUITE, "--instance", "paper/gap/hard/1", "--remeasure"]) == 0
+    )
+    out = capsys.readouterr().out
+    assert "| paper/gap/hard/1 |" in out and out.rstrip().endswith("1 equal, 0 differ")
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["calibrate", "--suite", "trajectory-v9"], "unknown trajectory suite 'trajectory-v9'"),
+        (
+            ["calibrate", "--suite", SUITE, "--instance", "paper/pole/easy/0"],
+            "unknown family 'pole'",
+        ),
+        (["calibrate", "--remeasure"], "--instance and --remeasure need --suite"),
+        (["scenes", "--suite", "trajectory-v9"], "unknown trajectory suite"),
+    ],
+)
+def test_bench_bad_suite_input_is_one_line_exit_2(argv, message, capsys, tmp_path):
+    from benchmark.cli import main
+
+    assert main([*argv, *(["--out", str(tmp_path / "s")] if argv[0] == "scenes" else [])]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0]
+    assert not (tmp_path / "s").exists()
+
+
+def test_the_scene_figure_draws_every_obstacle_kind(frozen):
+    from benchmark.figures.scenes import family_figure
+
+    fig = family_figure("panda", "gap", [frozen["panda/gap/hard/0"]])
+    axes = fig.get_axes()
+    assert len(axes) == 2
+    for ax in axes:
+        # true scale: the box's sides are proportional to the axis spans
+        spans = np.array([np.ptp(ax.get_xlim()), np.ptp(ax.get_ylim()), np.ptp(ax.get_zlim())])
+        aspect = np.asarray(ax.get_box_aspect())
+        np.testing.assert_allclose(aspect / aspect[0], spans / spans[0], rtol=1e-9)
+        # two capsules: each two end caps and a tube (the other collection: the goal's mark)
+        from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+        assert sum(isinstance(c, Poly3DCollection) for c in ax.collections) == 6
