@@ -319,3 +319,17 @@ def test_the_scene_figure_draws_every_obstacle_kind(frozen):
         from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
         assert sum(isinstance(c, Poly3DCollection) for c in ax.collections) == 6
+
+
+def test_the_generator_command_reports_the_draw_limit_in_one_line(monkeypatch, tmp_path, capsys):
+    from problems.families.__main__ import main
+
+    monkeypatch.setattr(instances, "DRAW_LIMIT", 1)
+    monkeypatch.setitem(instances.TIER_BANDS, "easy", (0.99, 1.0))
+    out = tmp_path / "v1.json"
+    assert main(["--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1].startswith("python -m problems.families: error: trajectory-v1: no attempt at ")
+    assert "paper/sphere/easy/0" in err[-1] and "draw limit of 1" in err[-1]
+    assert not out.exists()
+    assert main(["--out", str(suite.suite_path(SUITE))]) == 2  # the frozen file: refused
