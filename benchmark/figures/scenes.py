@@ -35,6 +35,10 @@ def _scene_axes(
     radius = max([c.radius for c in problem.robot.capsules] + [0.0])
     cloud = np.vstack([*nodes.values(), sim.ee_position, obstacle_points(settings.obstacles)])
     true_scale(ax, cloud, radius)
+    # seen from 40° off the horizontal normal of the path and a little above: the path shows
+    # most of its length and obstacles side by side across it stay apart
+    d = np.subtract(settings.goal_position, settings.start_position)
+    ax.view_init(elev=25.0, azim=float(np.degrees(np.arctan2(d[0], -d[1]))) - 40.0)
     ax.set_title(f"{title}\nstraight path d_min {-sim.G[0]:+.3f} m", fontsize=9)
 
 
