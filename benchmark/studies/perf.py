@@ -126,11 +126,17 @@ class PerfReport:
                 f"  {p.path:10s} {compile_s:>8s} {p.per_s:11,.0f} {p.per_s_1thread:9,.0f} "
                 f"{p.per_s / scalar.per_s:8.2f}x {p.per_s / r.numpy_per_s:8.1f}x  {same}"
             )
+        out += (
+            [
+                f"  {'NumPy':10s} {'':>8s} {r.numpy_per_s:11,.0f} {'':>9s} "
+                f"{r.numpy_per_s / scalar.per_s:8.3f}x {1:8.1f}x  (P = {r.numpy_population})",
+                f"  NumPy vs scalar C: max relative difference of F {r.max_rel_diff_numpy:.1e} "
+                f"({r.rows_left_out_numpy} diverged/chaotic rows left out)",
+            ]
+            if r.numpy_population
+            else ["  NumPy: not run (the scene has capsule obstacles; it handles spheres only)"]
+        )
         out += [
-            f"  {'NumPy':10s} {'':>8s} {r.numpy_per_s:11,.0f} {'':>9s} "
-            f"{r.numpy_per_s / scalar.per_s:8.3f}x {1:8.1f}x  (P = {r.numpy_population})",
-            f"  NumPy vs scalar C: max relative difference of F {r.max_rel_diff_numpy:.1e} "
-            f"({r.rows_left_out_numpy} diverged/chaotic rows left out)",
             f"  peak resident memory {r.peak_rss_mb:.0f} MB",
         ]
         sc = r.scene
@@ -240,8 +246,11 @@ def measure(
         outputs["vm"], vm_rates = _time_vm(fast, x, threads)
 
     m = population if numpy_pop is None else min(numpy_pop, population)
-    say(f"timing the NumPy implementation on {m} rollouts ...")
-    f_numpy, rate_numpy = _time_numpy(robot, settings, x[:m])
+    if all(isinstance(obs, Sphere) for obs in settings.obstacles):
+        say(f"timing the NumPy implementation on {m} rollouts ...")
+        f_numpy, rate_numpy = _time_numpy(robot, settings, x[:m])
+    else:  # the NumPy reference handles spheres only: no baseline for capsule scenes
+        m, f_numpy, rate_numpy = 0, np.empty((0, 3)), float("nan")
 
     scalar = outputs["scalar"]
     figures = [

@@ -8,7 +8,10 @@ IK with the null-space term, clearances, per-sample costs, final-pose error) and
 fold body). Here, in MX: the trajectory constants once per rollout, a prologue of the IK at
 t_0..t_3 and the costs of sample 0, the ``fold`` of the step function over m = 2..N, an
 epilogue with sample N and the final-pose error, and the objectives, constraints and trace
-histories.
+histories. The scene (obstacles, start and goal pose, q_init) is either a run-time parameter
+vector appended to ξ (:class:`~problems.planning.scene.SceneLayout`, what the problems
+evaluate) or baked in as constants (the reference and the speed baseline); see
+:func:`build_rollout`.
 
 Objectives (minimised) and constraints (G ≤ 0 feasible), docs/spec.md §6:
 
