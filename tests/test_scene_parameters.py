@@ -114,6 +114,24 @@ def test_the_signature_tells_compiled_rollouts_apart() -> None:
     assert other_kinds.scene_layout.signature == ("sphere", "capsule")
 
 
+def test_fixed_pose_coordinates_are_part_of_the_signature() -> None:
+    # the Panda keeps roll and pitch: the graph takes their cos/sin as parameters, and a task
+    # that turns the hand about x needs another graph
+    panda = problems.get_problem("panda", n_steps=40)
+    assert panda.scene_layout.fixed == (False, False, False, True, True, False)
+    assert "fixed α β" in panda.evaluator_signature
+    parts = panda.scene_layout.split(panda.scene_values)
+    assert parts["fixed_cos"].tolist() == pytest.approx([-1.0, 1.0], abs=1e-15)
+    assert parts["fixed_sin"].tolist() == pytest.approx([0.0, 0.0], abs=1e-15)
+    rpy = panda.settings.goal_rpy_deg
+    turned = replace(panda.settings, goal_rpy_deg=(rpy[0] - 10.0, *rpy[1:]))
+    other = TrajectoryProblem(panda.robot, turned)
+    assert other.scene_layout.fixed[3:] == (False, True, False)
+    assert other.evaluator_signature != panda.evaluator_signature
+    # a moved obstacle keeps the graph
+    assert moved(panda).evaluator_signature == panda.evaluator_signature
+
+
 def test_identity_is_part_of_the_configuration_not_an_evaluator_option() -> None:
     plain = problems.get_problem("paper", n_steps=40)
     named = TrajectoryProblem(

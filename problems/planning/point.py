@@ -102,12 +102,14 @@ def target(
     cos_theta: ca.SX,
     sin_theta: ca.SX,
     start_delta: tuple[ca.SX, ca.SX] | None = None,
+    fixed: tuple[bool, ...] = (False,) * 6,
 ) -> tuple[ca.SX, ca.SX]:
     """Pose x(t) (6: m, rad) and rate ẋ(t) (6: m/s, rad/s) of the cosine polynomial at a grid
     point whose phase angles θ_j = ω_j t + φ_j have the given cosines and sines (6×1 each).
 
     x_j = x_ini + Δx·s(u), s(u) = 10u³ − 15u⁴ + 6u⁵, u = (cos θ − cos φ)/den; x_ini and Δx are
-    the settings' constants, or the scene parameters ``start_delta`` (6×1 SX each).
+    the settings' constants, or the scene parameters ``start_delta`` (6×1 SX each); a
+    coordinate marked in ``fixed`` is x_ini with rate 0 (what SX makes of x_ini + 0·s).
     """
     start: Any
     delta: Any
@@ -120,6 +122,10 @@ def target(
         omega, cos_phase, inv_den = consts[2, j], consts[3, j], consts[4, j]
         u = (cos_theta[j] - cos_phase) * inv_den
         du = -omega * sin_theta[j] * inv_den
+        if fixed[j]:
+            pose.append(start[j])
+            rate.append(ca.SX(0.0))
+            continue
         s = u**3 * (10 + u * (-15 + 6 * u))
         ds = 30 * u**2 * (1 - u) ** 2
         pose.append(start[j] + delta[j] * s)
@@ -237,18 +243,26 @@ def ik_point(
     cos_theta, sin_theta = ca.SX.sym("cos_theta", 6), ca.SX.sym("sin_theta", 6)
     consts = ca.SX.sym("c", 5, 6)
     inputs, labels = [q, cos_theta, sin_theta, consts], ["q", "cos_theta", "sin_theta", "c"]
-    obstacles, start_delta = None, None
+    obstacles, start_delta, fixed, fixed_sincos = None, None, (False,) * 6, {}
     if scene is not None:
         fold = ca.SX.sym("scene", scene.fold_size)
         obstacles, start_delta = scene.obstacles(fold), scene.target_terms(fold)
+        fixed, fixed_sincos = scene.fixed, scene.fixed_sincos(fold)
         inputs.append(fold)
         labels.append("scene")
     sincos = sincos_for(settings.numerics)
     cos_q, sin_q = sincos(q)
     frames = chain_frames(model, local_rotations(model, cos_q, sin_q))
     jac = geometric_jacobian(model, frames)
-    pose, rate = target(settings, consts, cos_theta, sin_theta, start_delta)
+    pose, rate = target(settings, consts, cos_theta, sin_theta, start_delta, fixed)
     cos_rpy, sin_rpy = sincos(pose[3:])
+    if fixed_sincos:  # the fixed angles' cos and sin are parameters, as constants they fold
+        cos_rpy = ca.vertcat(
+            *(fixed_sincos[j][0] if j in fixed_sincos else cos_rpy[j] for j in range(3))
+        )
+        sin_rpy = ca.vertcat(
+            *(fixed_sincos[j][1] if j in fixed_sincos else sin_rpy[j] for j in range(3))
+        )
     rot_des = rpy_to_matrix(pose[3:], cos_rpy, sin_rpy)
     omega_des = rpy_rate_matrix(cos_rpy, sin_rpy) @ rate[3:]
     rot_err = _ORIENTATION_ERRORS[settings.orientation_error](

@@ -203,17 +203,18 @@ class TrajectoryProblem(Problem):
         """Everything that determines the generated source of the rollout except the scene's
         values: the robot's data, every other setting, the obstacle signature, the joint count."""
         settings = {k: v for k, v in self.settings.as_dict().items() if k not in SCENE_FIELDS}
-        return (self.robot.digest(), repr(sorted(settings.items())), self.scene_layout.signature)
+        return (self.robot.digest(), repr(sorted(settings.items())), self.scene_layout.key)
 
     @property
     def evaluator_signature(self) -> str:
         """Which compiled rollout this problem uses, in words: equal for two problems that
         share one (same arm, same settings but the scene's numbers, same obstacle kinds in
-        order), e.g. ``"paper/7 joints, obstacles sphere, graph 3f9a02c1d4e5"``."""
+        order, same fixed pose coordinates), e.g.
+        ``"paper/7 joints, obstacles sphere, fixed none, graph 3f9a02c1d4e5"``."""
         digest = hashlib.sha256(repr(self._graph_key()).encode()).hexdigest()
         return (
-            f"{self.robot.name}/{self.robot.n_joints} joints, obstacles "
-            f"{'+'.join(self.scene_layout.signature)}, graph {digest[:12]}"
+            f"{self.robot.name}/{self.robot.n_joints} joints, {self.scene_layout.describe()}, "
+            f"graph {digest[:12]}"
         )
 
     def _built(self, trace: bool) -> Any:

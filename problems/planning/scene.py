@@ -80,6 +80,23 @@ def constant_obstacles(settings: PlanningSettings) -> list[ObstacleTerms]:
 _SLOTS: dict[str, int] = {"sphere": 4, "capsule": 7}
 
 
+def fixed_coordinates(settings: PlanningSettings) -> tuple[bool, ...]:
+    """Per pose coordinate (x, y, z, α, β, γ): whether the goal equals the start (Δ = 0)."""
+    delta = settings.goal_pose - settings.start_pose
+    return tuple(bool(d == 0.0) for d in delta)
+
+
+def fixed_sincos(settings: PlanningSettings, angles: list[int]) -> tuple[np.ndarray, np.ndarray]:
+    """cos and sin of the start angles ``angles`` (0 α, 1 β, 2 γ) by the numerics' SX sin/cos,
+    the values the constant graph folds (k each)."""
+    from ..robot.trig import sincos_for
+
+    rpy = ca.SX(settings.start_pose[3:])
+    cos, sin = sincos_for(settings.numerics)(rpy)
+    values = np.array(ca.evalf(ca.vertcat(cos, sin)), dtype=float).ravel()
+    return values[angles], values[[3 + j for j in angles]]
+
+
 def goal_rotation(settings: PlanningSettings) -> np.ndarray:
     """R_des (3×3) of the goal's roll-pitch-yaw, by the same SX expression of the numerics'
     sin/cos that a constant scene's graph folds when it is built, so a parameter carrying it
@@ -105,12 +122,20 @@ class SceneLayout:
     * ``goal_position`` (3, m) and ``goal_rotation`` (9: R_des column-major, :func:`goal_rotation`);
     * ``q_init`` (n, rad).
 
-    The first ``fold_size`` values (obstacles, start, delta) are what one step of the time loop
-    needs: they ride along in the fold's state, like the trajectory constants
-    (:class:`~problems.planning.step.StateLayout`).
+    ``fixed`` (6 flags) marks the pose coordinates that do not move (goal = start). It is part of
+    the layout's identity like the obstacle kinds: in such a coordinate the target is the start
+    value with zero rate, as the constant graph has it (it folds x_ini + 0·s), and a fixed angle's
+    cosine and sine are two more values (``fixed_cos``, ``fixed_sin``, computed once by the
+    numerics' SX sin/cos, as the constant graph folds them) instead of a sin/cos per step.
+
+    The first ``fold_size`` values (obstacles, start, delta, the fixed angles' cosines and sines)
+    are what one step of the time loop needs: they ride along in the fold's state, like the
+    trajectory constants (:class:`~problems.planning.step.StateLayout`).
     """
 
-    def __init__(self, signature: tuple[str, ...], n_joints: int) -> None:
+    def __init__(
+        self, signature: tuple[str, ...], n_joints: int, fixed: tuple[bool, ...] = (False,) * 6
+    ) -> None:
         unknown = [k for k in signature if k not in _SLOTS]
         if unknown or not signature:
             raise ValueError(
@@ -119,8 +144,13 @@ class SceneLayout:
             )
         self.signature = signature
         self.n_joints = n_joints
+        self.fixed = tuple(bool(f) for f in fixed)
+        #: indices (0 α, 1 β, 2 γ) of the fixed angles
+        self.fixed_angles = [j for j in range(3) if self.fixed[3 + j]]
         sizes = [(f"obstacle{i}", _SLOTS[kind]) for i, kind in enumerate(signature)]
         sizes += [("start", 6), ("delta", 6)]
+        if self.fixed_angles:
+            sizes += [("fixed_cos", len(self.fixed_angles)), ("fixed_sin", len(self.fixed_angles))]
         self.fold_size = sum(size for _, size in sizes)
         sizes += [("goal_position", 3), ("goal_rotation", 9), ("q_init", n_joints)]
         self.slices, self.size = named_slices(sizes)
@@ -128,15 +158,22 @@ class SceneLayout:
     @classmethod
     def of(cls, settings: PlanningSettings, n_joints: int) -> SceneLayout:
         """The layout of the scene of ``settings`` for an arm of ``n_joints`` joints."""
-        return cls(obstacle_signature(settings), n_joints)
+        return cls(obstacle_signature(settings), n_joints, fixed_coordinates(settings))
+
+    @property
+    def key(self) -> tuple[object, ...]:
+        """What distinguishes two layouts' graphs: the obstacle kinds, the joints, the fixed
+        coordinates."""
+        return (self.signature, self.n_joints, self.fixed)
 
     def values(self, settings: PlanningSettings) -> np.ndarray:
         """p (``size``,) for the scene of ``settings``, whose signature must be this layout's."""
-        if obstacle_signature(settings) != self.signature or len(settings.q_init) != self.n_joints:
+        if SceneLayout.of(settings, len(settings.q_init)).key != self.key:
             raise ValueError(
-                f"the scene with obstacles {obstacle_signature(settings)} and "
-                f"{len(settings.q_init)} joint angles does not fit the layout "
-                f"{self.signature} with {self.n_joints} joints; build the layout from these settings"
+                f"the scene with obstacles {obstacle_signature(settings)}, "
+                f"{len(settings.q_init)} joint angles and fixed coordinates "
+                f"{fixed_coordinates(settings)} does not fit the layout {self.signature} with "
+                f"{self.n_joints} joints and {self.fixed}; build the layout from these settings"
             )
         parts: list[np.ndarray] = []
         for obs in settings.obstacles:
@@ -149,7 +186,10 @@ class SceneLayout:
                     np.array([obs.radius], float),
                 ]
         start, goal = settings.start_pose, settings.goal_pose
-        parts += [start, goal - start, goal[:3], goal_rotation(settings).ravel(order="F")]
+        parts += [start, goal - start]
+        if self.fixed_angles:
+            parts += list(fixed_sincos(settings, self.fixed_angles))
+        parts += [goal[:3], goal_rotation(settings).ravel(order="F")]
         parts.append(settings.q_init)
         return np.concatenate(parts)
 
@@ -170,6 +210,15 @@ class SceneLayout:
         """The start pose and goal − start (6×1 each) from the first ``fold_size`` values."""
         return fold[self.slices["start"]], fold[self.slices["delta"]]
 
+    def fixed_sincos(self, fold: Any) -> dict[int, tuple[Any, Any]]:
+        """Angle index (0 α, 1 β, 2 γ) → (cos, sin) of each fixed angle, from ``fold``."""
+        if not self.fixed_angles:
+            return {}
+        cos, sin = fold[self.slices["fixed_cos"]], fold[self.slices["fixed_sin"]]
+        return {j: (cos[k], sin[k]) for k, j in enumerate(self.fixed_angles)}
+
     def describe(self) -> str:
-        """The signature in words, e.g. ``"sphere+capsule, 7 joints"``."""
-        return f"{'+'.join(self.signature)}, {self.n_joints} joints"
+        """The layout in words, e.g. ``"obstacles sphere+capsule, fixed α β"``."""
+        names = ("x", "y", "z", "α", "β", "γ")
+        fixed = " ".join(n for n, f in zip(names, self.fixed, strict=True) if f) or "none"
+        return f"obstacles {'+'.join(self.signature)}, fixed {fixed}"
