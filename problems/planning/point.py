@@ -243,7 +243,8 @@ def ik_point(
     cos_theta, sin_theta = ca.SX.sym("cos_theta", 6), ca.SX.sym("sin_theta", 6)
     consts = ca.SX.sym("c", 5, 6)
     inputs, labels = [q, cos_theta, sin_theta, consts], ["q", "cos_theta", "sin_theta", "c"]
-    obstacles, start_delta, fixed, fixed_sincos = None, None, (False,) * 6, {}
+    obstacles, start_delta, fixed_sincos = None, None, {}
+    fixed: tuple[bool, ...] = (False,) * 6
     if scene is not None:
         fold = ca.SX.sym("scene", scene.fold_size)
         obstacles, start_delta = scene.obstacles(fold), scene.target_terms(fold)
