@@ -29,6 +29,7 @@ bits on every machine. Only the trace outputs' roll-pitch-yaw (plots) still call
 from __future__ import annotations
 
 import functools
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -46,6 +47,8 @@ from ..robot.kinematics import (
 )
 from ..robot.model import RobotModel
 from ..robot.trig import ATAN2_BY_NUMERICS, Atan2, sincos_for
+from .geometry import point_segment_distance, segment_distance
+from .scene import ObstacleTerms, SceneLayout, constant_obstacles, folded_dot
 from .settings import PlanningSettings
 
 
@@ -94,19 +97,35 @@ def trajectory_constants(settings: PlanningSettings, xi: ca.SX) -> tuple[ca.SX, 
 
 
 def target(
-    settings: PlanningSettings, consts: ca.SX, cos_theta: ca.SX, sin_theta: ca.SX
+    settings: PlanningSettings,
+    consts: ca.SX,
+    cos_theta: ca.SX,
+    sin_theta: ca.SX,
+    start_delta: tuple[ca.SX, ca.SX] | None = None,
+    fixed: tuple[bool, ...] = (False,) * 6,
 ) -> tuple[ca.SX, ca.SX]:
     """Pose x(t) (6: m, rad) and rate ẋ(t) (6: m/s, rad/s) of the cosine polynomial at a grid
     point whose phase angles θ_j = ω_j t + φ_j have the given cosines and sines (6×1 each).
 
-    x_j = x_ini + Δx·s(u), s(u) = 10u³ − 15u⁴ + 6u⁵, u = (cos θ − cos φ)/den.
+    x_j = x_ini + Δx·s(u), s(u) = 10u³ − 15u⁴ + 6u⁵, u = (cos θ − cos φ)/den; x_ini and Δx are
+    the settings' constants, or the scene parameters ``start_delta`` (6×1 SX each); a
+    coordinate marked in ``fixed`` is x_ini with rate 0 (what SX makes of x_ini + 0·s).
     """
-    start, delta = settings.start_pose, settings.goal_pose - settings.start_pose
+    start: Any
+    delta: Any
+    if start_delta is None:
+        start, delta = settings.start_pose, settings.goal_pose - settings.start_pose
+    else:
+        start, delta = start_delta
     pose, rate = [], []
     for j in range(6):
         omega, cos_phase, inv_den = consts[2, j], consts[3, j], consts[4, j]
         u = (cos_theta[j] - cos_phase) * inv_den
         du = -omega * sin_theta[j] * inv_den
+        if fixed[j]:
+            pose.append(start[j])
+            rate.append(ca.SX(0.0))
+            continue
         s = u**3 * (10 + u * (-15 + 6 * u))
         ds = 30 * u**2 * (1 - u) ** 2
         pose.append(start[j] + delta[j] * s)
@@ -126,29 +145,53 @@ def _limit_gradient(model: RobotModel, settings: PlanningSettings, q: ca.SX) -> 
     return ca.vertcat(*grads)
 
 
-def clearances(model: RobotModel, settings: PlanningSettings, nodes: dict[str, ca.SX]) -> ca.SX:
+def clearances(
+    model: RobotModel,
+    settings: PlanningSettings,
+    nodes: dict[str, ca.SX],
+    obstacles: list[ObstacleTerms] | None = None,
+) -> ca.SX:
     """Clearance d_i of every link to the nearest obstacle (n_links×1, m); ≤ 0 is a collision.
 
-    Capsule: ‖Z − P_v‖ − r_i − r_s with P_v the foot of Z on segment P_a P_b (Eqs. 14–15);
-    a zero-length capsule (``start == end``) is a sphere; a node sphere is reported with the
-    link it belongs to.
+    Link capsule against a sphere: ‖Z − P_v‖ − r_i − r_s with P_v the foot of Z on segment
+    P_a P_b (Eqs. 14–15); against a capsule obstacle: the distance of the two axes minus both
+    radii (:func:`~problems.planning.geometry.segment_distance`). A zero-length link capsule
+    (``start == end``) and a node sphere are points with a radius; a node sphere is reported
+    with the link it belongs to. ``obstacles`` defaults to those of ``settings`` as constants
+    (:func:`~problems.planning.scene.constant_obstacles`).
     """
+    constant = obstacles is None
+    if obstacles is None:
+        obstacles = constant_obstacles(settings)
     out = []
     for cap in model.capsules:
         a, b = nodes[cap.start], nodes[cap.end]
         ab = b - a
         spheres = [s for s in model.spheres if s.link == cap.name]
         values = []
-        for obs in settings.obstacles:
-            z = ca.SX(np.asarray(obs.center, dtype=float))
-            if cap.start == cap.end:  # a sphere: the foot is the node (no 0/0)
-                offset = z - a
+        for obs in obstacles:
+            if obs.kind == "sphere":
+                (z,) = obs.points
+                if cap.start == cap.end:  # a sphere: the foot is the node (no 0/0)
+                    offset = z - a
+                else:
+                    along = ca.dot(z - a, ab) if constant else folded_dot(z - a, ab, a)
+                    lam = ca.fmin(ca.fmax(along / ca.dot(ab, ab), 0), 1)
+                    offset = z - a - lam * ab
+                values.append(ca.norm_2(offset) - cap.radius - obs.radius)
+                for sph in spheres:
+                    values.append(ca.norm_2(z - nodes[sph.node]) - sph.radius - obs.radius)
+                continue
+            s0, s1 = obs.points
+            if cap.start == cap.end:
+                axis = point_segment_distance(a, s0, s1)
             else:
-                lam = ca.fmin(ca.fmax(ca.dot(z - a, ab) / ca.dot(ab, ab), 0), 1)
-                offset = z - a - lam * ab
-            values.append(ca.norm_2(offset) - cap.radius - obs.radius)
+                axis = segment_distance(a, b, s0, s1)
+            values.append(axis - cap.radius - obs.radius)
             for sph in spheres:
-                values.append(ca.norm_2(z - nodes[sph.node]) - sph.radius - obs.radius)
+                values.append(
+                    point_segment_distance(nodes[sph.node], s0, s1) - sph.radius - obs.radius
+                )
         d = values[0]
         for v in values[1:]:
             d = ca.fmin(d, v)
@@ -184,9 +227,13 @@ def orientation_error_rotvec(rot_des: ca.SX, rot: ca.SX, atan2: Atan2 = ca.atan2
 _ORIENTATION_ERRORS = {"vee": orientation_error_vee, "rotvec": orientation_error_rotvec}
 
 
-def ik_point(model: RobotModel, settings: PlanningSettings, trace: bool) -> ca.Function:
+def ik_point(
+    model: RobotModel, settings: PlanningSettings, trace: bool, scene: SceneLayout | None = None
+) -> ca.Function:
     """The IK at one grid point: ``(q, cos θ, sin θ, consts) -> q̇, cos q, sin q, clearance``
-    (n, n, n, n_links), plus the achieved and commanded tool pose with ``trace``.
+    (n, n, n, n_links), plus the achieved and commanded tool pose with ``trace``. With a
+    ``scene`` layout a fifth input ``scene`` (``scene.fold_size``) carries the obstacles, start
+    pose and goal − start; without, they are the settings' constants.
 
     q̇ = J⁺(ẋ_d + K_p e) + k(I − J⁺J)∇H = Jᵀ y + k∇H with (JJᵀ + λ²I) y = ẋ_d + K_p e − J k∇H,
     one 6×6 SPD solve and no explicit inverse (docs/spec.md §4).
@@ -195,12 +242,28 @@ def ik_point(model: RobotModel, settings: PlanningSettings, trace: bool) -> ca.F
     q = ca.SX.sym("q", n)
     cos_theta, sin_theta = ca.SX.sym("cos_theta", 6), ca.SX.sym("sin_theta", 6)
     consts = ca.SX.sym("c", 5, 6)
+    inputs, labels = [q, cos_theta, sin_theta, consts], ["q", "cos_theta", "sin_theta", "c"]
+    obstacles, start_delta, fixed_sincos = None, None, {}
+    fixed: tuple[bool, ...] = (False,) * 6
+    if scene is not None:
+        fold = ca.SX.sym("scene", scene.fold_size)
+        obstacles, start_delta = scene.obstacles(fold), scene.target_terms(fold)
+        fixed, fixed_sincos = scene.fixed, scene.fixed_sincos(fold)
+        inputs.append(fold)
+        labels.append("scene")
     sincos = sincos_for(settings.numerics)
     cos_q, sin_q = sincos(q)
     frames = chain_frames(model, local_rotations(model, cos_q, sin_q))
     jac = geometric_jacobian(model, frames)
-    pose, rate = target(settings, consts, cos_theta, sin_theta)
+    pose, rate = target(settings, consts, cos_theta, sin_theta, start_delta, fixed)
     cos_rpy, sin_rpy = sincos(pose[3:])
+    if fixed_sincos:  # the fixed angles' cos and sin are parameters, as constants they fold
+        cos_rpy = ca.vertcat(
+            *(fixed_sincos[j][0] if j in fixed_sincos else cos_rpy[j] for j in range(3))
+        )
+        sin_rpy = ca.vertcat(
+            *(fixed_sincos[j][1] if j in fixed_sincos else sin_rpy[j] for j in range(3))
+        )
     rot_des = rpy_to_matrix(pose[3:], cos_rpy, sin_rpy)
     omega_des = rpy_rate_matrix(cos_rpy, sin_rpy) @ rate[3:]
     rot_err = _ORIENTATION_ERRORS[settings.orientation_error](
@@ -211,19 +274,13 @@ def ik_point(model: RobotModel, settings: PlanningSettings, trace: bool) -> ca.F
     null = settings.k_null * _limit_gradient(model, settings, q)
     a = jac @ jac.T + settings.damping**2 * ca.SX.eye(6)
     qd = jac.T @ spd_solve(a, v - jac @ null) + null
-    clear = clearances(model, settings, node_positions(model, frames))
+    clear = clearances(model, settings, node_positions(model, frames), obstacles)
     outs = [qd, cos_q, sin_q, clear]
     names = ["qd", "cos_q", "sin_q", "clearance"]
     if trace:
         outs += [frames.tool_position, matrix_to_rpy(frames.tool_rotation), pose[:3], pose[3:]]
         names += ["ee_position", "ee_rpy", "target_position", "target_rpy"]
-    return ca.Function(
-        "ik_point",
-        [q, cos_theta, sin_theta, consts],
-        outs,
-        ["q", "cos_theta", "sin_theta", "c"],
-        names,
-    )
+    return ca.Function("ik_point", inputs, outs, labels, names)
 
 
 def sample_costs(model: RobotModel, trace: bool) -> ca.Function:
@@ -261,18 +318,32 @@ def _ratio_excess(values: ca.SX, limits: np.ndarray) -> ca.SX:
     return functools.reduce(ca.fmax, ratios) if ratios else ca.SX(-1.0)
 
 
-def final_pose_error(model: RobotModel, settings: PlanningSettings) -> ca.Function:
+def final_pose_error(
+    model: RobotModel, settings: PlanningSettings, parametric: bool = False
+) -> ca.Function:
     """At t_f: ``q (n) -> pos_err (m), ang_err (rad)``, the distance of the tool from the goal
-    position and the angle of R_des·R(t_f)ᵀ (its atan2 by the numerics' version)."""
+    position and the angle of R_des·R(t_f)ᵀ (its atan2 by the numerics' version). With
+    ``parametric`` the goal is two more inputs, ``goal_position`` (3, m) and ``goal_rotation``
+    (3×3, :func:`~problems.planning.scene.goal_rotation`), instead of the settings' constants."""
     sincos = sincos_for(settings.numerics)
     q = ca.SX.sym("q", model.n_joints)
     frames = forward_kinematics(model, q, sincos)
-    goal = settings.goal_pose
-    pos_err = ca.norm_2(frames.tool_position - goal[:3])
-    goal_rpy = ca.SX(goal[3:])  # constants: SX folds their cos/sin when the graph is built
-    rot_goal = rpy_to_matrix(goal_rpy, *sincos(goal_rpy))
+    inputs, labels = [q], ["q"]
+    goal_position: Any
+    if parametric:
+        goal_position, rot_goal = ca.SX.sym("goal_position", 3), ca.SX.sym("goal_rotation", 3, 3)
+        inputs += [goal_position, rot_goal]
+        labels += ["goal_position", "goal_rotation"]
+    else:
+        goal = settings.goal_pose
+        goal_position = goal[:3]
+        goal_rpy = ca.SX(goal[3:])  # constants: SX folds their cos/sin when the graph is built
+        rot_goal = rpy_to_matrix(goal_rpy, *sincos(goal_rpy))
+    pos_err = ca.norm_2(frames.tool_position - goal_position)
     ang_err = rotation_angle(rot_goal, frames.tool_rotation, ATAN2_BY_NUMERICS[settings.numerics])
-    return ca.Function("final_pose_error", [q], [pos_err, ang_err], ["q"], ["pos_err", "ang_err"])
+    return ca.Function(
+        "final_pose_error", inputs, [pos_err, ang_err], labels, ["pos_err", "ang_err"]
+    )
 
 
 def step_operations(model: RobotModel, settings: PlanningSettings) -> dict[str, int]:

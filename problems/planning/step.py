@@ -45,10 +45,21 @@ def advance_phase(cos_t: Any, sin_t: Any, c_step: Any, s_step: Any) -> tuple[Any
     return cos_t * c_step - sin_t * s_step, sin_t * c_step + cos_t * s_step
 
 
-class StateLayout:
-    """Layout of the fold's state vector (all SX/MX columns)."""
+def named_slices(sizes: list[tuple[str, int]]) -> tuple[dict[str, slice], int]:
+    """Consecutive slices of a vector for ``(name, size)`` parts in order, and its length."""
+    slices: dict[str, slice] = {}
+    start = 0
+    for name, size in sizes:
+        slices[name] = slice(start, start + size)
+        start += size
+    return slices, start
 
-    def __init__(self, n: int, actuator: bool = False) -> None:
+
+class StateLayout:
+    """Layout of the fold's state vector (all SX/MX columns); ``scene`` > 0 adds the scene
+    parameters of a parametric rollout, ``ends=False`` leaves out q̇_{m-3}, q̇_{m-4}."""
+
+    def __init__(self, n: int, actuator: bool = False, scene: int = 0, ends: bool = True) -> None:
         sizes = [
             ("q", n),  # q_m
             ("cos_theta", 6),  # phase angles at t_m
@@ -70,12 +81,15 @@ class StateLayout:
         ]
         if actuator:
             sizes.append(("actuator", 2))  # running maxima of the speed and torque excesses
-        self.slices: dict[str, slice] = {}
-        start = 0
-        for name, size in sizes:
-            self.slices[name] = slice(start, start + size)
-            start += size
-        self.size = start
+        if scene:
+            # the scene parameters one step needs (SceneLayout.fold_size), for the same reason
+            sizes.append(("scene", scene))
+        if not ends:
+            # every value of the state costs time in each step (the fold's nested loops pass it
+            # on): without them the t_f stencil takes q̇_{N-2}, q̇_{N-3} from the states of two
+            # last steps run outside the fold (rollout._time_loop)
+            sizes = [(name, size) for name, size in sizes if name not in ("qd3", "qd4")]
+        self.slices, self.size = named_slices(sizes)
 
     def split(self, x: Any) -> dict[str, Any]:
         return {k: x[s] for k, s in self.slices.items()}
@@ -99,7 +113,8 @@ def fold_body(
     x = ca.SX.sym("state", state.size)
     s = state.split(x)
     consts = ca.reshape(s["consts"], 5, 6)
-    ik_out = ik(s["q"], s["cos_theta"], s["sin_theta"], consts)
+    scene = [s["scene"]] if "scene" in state.slices else []
+    ik_out = ik(s["q"], s["cos_theta"], s["sin_theta"], consts, *scene)
     qd, cos_q, sin_q, clear = ik_out[:4]
     qdd, qddd = _central(qd, s["qd1"], s["qd2"], dt)
     cost = costs(s["q_prev"], s["cos_prev"], s["sin_prev"], s["qd1"], qdd, qddd)
@@ -115,15 +130,17 @@ def fold_body(
         "sin_prev": sin_q,
         "qd1": qd,
         "qd2": s["qd1"],
-        "qd3": s["qd2"],
-        "qd4": s["qd3"],
         "sums": s["sums"] + ca.vertcat(cost[0], cost[1], cost[2]),
         "d_min": ca.fmin(s["d_min"], ca.mmin(clear)),
         "excursion": ca.fmax(s["excursion"], cost[3]),
         "consts": s["consts"],
     }
+    if "qd3" in state.slices:
+        nxt["qd3"], nxt["qd4"] = s["qd2"], s["qd3"]
     if "actuator" in state.slices:
         nxt["actuator"] = ca.fmax(s["actuator"], ca.vertcat(cost[4], cost[5]))
+    if scene:
+        nxt["scene"] = s["scene"]
     outs = [state.join(nxt)]
     names = ["next_state"]
     if trace:
