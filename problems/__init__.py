@@ -5,7 +5,7 @@
 ``register(name, factory, ...)`` adds your own. A *suite* is an ordered list of problem
 configurations run together (``suite_names()``, ``describe_suite(name)``,
 ``suite_members(name)``, ``register_suite(name, members)``; built-ins: ``zdt``, ``dtlz``,
-``wfg``, ``mw``, ``dascmop``, ``cdtlz``). ``problems.testing`` holds the contract checks a
+``wfg``, ``mw``, ``dascmop``, ``cdtlz`` and the robot suite ``trajectory-v1``). ``problems.testing`` holds the contract checks a
 plug-in's own tests can call.
 """
 

@@ -38,7 +38,8 @@ def _planning_factory(scene: Scene) -> Callable[..., TrajectoryProblem]:
 
 def register_builtins() -> None:
     """Register the robot problems of :mod:`problems.scenes`, pymoo's test problems and
-    their suites (:mod:`problems.suites`)."""
+    their suites (:mod:`problems.suites`), and the frozen suites of robot instances
+    (:mod:`problems.families`, e.g. ``trajectory-v1``)."""
     for scene in SCENES:
         register(
             scene.name,
@@ -60,3 +61,6 @@ def register_builtins() -> None:
         )
     for suite, description, members in suite_definitions():
         register_suite(suite, [SuiteMember(m, {}) for m in members], description=description)
+    from .families import register_trajectory_suites  # the frozen suites of robot instances
+
+    register_trajectory_suites(register, register_suite)
