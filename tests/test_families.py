@@ -5,7 +5,6 @@ instance passes its acceptance checks."""
 from __future__ import annotations
 
 import hashlib
-import inspect
 import json
 
 import numpy as np
@@ -240,16 +239,10 @@ def test_register_trajectory_suites_builds_the_instance_problem(frozen):
     assert problem.robot.name == "panda"
     with pytest.raises(ValueError, match="unknown tier"):
         entry["factory"](instance="panda/bar/impossible/1")
-    if "identity" not in inspect.signature(TrajectoryProblem.__init__).parameters:
-        pytest.skip("TrajectoryProblem has no identity= yet (H1's scene-params branch)")
     cfg = problem.configuration
     assert cfg["suite"] == SUITE
     assert cfg["instance"] == "panda/bar/medium/1"
     assert cfg["instance_sha256"] == inst.sha256
-    try:
-        from problems import SuiteMember  # noqa: F401
-    except ImportError:
-        pytest.skip("problems.SuiteMember not merged yet (H2's suites branch)")
     members = suites_seen[SUITE]()  # type: ignore[operator]
     assert [m.label for m in members] == list(frozen)
     assert all(m.problem == SUITE and m.options == {"instance": m.label} for m in members)

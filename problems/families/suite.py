@@ -249,7 +249,7 @@ def register_trajectory_suites(
 
 def _members(suite: str) -> Callable[[], tuple[Any, ...]]:
     def members() -> tuple[Any, ...]:
-        from .. import SuiteMember  # type: ignore[attr-defined]
+        from .._suite_registry import SuiteMember
 
         load_suite(suite)  # a damaged file is refused before anything runs
         return tuple(
