@@ -229,7 +229,7 @@ def render(summary: pd.DataFrame, fmt: str) -> str:
         return (
             view.to_markdown(index=False, floatfmt=".4g")
             if _has_tabulate()
-            else _plain_markdown(view)
+            else plain_markdown(view)
         )
     if fmt == "latex":
         return view.to_latex(index=False, float_format="%.4g")
@@ -247,7 +247,9 @@ def _has_tabulate() -> bool:
     return True
 
 
-def _plain_markdown(view: pd.DataFrame) -> str:
+def plain_markdown(view: pd.DataFrame) -> str:
+    """``view`` as a Markdown table without the optional tabulate package (floats to 4
+    significant digits)."""
     head = "| " + " | ".join(view.columns) + " |"
     sep = "|" + "---|" * len(view.columns)
     body = [
