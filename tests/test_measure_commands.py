@@ -92,3 +92,26 @@ def test_perf_on_the_panda_says_where_the_time_goes(capsys) -> None:
     shares = dict(re.findall(r"(clearance|RNEA and costs|forward kinematics) (\d+)%", printed))
     assert set(shares) == {"clearance", "RNEA and costs", "forward kinematics"}
     assert all(0 < int(v) < 100 for v in shares.values())
+
+
+def test_perf_suite_measures_one_instance_per_family_beside_the_baseline(tmp_path, capsys):
+    import json
+
+    from problems import SuiteMember, register_suite
+
+    members = [
+        SuiteMember("paper", {"n_steps": 24}, "paper/short/easy/0"),
+        SuiteMember("paper", {"n_steps": 30}, "paper/short/easy/1"),  # same family: left out
+        SuiteMember("panda", {"n_steps": 24}, "panda/short/easy/0"),
+    ]
+    register_suite("test-perf-suite", members, replace=True)
+    out = tmp_path / "rates.json"
+    args = ["perf", "--suite", "test-perf-suite", "--pop", "9", "--repeats", "1"]
+    assert main([*args, "--json", str(out)]) == 0
+    rates = json.loads(out.read_text())
+    assert [r["label"] for r in rates] == ["paper", "paper/short/easy/0", "panda/short/easy/0"]
+    assert all(r["per_s"] > 0 and r["per_s_1thread"] > 0 for r in rates)
+    assert rates[1]["signature"] != rates[2]["signature"]  # two arms, two libraries
+    printed = capsys.readouterr().out
+    assert "| panda/short/easy/0 |" in printed and "vs paper" in printed
+    assert main(["perf", "--suite", "zdt"]) == 2  # no robot instances: one line, exit 2

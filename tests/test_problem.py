@@ -13,7 +13,7 @@ from scipy.spatial.transform import Rotation
 import problems
 from algorithms.core.options import declared
 from problems.planning import problem as problem_module
-from problems.planning import toolchain
+from problems.planning import simd, toolchain
 from problems.planning.problem import (
     NONFINITE_PENALTY,
     TrajectoryProblem,
@@ -227,6 +227,7 @@ def test_compiled_and_virtual_machine_agree() -> None:
 
 def test_no_compiler_falls_back_with_one_warning(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(toolchain, "find_compiler", lambda: None)
+    monkeypatch.setattr(simd, "find_cxx_compiler", lambda: None)  # no compiler at all
     monkeypatch.setattr(toolchain, "_WARNED", set())
     # the evaluators this process built with a compiler would be reused: start without them
     monkeypatch.setattr(problem_module, "_BUILT", {})

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import os
 import sys
 from pathlib import Path
@@ -42,12 +43,33 @@ def _configure_perf(p: argparse.ArgumentParser) -> None:
         "--numpy-pop", type=positive_int, help="rollouts for the NumPy baseline (default: --pop)"
     )
     p.add_argument("--json", metavar="FILE", help="also write the figures to this JSON file")
+    p.add_argument(
+        "--suite",
+        help="instead: rollouts/s of one instance per arm and family of this robot suite "
+        "(e.g. trajectory-v1) beside --problem, in one process",
+    )
 
 
 def _perf(args: argparse.Namespace) -> int:
-    from ..studies.perf import measure, to_json
+    from ..studies.perf import measure, suite_rate_lines, suite_rates, to_json
 
     check_writable_file(args.json, "--json")
+    if args.suite:
+        with usage_errors():
+            rates = suite_rates(
+                args.suite,
+                population=args.pop,
+                repeats=args.repeats,
+                threads=args.threads,
+                baseline=args.problem,
+                progress=_progress,
+            )
+        print("\n".join(suite_rate_lines(rates, args.pop)))
+        if args.json:
+            atomic.write_text(
+                args.json, json.dumps([dataclasses.asdict(r) for r in rates], indent=1)
+            )
+        return EXIT_OK
     with usage_errors():
         report = measure(
             args.problem,

@@ -36,6 +36,7 @@ import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -418,3 +419,106 @@ def _peak_rss_mb() -> float:
 
 def to_json(report: PerfReport) -> str:
     return json.dumps(asdict(report), indent=2)
+
+
+@dataclass(frozen=True)
+class InstanceRate:
+    """One problem of ``bench perf --suite``: rollouts/s on the default path at all threads
+    and at one, its setup seconds (problem built and its evaluator ready) and how many
+    libraries that setup compiled."""
+
+    label: str
+    signature: str
+    path: str
+    per_s: float
+    per_s_1thread: float
+    setup_seconds: float
+    compiled: int
+
+
+def suite_rates(
+    suite: str = "trajectory-v1",
+    population: int = 1000,
+    repeats: int = 5,
+    threads: int | None = None,
+    baseline: str = "paper",
+    progress: Callable[[str], None] | None = None,
+) -> list[InstanceRate]:
+    """Rollouts/s of ``baseline`` and of the first instance of every arm and family of the
+    robot suite ``suite`` (member labels ``arm/family/tier/index``), measured in this process
+    on one population of ``population`` uniform random ξ (seed 0), the repeats interleaved
+    across the problems (best kept). The first row is the baseline. Raises ``ValueError`` for
+    a suite without robot problems."""
+    members = problems.suite_members(suite)
+    chosen: dict[str, problems.SuiteMember] = {}
+    for m in members:
+        parts = m.label.split("/")
+        if len(parts) == 4:
+            chosen.setdefault("/".join(parts[:2]), m)
+    if not chosen:
+        raise ValueError(
+            f"suite {suite!r} has no robot instances labelled arm/family/tier/index; "
+            "bench perf --suite measures a robot suite such as trajectory-v1"
+        )
+    specs: list[tuple[str, str, dict[str, Any]]] = [(baseline, baseline, {})] + [
+        (m.label, m.problem, dict(m.options)) for m in chosen.values()
+    ]
+    built: list[tuple[str, TrajectoryProblem, TrajectoryProblem, float, int]] = []
+    for label, name, options in specs:
+        if progress:
+            progress(f"setting up {label}")
+        start, before = time.perf_counter(), toolchain.build_counts()["compiled"]
+        problem = problems.get_problem(name, threads=threads, **options)
+        if not isinstance(problem, TrajectoryProblem):
+            raise ValueError(f"{label!r} is not a robot problem; bench perf measures rollouts")
+        problem.evaluator  # noqa: B018 - building it is what is timed
+        seconds = time.perf_counter() - start
+        compiled = toolchain.build_counts()["compiled"] - before
+        single = problems.get_problem(name, threads=1, **options)
+        assert isinstance(single, TrajectoryProblem)
+        built.append((label, problem, single, seconds, compiled))
+    x = np.random.default_rng(0).uniform(built[0][1].xl, built[0][1].xu, (population, 12))
+    best = {(label, k): np.inf for label, *_ in built for k in (0, 1)}
+    with threadpool_limits(1):
+        for rep in range(repeats):
+            if progress:
+                progress(f"repeat {rep + 1}/{repeats}")
+            for label, problem, single, _, _ in built:
+                for k, ev in enumerate((problem.evaluator, single.evaluator)):
+                    t0 = time.perf_counter()
+                    ev.evaluate(x)
+                    best[(label, k)] = min(best[(label, k)], time.perf_counter() - t0)
+    return [
+        InstanceRate(
+            label=label,
+            signature=problem.evaluator_signature,
+            path=problem.evaluator.path,
+            per_s=population / best[(label, 0)],
+            per_s_1thread=population / best[(label, 1)],
+            setup_seconds=seconds,
+            compiled=compiled,
+        )
+        for label, problem, _, seconds, compiled in built
+    ]
+
+
+def suite_rate_lines(rates: list[InstanceRate], population: int) -> list[str]:
+    """``bench perf --suite``'s table: rollouts/s and the ratio to the baseline (first row)."""
+    base = rates[0]
+    out = [
+        f"rollouts/s of one instance per family beside {base.label}, population {population}, "
+        f"path {base.path}; CPU: {cpu_model()}",
+        "| problem | rollouts/s | vs "
+        + base.label
+        + " | 1 thread/s | vs "
+        + base.label
+        + " | setup (s) | compiled |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in rates:
+        out.append(
+            f"| {r.label} | {r.per_s:,.0f} | {r.per_s / base.per_s:.2f}× | "
+            f"{r.per_s_1thread:,.0f} | {r.per_s_1thread / base.per_s_1thread:.2f}× | "
+            f"{r.setup_seconds:.2f} | {r.compiled} |"
+        )
+    return out

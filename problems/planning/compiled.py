@@ -52,48 +52,60 @@ class BatchEvaluator:
         if backend == "vm" and lanes not in (None, 1):
             raise ValueError(f"lanes={lanes} needs the compiled backend; backend='vm' has no lanes")
         self.library: CompiledLibrary | None = None
-        self.backend: str
+        self.backend = "vm"
         self.lanes = 1
         self._simd: simd.SimdEvaluator | None = None
         base = function
         if backend in ("auto", "compiled"):
-            try:
-                self.library = compile_function(function, cache_dir)
-                base = ca.external(function.name(), str(self.library.path))
-                self.backend = "compiled"
-            except CompilerUnavailable as exc:
-                if backend == "compiled" or lanes not in (None, 1):
-                    raise
-                warn_once(
-                    "no C compiler",
-                    f"{exc}; evaluating with CasADi's virtual machine instead (same numbers, "
-                    "roughly 100x slower). Install gcc or set $CC to compile.",
-                )
-                self.backend = "vm"
-        else:
-            self.backend = "vm"
-        if self.backend == "compiled" and lanes != 1:
-            widths = simd.cpu_lane_widths()
-            if lanes is not None and lanes not in widths:
-                raise ValueError(
-                    f"lanes={lanes} is not available on this CPU (it runs "
-                    f"{', '.join(map(str, widths)) or 'no SIMD width'}); use lanes=1 for scalar C"
-                )
-            chosen = lanes if lanes is not None else (widths[0] if widths else 1)
+            # the SIMD library is tried first: when it loads, the scalar library is never
+            # needed, so a new graph costs one compilation, not two
+            chosen = self._simd_width(lanes)
+            no_cxx: CompilerUnavailable | None = None
             if chosen != 1:
                 try:
                     self._simd = simd.SimdEvaluator(function, chosen, self.threads, cache_dir)
+                    self.library = self._simd.library
                     self.lanes = chosen
+                    self.backend = "compiled"
                 except CompilerUnavailable as exc:
                     if lanes is not None:
                         raise
+                    no_cxx = exc
+            if self._simd is None:
+                try:
+                    self.library = compile_function(function, cache_dir)
+                    base = ca.external(function.name(), str(self.library.path))
+                    self.backend = "compiled"
+                except CompilerUnavailable as exc:
+                    if backend == "compiled" or lanes not in (None, 1):
+                        raise
+                    warn_once(
+                        "no C compiler",
+                        f"{exc}; evaluating with CasADi's virtual machine instead (same "
+                        "numbers, roughly 100x slower). Install gcc or set $CC to compile.",
+                    )
+                if no_cxx is not None and self.backend == "compiled":
                     warn_once(
                         "no C++ compiler",
-                        f"{exc}; evaluating with the scalar C path instead (same numbers, "
+                        f"{no_cxx}; evaluating with the scalar C path instead (same numbers, "
                         "about 5x slower). Install g++ or set $CXX for the SIMD path.",
                     )
         self._base = base
         self._maps: dict[int, ca.Function] = {}
+
+    @staticmethod
+    def _simd_width(lanes: int | None) -> int:
+        """The vector width to try: ``lanes`` if this CPU runs it (else ``ValueError``), the
+        widest it runs for ``None``, 1 (scalar) if it runs none or ``lanes`` is 1."""
+        if lanes == 1:
+            return 1
+        widths = simd.cpu_lane_widths()
+        if lanes is not None and lanes not in widths:
+            raise ValueError(
+                f"lanes={lanes} is not available on this CPU (it runs "
+                f"{', '.join(map(str, widths)) or 'no SIMD width'}); use lanes=1 for scalar C"
+            )
+        return lanes if lanes is not None else (widths[0] if widths else 1)
 
     @property
     def path(self) -> str:
