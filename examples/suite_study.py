@@ -6,7 +6,7 @@
 Prints, in Markdown, per arm, family and tier: the optimisers most often best by median
 hypervolume, how often each is in the top group the tests cannot separate, and on how many
 instances the README's single-scene verdict (the generational MOEAs lead and beat every PSO)
-holds; then the same per instance, with the `paper` control first.
+holds (by medians; significantly); then the same per instance, with the `paper` control first.
 """
 
 from __future__ import annotations
@@ -30,8 +30,10 @@ def main(argv: list[str] | None = None) -> None:
     verdicts = verdicts.sort_values("instance", key=lambda s: s.map(order).fillna(-1))
     suite = verdicts[verdicts.arm != ""]
     print(plain_markdown(family_table(suite)))
-    held = int(suite.verdict.sum())
-    print(f"\nverdict holds on {held} of {len(suite)} instances\n")
+    print(
+        f"\nverdict holds by medians on {int(suite.medians.sum())} of {len(suite)} instances, "
+        f"significantly (Holm p < {args.alpha}) on {int(suite.verdict.sum())}\n"
+    )
     print(plain_markdown(verdicts))
 
 

@@ -326,3 +326,34 @@ def test_the_generator_command_reports_the_draw_limit_in_one_line(monkeypatch, t
     assert "paper/sphere/easy/0" in err[-1] and "draw limit of 1" in err[-1]
     assert not out.exists()
     assert main(["--out", str(suite.suite_path(SUITE))]) == 2  # the frozen file: refused
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("arm", ARMS)
+@pytest.mark.parametrize("family", FAMILIES)
+def test_every_family_gives_the_same_bits_on_every_evaluation_path(frozen, arm, family):
+    """F and G of the VM, scalar C and every SIMD width this CPU runs agree bit for bit on the
+    family's first instance (its grid shortened: the graph of one step is the family's)."""
+    from dataclasses import replace
+
+    from problems.planning import simd
+    from tests.test_simd import same_bits
+
+    ident = f"{arm}/{family}/medium/0"
+    settings = replace(frozen[ident].settings, n_steps=24)
+    robot = suite.build_problem(SUITE, ident, backend="vm").robot
+    x = np.random.default_rng(5).uniform(*_bounds(settings), (19, 12))
+    paths = [("vm", 1), ("compiled", 1), *(("compiled", w) for w in simd.cpu_lane_widths())]
+    results = []
+    for backend, lanes in paths:
+        problem = TrajectoryProblem(robot, settings, backend=backend, lanes=lanes)
+        assert problem.evaluator.lanes == lanes and problem.evaluator.backend == backend
+        results.append(problem.evaluator.evaluate(x))
+    for other in results[1:]:
+        for a, b in zip(results[0], other, strict=True):
+            assert same_bits(a, b).all()
+
+
+def _bounds(settings) -> tuple[np.ndarray, np.ndarray]:
+    (t_lo, t_hi), (p_lo, p_hi) = settings.period_bounds, settings.phase_bounds
+    return np.r_[np.full(6, t_lo), np.full(6, p_lo)], np.r_[np.full(6, t_hi), np.full(6, p_hi)]

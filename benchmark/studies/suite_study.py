@@ -4,9 +4,11 @@
 The README's verdict on the ``paper`` problem is that the generational MOEAs tie at the top
 and beat every PSO. :func:`instance_verdicts` checks it on each instance of a suite from an
 experiment's summary table (``Results.summary()``): the best optimiser by median hypervolume,
-the optimisers the tests cannot separate from it, and whether the verdict holds there — the
-best is a generational MOEA and every PSO in the study is worse than the best at the given
-significance level (Holm-corrected Mann–Whitney, the summary's ``p_holm``).
+the optimisers the tests cannot separate from it, and whether the verdict holds there, read
+two ways: *by medians* — the best is a generational MOEA and every generational MOEA of the study
+has a better median than every PSO — and *significantly* — the best is a generational MOEA and every PSO is worse than the
+best at the given significance level (Holm-corrected Mann–Whitney, the summary's ``p_holm``;
+with few seeds this reading is limited by the tests' power, not by the optimisers).
 :func:`family_table` counts the verdicts per arm, family and tier.
 """
 
@@ -41,11 +43,16 @@ def instance_verdicts(
     """One row per problem of ``summary`` (the columns of ``Results.summary()``): ``instance``,
     ``arm``, ``family``, ``tier`` (from an ``arm/family/tier/index`` id, else empty),
     ``best`` (the best median of ``indicator``), ``tied`` (the optimisers whose ``p_holm`` ≥
-    ``alpha`` against it, the best included, sorted), ``verdict`` (bool: the best is
-    generational and every swarm of the study has ``p_holm`` < ``alpha``; NaN-free: False
-    when the study has no swarm)."""
+    ``alpha`` against it, the best included, sorted), ``medians`` (bool: the best is
+    generational and the worst median of the generational MOEAs is better than the best median
+    of the swarms) and ``verdict``
+    (bool: the best is generational and every swarm of the study has ``p_holm`` < ``alpha``).
+    Both are False when the study has no swarm or no generational MOEA."""
     if not 0 < alpha < 1:
         raise ValueError(f"alpha={alpha!r} is not allowed; it must be in (0, 1), e.g. 0.05")
+    from benchmark import indicators
+
+    higher = indicators.describe(indicator).higher_is_better
     rows = []
     table = summary[summary.indicator == indicator]
     if table.empty:
@@ -60,6 +67,16 @@ def instance_verdicts(
         tied = sorted(a for a in part.index if a == best or p[a] >= alpha)
         swarms = [a for a in part.index if a in SWARMS]
         verdict = best in GENERATIONAL and bool(swarms) and all(p[a] < alpha for a in swarms)
+        moeas = [a for a in part.index if a in GENERATIONAL]
+        medians = (
+            best in GENERATIONAL
+            and bool(swarms)
+            and _better(
+                part.loc[moeas, "median"].min() if higher else part.loc[moeas, "median"].max(),
+                part.loc[swarms, "median"].max() if higher else part.loc[swarms, "median"].min(),
+                higher,
+            )
+        )
         instance = instance_of(str(problem))
         parts = instance.split("/")
         arm, family, tier = parts[:3] if len(parts) == 4 else ("", "", "")
@@ -71,6 +88,7 @@ def instance_verdicts(
                 "tier": tier,
                 "best": best,
                 "tied": ", ".join(tied),
+                "medians": medians,
                 "verdict": verdict,
             }
         )
@@ -80,8 +98,8 @@ def instance_verdicts(
 def family_table(verdicts: pd.DataFrame) -> pd.DataFrame:
     """Per (arm, family, tier) of :func:`instance_verdicts`' rows: ``instances``, ``best``
     (the optimisers most often best, with their counts, e.g. ``nsga2 ×2, moead ×1``),
-    ``top`` (how often each optimiser is in the tied top group) and ``verdict`` (``k/n``
-    instances where the README's verdict holds)."""
+    ``top`` (how often each optimiser is in the tied top group), ``medians`` and ``verdict``
+    (``k/n`` instances where the README's verdict holds by medians, significantly)."""
     rows = []
     for (arm, family, tier), part in verdicts.groupby(["arm", "family", "tier"], sort=False):
         rows.append(
@@ -92,10 +110,15 @@ def family_table(verdicts: pd.DataFrame) -> pd.DataFrame:
                 "instances": len(part),
                 "best": _counts(part["best"]),
                 "top": _counts(a for tied in part["tied"] for a in tied.split(", ")),
+                "medians": f"{int(part['medians'].sum())}/{len(part)}",
                 "verdict": f"{int(part['verdict'].sum())}/{len(part)}",
             }
         )
     return pd.DataFrame(rows)
+
+
+def _better(a: float, b: float, higher: bool) -> bool:
+    return bool(a > b) if higher else bool(a < b)
 
 
 def _counts(values: Iterable[str]) -> str:
