@@ -8,6 +8,7 @@ from typing import Any
 from ._registry import register
 from ._suite_registry import SuiteMember, register_suite
 from .planning.problem import (
+    ROBOT_OBJECTIVES,
     TrajectoryProblem,
     default_options,
     evaluator_options,
@@ -18,13 +19,6 @@ from .suites import HAS_FRONT, suite_definitions, suite_entries
 
 #: options of the compiled evaluator: they change how, never what, is computed
 EVALUATOR_OPTIONS = tuple(evaluator_options())
-
-#: the paper's objectives (docs/spec.md §6), minimised
-ROBOT_OBJECTIVES = (
-    "f1: mean Σ|q̇| + obstacle term (rad/s)",
-    "f2: mean Σ|q⃛| (rad/s³)",
-    "f3: Σ∫(q̇τ)² dt (W² s)",
-)
 
 
 def _planning_factory(scene: Scene) -> Callable[..., TrajectoryProblem]:

@@ -221,8 +221,7 @@ def register_trajectory_suites(
     """Register every frozen suite: a problem entry named after it (option ``instance`` plus
     the evaluator options) and a suite of the same name whose members are its instances (read
     lazily, so registering needs no file access)."""
-    from .._builtins import EVALUATOR_OPTIONS, ROBOT_OBJECTIVES
-    from ..planning.problem import evaluator_options
+    from ..planning.problem import ROBOT_OBJECTIVES, evaluator_options
 
     for suite in SUITE_FILES:
         n = len(instance_ids(suite))
@@ -237,7 +236,7 @@ def register_trajectory_suites(
             f"{', '.join(ARMS)} × {', '.join(FAMILIES)} × {', '.join(TIERS)} (docs/suite.md)",
             options={"instance": None, **evaluator_options()},
             objectives=ROBOT_OBJECTIVES,
-            execution_options=EVALUATOR_OPTIONS,
+            execution_options=tuple(evaluator_options()),
             tags=("robot",),
         )
         register_suite(

@@ -45,6 +45,13 @@ SCENE_FIELDS = frozenset(
 #: (:meth:`TrajectoryProblem._built`): a new scene of a known signature costs no build.
 _BUILT: dict[tuple[Any, ...], Any] = {}
 
+#: Axis labels of the objectives (docs/spec.md §6), minimised, with their units.
+ROBOT_OBJECTIVES = (
+    "f1: mean Σ|q̇| + obstacle term (rad/s)",
+    "f2: mean Σ|q⃛| (rad/s³)",
+    "f3: Σ∫(q̇τ)² dt (W² s)",
+)
+
 #: Value given to every objective and constraint of a rollout that produced a non-finite
 #: number (singular Jacobian, blown-up cosine denominator): finite, worse than any real value.
 NONFINITE_PENALTY = 1e20
