@@ -54,35 +54,24 @@ def _perf(args: argparse.Namespace) -> int:
     from ..studies.perf import measure, suite_rate_lines, suite_rates, to_json
 
     check_writable_file(args.json, "--json")
-    if args.suite:
-        with usage_errors():
-            rates = suite_rates(
-                args.suite,
-                population=args.pop,
-                repeats=args.repeats,
-                threads=args.threads,
-                baseline=args.problem,
-                progress=_progress,
-            )
-        print("\n".join(suite_rate_lines(rates, args.pop)))
-        if args.json:
-            atomic.write_text(
-                args.json, json.dumps([dataclasses.asdict(r) for r in rates], indent=1)
-            )
-        return EXIT_OK
+    common = {"population": args.pop, "repeats": args.repeats, "threads": args.threads}
     with usage_errors():
-        report = measure(
-            args.problem,
-            population=args.pop,
-            n_steps=args.steps,
-            repeats=args.repeats,
-            threads=args.threads,
-            numpy_pop=args.numpy_pop,
-            progress=_progress,
-        )
-    print("\n".join(report.lines()))
+        if args.suite:
+            rates = suite_rates(args.suite, baseline=args.problem, progress=_progress, **common)
+            lines = suite_rate_lines(rates, args.pop)
+            text = json.dumps([dataclasses.asdict(r) for r in rates], indent=1)
+        else:
+            report = measure(
+                args.problem,
+                n_steps=args.steps,
+                numpy_pop=args.numpy_pop,
+                progress=_progress,
+                **common,
+            )
+            lines, text = report.lines(), to_json(report)
+    print("\n".join(lines))
     if args.json:
-        atomic.write_text(args.json, to_json(report))
+        atomic.write_text(args.json, text)
     return EXIT_OK
 
 
