@@ -11,6 +11,7 @@ import pytest
 from pymoo.core.problem import Problem
 
 import problems
+from problems.families import SUITE_FILES
 from problems.testing import check_entry, check_problem
 
 #: cheaper settings for entries that have the option (the trajectory problems: a 40-step
@@ -18,9 +19,16 @@ from problems.testing import check_entry, check_problem
 FAST_OPTIONS: dict[str, Any] = {"n_steps": 40}
 
 
+#: the frozen suites' entries have no default instance (a label names it): check one
+REQUIRED_OPTIONS: dict[str, dict[str, Any]] = {
+    suite: {"instance": "paper/sphere/easy/0"} for suite in SUITE_FILES
+}
+
+
 def fast_options(name: str) -> dict[str, Any]:
     declared = problems.describe(name).options
-    return {k: v for k, v in FAST_OPTIONS.items() if k in declared}
+    fast = {k: v for k, v in FAST_OPTIONS.items() if k in declared}
+    return fast | REQUIRED_OPTIONS.get(name, {})
 
 
 @pytest.mark.parametrize("name", problems.names())
@@ -31,7 +39,10 @@ def test_entry_meets_the_contract(name: str) -> None:
 def test_the_robot_entries_are_checked_on_the_short_grid() -> None:
     robots = [n for n in problems.names() if "robot" in problems.describe(n).tags]
     assert {"paper", "paper-tight"} <= set(robots)
-    assert all(fast_options(n) == {"n_steps": 40} for n in robots)
+    # a frozen suite's instances fix their grid: only their instance is chosen
+    frozen = [n for n in robots if n in SUITE_FILES]
+    assert frozen and all(fast_options(n) == REQUIRED_OPTIONS[n] for n in frozen)
+    assert all(fast_options(n) == {"n_steps": 40} for n in robots if n not in frozen)
 
 
 def test_unknown_names_are_rejected_with_the_valid_ones() -> None:
