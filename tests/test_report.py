@@ -57,7 +57,8 @@ def test_summary_formats(experiment: Path, capsys: pytest.CaptureFixture[str]) -
     for fmt in ("table", "markdown", "latex"):
         assert main(["report", "--out", str(experiment), "--name", "e", "--format", fmt]) == 0
         text = capsys.readouterr().out
-        assert "friedman_rank" in text and "mopso" in text
+        rank = "friedman\\_rank" if fmt == "latex" else "friedman_rank"  # escaped for LaTeX
+        assert rank in text and "mopso" in text
     summary = pd.read_csv(experiment / "e" / "report" / "summary.csv")
     row = summary[(summary.indicator == "hv") & (summary.algorithm == "random")].iloc[0]
     assert row["best"] == "mopso" and row["a12"] == 0.0 and row["friedman_rank"] == 2.0

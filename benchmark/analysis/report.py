@@ -222,7 +222,13 @@ def _atomic_csv(frame: pd.DataFrame, path: Path) -> None:
 
 
 def render(summary: pd.DataFrame, fmt: str) -> str:
-    """The summary in ``table`` (plain text), ``markdown`` or ``latex`` form."""
+    """The summary in ``table`` (plain text), ``markdown`` or ``latex`` form (every text
+    escaped, so it compiles), or the comparison tables of a paper (``paper-latex``,
+    ``paper-markdown``: :mod:`benchmark.analysis.tables`)."""
+    if fmt.startswith("paper-"):
+        from .tables import paper_tables
+
+        return paper_tables(summary, fmt.removeprefix("paper-"))
     view = summary.copy()
     view = view[[c for c in SUMMARY_COLUMNS if c != "best"]]
     if fmt == "markdown":
@@ -232,7 +238,7 @@ def render(summary: pd.DataFrame, fmt: str) -> str:
             else plain_markdown(view)
         )
     if fmt == "latex":
-        return view.to_latex(index=False, float_format="%.4g")
+        return view.to_latex(index=False, float_format="%.4g", escape=True)
     with pd.option_context(
         "display.width", 200, "display.max_rows", 10_000, "display.max_columns", 20
     ):

@@ -142,9 +142,11 @@ def _configure_report(p: argparse.ArgumentParser) -> None:
     add_store_options(p, "default")
     p.add_argument(
         "--format",
-        choices=["table", "csv", "markdown", "latex"],
+        choices=["table", "csv", "markdown", "latex", "paper-latex", "paper-markdown"],
         default="table",
-        help="table (default), csv (the tidy table), markdown or latex",
+        help="table (default), csv (the tidy table), markdown or latex (the summary), or "
+        "paper-latex / paper-markdown: per indicator, problems × optimisers, median (IQR), "
+        "best bold, second underlined, † where the difference to the best is significant",
     )
     _add_skip_damaged(p)
     p.add_argument(

@@ -1,0 +1,171 @@
+"""The comparison table of a paper: problems as rows, optimisers as columns, one table per
+indicator, in LaTeX (booktabs) and Markdown.
+
+Each cell is the median and the IQR of the indicator over the seeds (from the summary of
+:mod:`benchmark.analysis.statistics`). Per row the best median is bold and the second best
+underlined (the indicator's direction decides); a dagger marks an optimiser whose values
+differ significantly from the best's (Holm-corrected Mann–Whitney p < ``alpha``, the summary's
+``p_holm``). Every text that reaches LaTeX — labels such as ``my_module:make`` or
+``trajectory-v1[instance="paper/bar/hard/0"]``, column names such as ``p_holm`` — is escaped by
+:func:`latex_escape`, so the output compiles as it is (``\\usepackage{booktabs}``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import pandas as pd
+
+#: LaTeX's special characters and what stands for each in text mode (forms that need no
+#: font encoding beyond LaTeX's default OT1)
+_LATEX = {
+    "\\": r"$\backslash$",
+    "&": r"\&",
+    "%": r"\%",
+    "$": r"\$",
+    "#": r"\#",
+    "_": r"\_",
+    "{": r"\{",
+    "}": r"\}",
+    "~": r"\~{}",
+    "^": r"\^{}",
+    "<": r"$<$",
+    ">": r"$>$",
+}
+
+
+def latex_escape(text: str) -> str:
+    """``text`` with every LaTeX special character replaced, for text mode."""
+    return "".join(_LATEX.get(ch, ch) for ch in str(text))
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One (problem, optimiser) entry: median and IQR, its rank by median in the row (1 =
+    best, 2 = second best, else 0) and whether it differs significantly from the best."""
+
+    median: float
+    iqr: float
+    rank: int
+    significant: bool
+
+    def text(self) -> str:
+        if math.isnan(self.median):
+            return "–"
+        return f"{self.median:.4g} ({self.iqr:.2g})"
+
+
+def comparison(
+    summary: pd.DataFrame, indicator: str, higher_is_better: bool, alpha: float = 0.05
+) -> pd.DataFrame:
+    """Rows = problems (in the summary's order), columns = optimisers (sorted), values =
+    :class:`Cell` (``None`` where an optimiser did not run a problem)."""
+    part = summary[summary.indicator == indicator]
+    if part.empty:
+        raise ValueError(f"the summary has no {indicator!r} rows")
+    algorithms = sorted(part.algorithm.unique())
+    rows = {}
+    for problem, group in part.groupby("problem", sort=False):
+        group = group.set_index("algorithm")
+        finite = group["median"].dropna()
+        ordered = finite.sort_values(ascending=not higher_is_better).index.tolist()
+        ranks = {name: i + 1 for i, name in enumerate(ordered[:2])}
+        row: dict[str, Cell | None] = {}
+        for name in algorithms:
+            if name not in group.index:
+                row[name] = None
+                continue
+            p = group.at[name, "p_holm"]
+            row[name] = Cell(
+                median=float(group.at[name, "median"]),
+                iqr=float(group.at[name, "iqr"]),
+                rank=ranks.get(name, 0),
+                significant=bool(pd.notna(p) and p < alpha),
+            )
+        rows[problem] = row
+    return pd.DataFrame.from_dict(rows, orient="index", columns=algorithms)
+
+
+def latex_table(table: pd.DataFrame, indicator: str, alpha: float = 0.05) -> str:
+    """One booktabs ``table`` environment of :func:`comparison`'s ``table``."""
+
+    def cell(c: Cell | None) -> str:
+        if c is None or math.isnan(c.median):
+            return "--"
+        text = latex_escape(c.text())
+        if c.rank == 1:
+            text = rf"\textbf{{{text}}}"
+        elif c.rank == 2:
+            text = rf"\underline{{{text}}}"
+        return text + (r"$^\dagger$" if c.significant else "")
+
+    head = " & ".join(["problem", *map(latex_escape, table.columns)])
+    body = [
+        " & ".join([latex_escape(problem), *(cell(c) for c in row)]) + r" \\"
+        for problem, row in zip(table.index, table.itertuples(index=False), strict=True)
+    ]
+    caption = (
+        f"{latex_escape(indicator)}: median (IQR) over the seeds; best in bold, second best "
+        rf"underlined; $^\dagger$: differs from the best (Holm-corrected Mann--Whitney, "
+        rf"$p < {alpha:g}$)."
+    )
+    return "\n".join(
+        [
+            r"\begin{table}[htbp]",
+            r"\centering",
+            rf"\caption{{{caption}}}",
+            r"\begin{tabular}{l" + "r" * len(table.columns) + "}",
+            r"\toprule",
+            head + r" \\",
+            r"\midrule",
+            *body,
+            r"\bottomrule",
+            r"\end{tabular}",
+            r"\end{table}",
+        ]
+    )
+
+
+def markdown_table(table: pd.DataFrame, indicator: str, alpha: float = 0.05) -> str:
+    """:func:`comparison`'s ``table`` in Markdown: bold best, italic second best, † marks."""
+
+    def cell(c: Cell | None) -> str:
+        if c is None:
+            return "–"
+        text = c.text()
+        if c.rank == 1:
+            text = f"**{text}**"
+        elif c.rank == 2:
+            text = f"_{text}_"
+        return text + (" †" if c.significant else "")
+
+    def md(text: object) -> str:
+        return str(text).replace("|", r"\|")
+
+    lines = [
+        f"**{indicator}**: median (IQR); best bold, second best italic; †: differs from the "
+        f"best (Holm-corrected Mann–Whitney, p < {alpha:g})",
+        "",
+        "| problem | " + " | ".join(map(md, table.columns)) + " |",
+        "|---|" + "---|" * len(table.columns),
+    ]
+    for problem, row in zip(table.index, table.itertuples(index=False), strict=True):
+        lines.append(f"| {md(problem)} | " + " | ".join(md(cell(c)) for c in row) + " |")
+    return "\n".join(lines)
+
+
+def paper_tables(summary: pd.DataFrame, fmt: str, alpha: float = 0.05) -> str:
+    """Every indicator's comparison table in ``fmt`` (``"latex"`` or ``"markdown"``), in the
+    registry's order of the indicators present."""
+    from .. import indicators
+
+    if fmt not in ("latex", "markdown"):
+        raise ValueError(f"fmt={fmt!r} is not allowed; use 'latex' or 'markdown'")
+    present = set(summary.indicator)
+    parts = []
+    for name in [n for n in indicators.names() if n in present]:
+        table = comparison(summary, name, indicators.describe(name).higher_is_better, alpha)
+        render = latex_table if fmt == "latex" else markdown_table
+        parts.append(render(table, name, alpha))
+    return "\n\n".join(parts)
