@@ -252,6 +252,27 @@ class Results:
             f"{label}: minimum objective values in the archive (median over seeds)",
         )
 
+    def ranking(self, indicator: str = "hv", alpha: float = 0.05) -> pd.DataFrame:
+        """The optimisers ranked across every problem of the experiment by ``indicator``
+        (Friedman over problems on the per-problem medians, Nemenyi post-hoc: :mod:`benchmark.
+        analysis.ranking`): one row per optimiser, best first, with ``mean_rank`` and the ones
+        ``not_separated_from`` it at ``alpha``; ``attrs`` hold Friedman's statistic and p, the
+        critical difference and the number of problems."""
+        return self._ranking(indicator, alpha).table()
+
+    def plot_cd(self, indicator: str = "hv", alpha: float = 0.05) -> Figure:
+        """The critical-difference diagram of :meth:`ranking`."""
+        from .analysis.ranking import plot_cd
+
+        return plot_cd(self._ranking(indicator, alpha))
+
+    def _ranking(self, indicator: str, alpha: float) -> Any:
+        from . import indicators
+        from .analysis.ranking import rank_across_problems
+
+        higher = indicators.describe(indicator).higher_is_better
+        return rank_across_problems(self.summary(), indicator, higher, alpha)
+
     def plot_boxes(self, problem: str | None = None) -> Figure:
         """Every indicator over seeds, per algorithm."""
         return objectives.boxes_figure(self._tables[0], self._problem(problem))

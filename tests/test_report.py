@@ -64,6 +64,20 @@ def test_summary_formats(experiment: Path, capsys: pytest.CaptureFixture[str]) -
     assert row["best"] == "mopso" and row["a12"] == 0.0 and row["friedman_rank"] == 2.0
 
 
+def test_a_ranking_of_one_problem_is_refused_before_anything_is_written(
+    experiment: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import shutil
+
+    copy = tmp_path / "copy"
+    shutil.copytree(experiment / "e", copy / "e")
+    shutil.rmtree(copy / "e" / "report", ignore_errors=True)
+    assert main(["report", "--out", str(copy), "--name", "e", "--format", "ranking"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "at least 2 problems and 3 optimisers" in err[0]
+    assert not (copy / "e" / "report").exists()
+
+
 def test_missing_experiment_is_a_usage_error(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -221,14 +221,37 @@ def _atomic_csv(frame: pd.DataFrame, path: Path) -> None:
     atomic.write_text(path, frame.to_csv(index=False))
 
 
+def ranking_tables(summary: pd.DataFrame, alpha: float = 0.05) -> str:
+    """Per indicator, the optimisers ranked across the problems (:mod:`.ranking`) in Markdown,
+    with Friedman's test and the critical difference; ``ValueError`` when the experiment has
+    fewer than 2 problems or 3 optimisers, or an optimiser missed a problem."""
+    from .ranking import rank_across_problems
+
+    parts = []
+    for name in [n for n in indicators.names() if n in set(summary.indicator)]:
+        higher = indicators.describe(name).higher_is_better
+        table = rank_across_problems(summary, name, higher, alpha).table()
+        a = table.attrs
+        parts.append(
+            f"**{name}** over {a['n_problems']} problems: Friedman χ² = "
+            f"{a['friedman_statistic']:.4g}, p = {a['friedman_p']:.2g}; Nemenyi critical "
+            f"difference {a['critical_difference']:.3g} at α = {alpha:g}\n\n"
+            + plain_markdown(table)
+        )
+    return "\n\n".join(parts)
+
+
 def render(summary: pd.DataFrame, fmt: str) -> str:
     """The summary in ``table`` (plain text), ``markdown`` or ``latex`` form (every text
-    escaped, so it compiles), or the comparison tables of a paper (``paper-latex``,
-    ``paper-markdown``: :mod:`benchmark.analysis.tables`)."""
+    escaped, so it compiles), the comparison tables of a paper (``paper-latex``,
+    ``paper-markdown``: :mod:`benchmark.analysis.tables`) or the rankings across problems
+    (``ranking``: :func:`ranking_tables`)."""
     if fmt.startswith("paper-"):
         from .tables import paper_tables
 
         return paper_tables(summary, fmt.removeprefix("paper-"))
+    if fmt == "ranking":
+        return ranking_tables(summary)
     view = summary.copy()
     view = view[[c for c in SUMMARY_COLUMNS if c != "best"]]
     if fmt == "markdown":

@@ -142,11 +142,12 @@ def _configure_report(p: argparse.ArgumentParser) -> None:
     add_store_options(p, "default")
     p.add_argument(
         "--format",
-        choices=["table", "csv", "markdown", "latex", "paper-latex", "paper-markdown"],
+        choices=["table", "csv", "markdown", "latex", "paper-latex", "paper-markdown", "ranking"],
         default="table",
         help="table (default), csv (the tidy table), markdown or latex (the summary), or "
         "paper-latex / paper-markdown: per indicator, problems × optimisers, median (IQR), "
-        "best bold, second underlined, † where the difference to the best is significant",
+        "best bold, second underlined, † where the difference to the best is significant; "
+        "ranking: Friedman + Nemenyi mean ranks across the problems",
     )
     _add_skip_damaged(p)
     p.add_argument(
@@ -166,6 +167,10 @@ def _report(args: argparse.Namespace) -> int:
         results = open_results(args.out, args.name, skip_damaged=args.skip_damaged)
     _note_skipped(results)
     summary = results.summary()
+    text = None
+    if args.format != "csv":
+        with usage_errors():  # e.g. a ranking of one problem: refused before anything is written
+            text = render(summary, args.format)
     try:
         where = results.write_report()
     except OSError as exc:
@@ -180,7 +185,7 @@ def _report(args: argparse.Namespace) -> int:
     if args.format == "csv":
         sys.stdout.write(results.tidy().to_csv(index=False))
         return EXIT_OK
-    print(render(summary, args.format))
+    print(text)
     refs = results.reference_sets()
     kinds = ", ".join(f"{k}: {r.kind} ({len(r.points)} points)" for k, r in sorted(refs.items()))
     print(f"\nreference sets: {kinds}; tables in {where}", file=sys.stderr)
