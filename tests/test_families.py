@@ -342,7 +342,8 @@ def test_every_family_gives_the_same_bits_on_every_evaluation_path(frozen, arm, 
     ident = f"{arm}/{family}/medium/0"
     settings = replace(frozen[ident].settings, n_steps=24)
     robot = suite.build_problem(SUITE, ident, backend="vm").robot
-    x = np.random.default_rng(5).uniform(*_bounds(settings), (19, 12))
+    bounds = TrajectoryProblem(robot, settings, backend="vm")
+    x = np.random.default_rng(5).uniform(bounds.xl, bounds.xu, (19, 12))
     paths = [("vm", 1), ("compiled", 1), *(("compiled", w) for w in simd.cpu_lane_widths())]
     results = []
     for backend, lanes in paths:
@@ -352,8 +353,3 @@ def test_every_family_gives_the_same_bits_on_every_evaluation_path(frozen, arm, 
     for other in results[1:]:
         for a, b in zip(results[0], other, strict=True):
             assert same_bits(a, b).all()
-
-
-def _bounds(settings) -> tuple[np.ndarray, np.ndarray]:
-    (t_lo, t_hi), (p_lo, p_hi) = settings.period_bounds, settings.phase_bounds
-    return np.r_[np.full(6, t_lo), np.full(6, p_lo)], np.r_[np.full(6, t_hi), np.full(6, p_hi)]

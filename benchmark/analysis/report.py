@@ -221,6 +221,15 @@ def _atomic_csv(frame: pd.DataFrame, path: Path) -> None:
     atomic.write_text(path, frame.to_csv(index=False))
 
 
+def summary_indicators(summary: pd.DataFrame) -> list[tuple[str, bool]]:
+    """The indicators present in ``summary``, in the registry's order, each with whether
+    higher is better."""
+    present = set(summary.indicator)
+    return [
+        (n, indicators.describe(n).higher_is_better) for n in indicators.names() if n in present
+    ]
+
+
 def ranking_tables(summary: pd.DataFrame, alpha: float = 0.05) -> str:
     """Per indicator, the optimisers ranked across the problems (:mod:`.ranking`) in Markdown,
     with Friedman's test and the critical difference; ``ValueError`` when the experiment has
@@ -228,8 +237,7 @@ def ranking_tables(summary: pd.DataFrame, alpha: float = 0.05) -> str:
     from .ranking import rank_across_problems
 
     parts = []
-    for name in [n for n in indicators.names() if n in set(summary.indicator)]:
-        higher = indicators.describe(name).higher_is_better
+    for name, higher in summary_indicators(summary):
         table = rank_across_problems(summary, name, higher, alpha).table()
         a = table.attrs
         parts.append(

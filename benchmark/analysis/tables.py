@@ -158,14 +158,12 @@ def markdown_table(table: pd.DataFrame, indicator: str, alpha: float = 0.05) -> 
 def paper_tables(summary: pd.DataFrame, fmt: str, alpha: float = 0.05) -> str:
     """Every indicator's comparison table in ``fmt`` (``"latex"`` or ``"markdown"``), in the
     registry's order of the indicators present."""
-    from .. import indicators
+    from .report import summary_indicators
 
     if fmt not in ("latex", "markdown"):
         raise ValueError(f"fmt={fmt!r} is not allowed; use 'latex' or 'markdown'")
-    present = set(summary.indicator)
-    parts = []
-    for name in [n for n in indicators.names() if n in present]:
-        table = comparison(summary, name, indicators.describe(name).higher_is_better, alpha)
-        render = latex_table if fmt == "latex" else markdown_table
-        parts.append(render(table, name, alpha))
-    return "\n\n".join(parts)
+    render = latex_table if fmt == "latex" else markdown_table
+    return "\n\n".join(
+        render(comparison(summary, name, higher, alpha), name, alpha)
+        for name, higher in summary_indicators(summary)
+    )
