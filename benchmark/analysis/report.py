@@ -257,7 +257,7 @@ def render(summary: pd.DataFrame, fmt: str) -> str:
     if fmt.startswith("paper-"):
         from .tables import paper_tables
 
-        return paper_tables(summary, fmt.removeprefix("paper-"))
+        return paper_tables(summary, fmt.removeprefix("paper-"), summary_indicators(summary))
     if fmt == "ranking":
         return ranking_tables(summary)
     view = summary.copy()

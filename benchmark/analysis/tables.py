@@ -155,15 +155,14 @@ def markdown_table(table: pd.DataFrame, indicator: str, alpha: float = 0.05) -> 
     return "\n".join(lines)
 
 
-def paper_tables(summary: pd.DataFrame, fmt: str, alpha: float = 0.05) -> str:
-    """Every indicator's comparison table in ``fmt`` (``"latex"`` or ``"markdown"``), in the
-    registry's order of the indicators present."""
-    from .report import summary_indicators
-
+def paper_tables(
+    summary: pd.DataFrame, fmt: str, indicators: list[tuple[str, bool]], alpha: float = 0.05
+) -> str:
+    """The comparison table of each of ``indicators`` (name, higher is better) in ``fmt``
+    (``"latex"`` or ``"markdown"``), in that order."""
     if fmt not in ("latex", "markdown"):
         raise ValueError(f"fmt={fmt!r} is not allowed; use 'latex' or 'markdown'")
     render = latex_table if fmt == "latex" else markdown_table
     return "\n\n".join(
-        render(comparison(summary, name, higher, alpha), name, alpha)
-        for name, higher in summary_indicators(summary)
+        render(comparison(summary, name, higher, alpha), name, alpha) for name, higher in indicators
     )
