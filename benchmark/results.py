@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import functools
 import json
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -450,6 +450,53 @@ class Results:
             rows, columns=["problem", "algorithm", "seed", "budget", "gap", "resolution"]
         )
         return aggregates.fixed_budget_table(gaps_frame)
+
+    def fixed_time(self, seconds: Sequence[float] | Mapping[str, float]) -> pd.DataFrame:
+        """The gap at fixed wall times: per ``problem``, ``algorithm`` and ``seconds`` since
+        the optimiser started, as :meth:`fixed_budget`, plus ``evaluations`` (the median
+        count the runs had finished by then). ``seconds`` is a list applied to every problem
+        or a mapping problem -> one time (e.g. the median wall time of one optimiser's runs
+        there, for a comparison at equal time). A run stops contributing at its end: past its
+        last batch it keeps its final archive (a run that finished its budget early is not
+        given more evaluations). Exact for runs with a batch log ("log"); older runs
+        without batch times raise ``ValueError``."""
+        if isinstance(seconds, Mapping):
+            chosen = {str(p): [float(t)] for p, t in seconds.items()}
+        else:
+            times = [float(t) for t in seconds]
+            chosen = {r.config.problem.label: times for r in self.runs}
+        if not chosen or any(not t or min(t) < 0 for t in chosen.values()):
+            raise ValueError(f"seconds={seconds!r}; give non-negative wall times in seconds")
+        rows = []
+        for run in self.runs:
+            ident = self._ident(run)
+            if ident["problem"] not in chosen:
+                continue
+            times = chosen[ident["problem"]]
+            trace = self._traces[run.key]
+            done = trace.evaluations_by(np.asarray(times))
+            if np.isnan(done).any():
+                raise ValueError(
+                    f"run {run.key} ({ident['algorithm']} on {ident['problem']}) recorded no "
+                    "batch times (stored before format 3); re-run it for wall-time tables"
+                )
+            gaps = trace.gap(done)
+            rows += [
+                (ident["problem"], ident["algorithm"], ident["seed"], t, g, e, trace.resolution)
+                for t, g, e in zip(times, gaps, done, strict=True)
+            ]
+        refs = self.reference_sets()
+        for cfg in self._failed_here():
+            hv = ReferenceScale.of(refs[cfg.problem.label]).hv
+            rows += [
+                (cfg.problem.label, cfg.algorithm.label, cfg.seed_index, t, hv, 0.0, "failed")
+                for t in chosen.get(cfg.problem.label, [])
+            ]
+        frame = pd.DataFrame(
+            rows,
+            columns=["problem", "algorithm", "seed", "seconds", "gap", "evaluations", "resolution"],
+        )
+        return aggregates.fixed_time_table(frame)
 
     def first_feasible(self) -> pd.DataFrame:
         """One row per run: ``problem``, ``algorithm``, ``seed``, ``first_feasible`` (the

@@ -55,6 +55,51 @@ def test_validate_command_and_its_defaults(
     assert main(["validate", "--markdown", str(tmp_path), "--quiet"]) == 2
 
 
+def test_validate_normalised_by_the_analytic_front(capsys: pytest.CaptureFixture[str]) -> None:
+    """``normalise="front"`` divides by the front's range before the hypervolume: DTLZ1's front
+    spans [0, 0.5]^3, so the reported front is doubled; recomputed here with pymoo alone."""
+    from moocore import hypervolume
+
+    got = validate(["random"], ["dtlz1"], seeds=1, budget=300, pop_size=30, normalise="front")
+    res = minimize(
+        problems.get_problem("dtlz1"), algorithms.create("random", pop_size=30), ("n_eval", 300),
+        seed=1,
+    )  # fmt: skip
+    f = np.atleast_2d(res.F) / 0.5
+    f = f[(f < 1.1).all(axis=1)]
+    expected = float(hypervolume(f, ref=[1.1] * 3)) if len(f) else 0.0
+    assert got[("random", "dtlz1")] == pytest.approx([expected], abs=1e-12)
+    with pytest.raises(ValueError, match="normalise='sideways' is not one of none, front"):
+        validate(["random"], ["dtlz1"], seeds=1, budget=300, normalise="sideways")
+    # a problem without an analytic front is refused before anything runs, naming it
+    assert main(["validate", "--algo", "random", "--problem", "paper", "--normalise", "front",
+                 "--quiet"]) == 2  # fmt: skip
+    assert "problem 'paper' has no analytic front" in capsys.readouterr().err
+    # the CLI's choices are the study's (kept apart so that the CLI stays light)
+    from benchmark.studies.validation import NORMALISATIONS
+
+    with pytest.raises(SystemExit) as exited:
+        main(["validate", "--normalise", "sideways"])
+    assert exited.value.code == 2
+    listed = re.search(r"choose from (.*)\)", capsys.readouterr().err)
+    assert listed and tuple(re.findall(r"'(\w+)'", listed.group(1))) == NORMALISATIONS
+
+
+def test_smpso_validation_rows_carry_jmetalpy_beside_smpso() -> None:
+    from benchmark.studies.validation import JMETALPY_SMPSO, markdown_table, published_rows
+
+    assert published_rows(["smpso"], ["zdt4"], "none") == {}
+    assert published_rows(["nsga2"], ["zdt4"], "front") == {}
+    rows = published_rows(["smpso", "mopso"], ["zdt4", "dtlz2"], "front")
+    assert rows == {"jMetalPy 1.10.0 SMPSO": {"zdt4": JMETALPY_SMPSO["zdt4"],
+                                              "dtlz2": JMETALPY_SMPSO["dtlz2"]}}  # fmt: skip
+    table = markdown_table({("smpso", "zdt4"): [0.5, 0.7, 0.9]}, ["zdt4"], rows)
+    lines = table.splitlines()
+    assert lines[2].startswith("| smpso | 0.7000 (2.0e-01)")
+    med = float(np.median(JMETALPY_SMPSO["zdt4"]))
+    assert lines[3].startswith(f"| jMetalPy 1.10.0 SMPSO | {med:.4f} (")
+
+
 def test_overhead_splits_iterations_into_evaluation_and_own_work(
     capsys: pytest.CaptureFixture[str],
 ) -> None:

@@ -600,6 +600,40 @@ def test_old_format_runs_report_from_their_checkpoints_marked_coarser(
     assert {p.name for p in old.write_suite_tables()} >= {"auc.csv", "ert.tex"}
 
 
+def test_fixed_time_is_the_gap_after_the_batches_finished_by_then(results) -> None:  # type: ignore[no-untyped-def]
+    """Recomputed from the stored batch log and the fixed-budget gaps: at time t a run counts
+    the evaluations of the batches ended by t, and its gap there is the fixed-budget gap."""
+    t = {}
+    for run in results.runs:
+        n_eval, elapsed = run.batch_times()
+        t.setdefault(run.config.problem.label, []).append(float(np.median(elapsed)))
+    at = {p: float(np.median(v)) for p, v in t.items()}
+    table = results.fixed_time(at).set_index(["problem", "algorithm"])
+    assert set(table.seconds) == set(at.values()) and (table.n == 2).all()
+    for (problem, algorithm), row in table.iterrows():
+        done, gaps = [], []
+        for run in results.runs:
+            ident = (run.config.problem.label, run.config.algorithm.label)
+            if ident != (problem, algorithm):
+                continue
+            n_eval, elapsed = run.batch_times()
+            k = int(np.searchsorted(elapsed, at[problem], side="right"))
+            done.append(float(n_eval[k - 1]) if k else 0.0)
+            gaps.append(float(results.trace(run.key).gap([done[-1]])[0]))
+        assert row.evaluations == pytest.approx(np.median(done))
+        assert row["median"] == pytest.approx(np.median(gaps), abs=1e-12)
+    # a time before anything finished leaves every run at the empty archive's gap
+    zero = results.fixed_time([0.0])
+    assert (zero.evaluations == 0).all()
+    assert (zero["median"] == results.fixed_budget([1])["median"].max()).any()
+    # every time past the end gives the final archive: the fixed budget's gap at the budget
+    late = results.fixed_time([1e9]).set_index(["problem", "algorithm"])["median"]
+    full = results.fixed_budget([400]).set_index(["problem", "algorithm"])["median"]
+    pd.testing.assert_series_equal(late, full, check_names=False)
+    with pytest.raises(ValueError, match="non-negative wall times"):
+        results.fixed_time([-1.0])
+
+
 def test_another_optimiser_leaves_the_runtimes_of_the_others_unchanged(results) -> None:  # type: ignore[no-untyped-def]
     from benchmark.results import Results
 

@@ -1,14 +1,13 @@
 """SMPSO (``algorithms.smpso``): the optimiser contract, the two formulas that constrain the
 speed, and (slow) the validation against jMetalPy 1.10.0's SMPSO on ZDT1, ZDT4, DTLZ1, DTLZ2.
 
-The validation table of docs/optimisers.md comes from ``python -m tests.test_smpso``.
+The validation table of docs/optimisers.md comes from ``bench validate --normalise front``.
 """
 
 from __future__ import annotations
 
 import functools
 import math
-import sys
 
 import numpy as np
 import pytest
@@ -146,71 +145,19 @@ def test_invalid_options_name_the_value(options: dict[str, object], match: str) 
 
 
 # --------------------------------------------------------------------------------------------
-# validation (slow): swarm 100, archive 100, 25,000 evaluations, seeds 1..5, hypervolume of the
-# front normalised by the analytic front's ideal and nadir, reference point 1.1
-
-#: problem → (pymoo name and arguments, ideal, nadir of the analytic front)
-FRONTS = {
-    "zdt1": (("zdt1", {}), [0.0, 0.0], [1.0, 1.0]),
-    "zdt4": (("zdt4", {}), [0.0, 0.0], [1.0, 1.0]),
-    "dtlz1": (("dtlz1", {"n_obj": 3}), [0.0] * 3, [0.5] * 3),
-    "dtlz2": (("dtlz2", {"n_obj": 3}), [0.0] * 3, [1.0] * 3),
-    # Jain & Deb (2014): DTLZ1 (n_var = 7) with a constraint that cuts off the region far from
-    # the front, which is DTLZ1's
-    "c1dtlz1": (("c1dtlz1", {"n_var": 7, "n_obj": 3}), [0.0] * 3, [0.5] * 3),
-}
-#: the multimodal problems on which the validation also runs ``mopso``
-MULTIMODAL = ("zdt4", "dtlz1", "c1dtlz1")
-#: jMetalPy 1.10.0's SMPSO at these settings (issue 20): median, IQR
-JMETALPY = {"zdt4": (0.8715, 0.0002), "dtlz1": (1.0575, 0.035)}
-
-
-def normalised_hv(algo: str, problem: str, seed: int, budget: int = 25_000) -> float:
-    from pymoo.optimize import minimize
-    from pymoo.problems import get_problem
-
-    from benchmark.indicators import normalised_hypervolume, normalize
-
-    (name, kwargs), ideal, nadir = FRONTS[problem]
-    res = minimize(
-        get_problem(name, **kwargs), algorithms.create(algo), ("n_eval", budget), seed=seed
-    )
-    if res.F is None or not len(res.F):
-        return 0.0
-    return normalised_hypervolume(normalize(res.F, np.asarray(ideal), np.asarray(nadir)))
-
-
-def median_iqr(values: list[float]) -> tuple[float, float]:
-    q1, med, q3 = np.percentile(values, [25, 50, 75])
-    return float(med), float(q3 - q1)
+# validation (slow): `bench validate --normalise front` (swarm 100, archive 100, 25,000
+# evaluations, seeds 1..5, hypervolume of the reported front normalised by the analytic front's
+# ideal and nadir, reference point 1.1) against jMetalPy's SMPSO measured under the same protocol
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("problem", sorted(JMETALPY))
+@pytest.mark.parametrize("problem", ["zdt4", "dtlz1"])
 def test_smpso_matches_jmetalpy_and_beats_mopso(problem: str) -> None:
-    ours = [normalised_hv("smpso", problem, s) for s in range(1, 6)]
-    mopso = [normalised_hv("mopso", problem, s) for s in range(1, 6)]
-    med, _ = median_iqr(ours)
-    ref, ref_iqr = JMETALPY[problem]
+    from benchmark.studies.validation import JMETALPY_SMPSO, validate
+
+    hv = validate(["smpso", "mopso"], [problem], seeds=5, normalise="front")
+    ours, mopso = hv[("smpso", problem)], hv[("mopso", problem)]
+    q1, ref, q3 = np.percentile(JMETALPY_SMPSO[problem], [25, 50, 75])
     # within jMetalPy's seed noise: its IQR (at least 0.001)
-    assert abs(med - ref) <= max(ref_iqr, 0.001), (problem, ours)
-    assert med > median_iqr(mopso)[0] + 0.1, (problem, ours, mopso)
-
-
-def main(argv: list[str]) -> None:
-    """Print the validation table (markdown): ``python -m tests.test_smpso [algo ...]``."""
-    algos = argv or ["smpso", "mopso"]
-    print("| algorithm | problem | median | IQR | runs |")
-    print("|---|---|---|---|---|")
-    for algo in algos:
-        for problem in FRONTS:
-            if algo != "smpso" and problem not in MULTIMODAL:
-                continue
-            hv = [normalised_hv(algo, problem, s) for s in range(1, 6)]
-            med, iqr = median_iqr(hv)
-            runs = " ".join(f"{v:.4f}" for v in hv)
-            print(f"| `{algo}` | {problem} | {med:.4f} | {iqr:.4f} | {runs} |", flush=True)
-
-
-if __name__ == "__main__":
-    main(sys.argv[1:])
+    assert abs(float(np.median(ours)) - ref) <= max(q3 - q1, 0.001), (problem, ours)
+    assert np.median(ours) > np.median(mopso) + 0.1, (problem, ours, mopso)

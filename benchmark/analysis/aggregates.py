@@ -16,7 +16,8 @@ triples whose runtime is at most x. Runs that raised count as triples that reach
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -29,6 +30,7 @@ __all__ = [
     "feasibility_at",
     "feasibility_table",
     "fixed_budget_table",
+    "fixed_time_table",
     "grouped",
     "simulated_runtimes",
 ]
@@ -219,30 +221,32 @@ def fixed_budget_table(gaps: pd.DataFrame) -> pd.DataFrame:
     over the runs (``n``), and the ``resolution`` of the data ("log", "checkpoints" or
     "mixed"). ``gaps`` has one row per (run, budget): problem, algorithm, seed, budget, gap,
     resolution."""
+    return _gap_quantiles(gaps, "budget", int)
+
+
+def fixed_time_table(gaps: pd.DataFrame) -> pd.DataFrame:
+    """Per (problem, algorithm, seconds): as :func:`fixed_budget_table`, plus
+    ``evaluations``, the median count of evaluations the runs had finished by then. ``gaps``
+    has one row per (run, seconds): problem, algorithm, seed, seconds, gap, evaluations,
+    resolution."""
+    table = _gap_quantiles(gaps, "seconds", float)
+    evals = gaps.groupby(["problem", "algorithm", "seconds"], sort=True)["evaluations"].median()
+    return table.assign(evaluations=evals.to_numpy(dtype=float))
+
+
+def _gap_quantiles(gaps: pd.DataFrame, at: str, kind: Callable[[Any], Any]) -> pd.DataFrame:
     rows = []
-    for (problem, algorithm, budget), block in gaps.groupby(
-        ["problem", "algorithm", "budget"], sort=True
-    ):
+    for (problem, algorithm, where), block in gaps.groupby(["problem", "algorithm", at], sort=True):
         g = block["gap"].to_numpy(dtype=float)
         q25, med, q75 = np.quantile(g, [0.25, 0.5, 0.75])
         res = sorted(set(block["resolution"]))
         rows.append(
-            (problem, algorithm, int(budget), len(g), med, q25, q75, q75 - q25,
+            (problem, algorithm, kind(where), len(g), med, q25, q75, q75 - q25,
              res[0] if len(res) == 1 else "mixed")
         )  # fmt: skip
     return pd.DataFrame(
         rows,
-        columns=[
-            "problem",
-            "algorithm",
-            "budget",
-            "n",
-            "median",
-            "q25",
-            "q75",
-            "iqr",
-            "resolution",
-        ],
+        columns=["problem", "algorithm", at, "n", "median", "q25", "q75", "iqr", "resolution"],
     )
 
 

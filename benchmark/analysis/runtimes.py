@@ -150,6 +150,16 @@ class GapTrace:
             return np.where(np.isinf(e), math.inf, math.nan)
         return self._seconds(e)
 
+    def evaluations_by(self, seconds: Sequence[float] | np.ndarray) -> np.ndarray:
+        """The evaluations finished by each of ``seconds`` since the optimiser started (the
+        cumulative count of the last batch that ended by then; 0 before the first; the run's
+        length for ``inf``; NaN for all when the run recorded no batch times)."""
+        t = np.asarray(seconds, dtype=float)
+        times = getattr(self._seconds, "evaluations_by", None)
+        if times is None:
+            return np.full(t.shape, math.nan)
+        return np.where(np.isinf(t), float(self.length), times(t))
+
     def curve(self) -> pd.DataFrame:
         """The whole step function: one row per change of the archive, ``evaluations`` and
         the ``gap`` from there on (a hypervolume per change: for one run's figure, not for
@@ -330,6 +340,12 @@ class _BatchSeconds:
         out = np.where(np.isinf(e), math.inf, math.nan)
         out[inside] = self.elapsed[index[inside]]
         return out
+
+    def evaluations_by(self, t: np.ndarray) -> np.ndarray:
+        """The cumulative evaluations of the last batch ended by each of ``t`` (0 before the
+        first batch ends); ``elapsed`` is non-decreasing, so this is a search."""
+        index = np.searchsorted(self.elapsed, t, side="right") - 1
+        return np.where(index >= 0, self.n_eval[np.maximum(index, 0)], 0.0)
 
 
 def _checkpoint_trace(run: StoredRun, scale: ReferenceScale) -> GapTrace:

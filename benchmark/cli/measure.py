@@ -354,26 +354,51 @@ def _configure_validate(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--pop", type=positive_int, default=100, help="population/archive (default 100)")
     p.add_argument("--jobs", type=positive_int, default=1, help="worker processes (default 1)")
+    p.add_argument(
+        "--normalise",
+        choices=("none", "front"),  # validation.NORMALISATIONS (not imported: the CLI stays light)
+        default="none",
+        help="none: hypervolume in the objectives' own scale (the reference protocol, default); "
+        "front: after scaling by the analytic front's ideal and nadir (the SMPSO validation, "
+        "with jMetalPy's measured row beside smpso)",
+    )
     p.add_argument("--markdown", metavar="FILE", help="also write the markdown table to this file")
     p.add_argument("--quiet", action="store_true", help="no per-run progress lines")
 
 
 def _validate(args: argparse.Namespace) -> int:
     from .. import plugins
-    from ..studies.validation import DEFAULT_PROBLEMS, default_algorithms, markdown_table, validate
+    from ..studies.validation import (
+        DEFAULT_PROBLEMS,
+        default_algorithms,
+        front_scale,
+        markdown_table,
+        published_rows,
+        validate,
+    )
 
     with usage_errors():
-        algs = args.algo or default_algorithms()
+        algs = [a for text in args.algo or [] for a in text.split(",") if a] or default_algorithms()
         for a in algs:
             plugins.resolve("algorithms", a)
-        probs = args.problem or list(DEFAULT_PROBLEMS)
+        probs = [p for text in args.problem or [] for p in text.split(",") if p]
+        probs = probs or list(DEFAULT_PROBLEMS)
         for p in probs:
             plugins.resolve("problems", p)
+            if args.normalise == "front":
+                front_scale(p)
     check_writable_file(args.markdown, "--markdown")
     results = validate(
-        algs, probs, args.seeds, args.budget, args.pop, args.jobs, None if args.quiet else _progress
+        algs,
+        probs,
+        args.seeds,
+        args.budget,
+        args.pop,
+        args.jobs,
+        None if args.quiet else _progress,
+        normalise=args.normalise,
     )
-    table = markdown_table(results, probs)
+    table = markdown_table(results, probs, published_rows(algs, probs, args.normalise))
     print(table)
     if args.markdown:
         atomic.write_text(args.markdown, table + "\n")
