@@ -248,6 +248,87 @@ class TrajectoryProblem(Problem):
             _BUILT[key] = built
         return built
 
+    def casadi_function(self) -> ca.Function:
+        """This problem's rollout as a CasADi graph: ``x (12×1) -> F (3×1), G (m×1)`` with the
+        scene bound as constants (the same operations as :attr:`evaluator`, in CasADi's
+        virtual machine; the graph is built once per process and graph signature).
+
+        The seam a derivative-based optimiser uses (``algorithms.gradient``): ``F`` and
+        ``G`` are raw (a blown-up rollout gives non-finite numbers here, where
+        :meth:`evaluate` returns :data:`NONFINITE_PENALTY`)."""
+        import casadi as ca
+
+        from .rollout import N_VAR
+
+        x = ca.MX.sym("x", N_VAR)
+        f, g = self._graph()(ca.vertcat(x, ca.DM(self.scene_values)))
+        return ca.Function("graph", [x], [f, g], ["x"], ["F", "G"])
+
+    def casadi_jacobian(self) -> ca.Function:
+        """The Jacobian of ``[F; G]`` with respect to ``x``: ``x (12×1) -> J ((3+m)×12)``,
+        rows in the order of F then G, in reverse mode (one sweep per row: 6 sweeps instead
+        of 12 forward ones), compiled to C and cached like the evaluator (the scene is a
+        run-time parameter, so every scene of one signature shares one library); in CasADi's
+        virtual machine, with one warning, when there is no C compiler (``backend="vm"``:
+        always). Compiling takes ~25 s the first time on a 2-core machine."""
+        import casadi as ca
+
+        from .rollout import N_VAR
+
+        jacobian = self._built_jacobian()
+        x = ca.MX.sym("x", N_VAR)
+        return ca.Function(
+            "graph_jacobian", [x], [jacobian(ca.vertcat(x, ca.DM(self.scene_values)))], ["x"], ["J"]
+        )
+
+    def _graph(self) -> ca.Function:
+        """The rollout ``xp (12 + n_p) -> F, G`` of this problem's graph (process memo)."""
+        key = (*self._graph_key(), "graph")
+        built = _BUILT.get(key)
+        if built is None:
+            from .rollout import build_rollout
+
+            built = build_rollout(self.robot, self.settings, scene=self.scene_layout).function
+            _BUILT[key] = built
+        return built
+
+    def _built_jacobian(self) -> ca.Function:
+        """``xp (12 + n_p) -> J ((3+m)×12)``: compiled (cached on disk) or the VM's."""
+        key = (*self._graph_key(), "jacobian", self.backend_requested, self.cache_dir)
+        built = _BUILT.get(key)
+        if built is None:
+            import casadi as ca
+
+            from .rollout import N_VAR
+            from .toolchain import CompilerUnavailable, compile_function, warn_once
+
+            n_p = self.scene_values.size
+            x, p = ca.MX.sym("x", N_VAR), ca.MX.sym("p", n_p)
+            # ad_weight 1: reverse mode, measured 13.6x one F,G in the VM against 21x forward
+            inner = ca.Function(
+                "fg", [x, p], [ca.vertcat(*self._graph()(ca.vertcat(x, p)))],
+                {"ad_weight": 1, "ad_weight_sp": 1},
+            )  # fmt: skip
+            xp = ca.MX.sym("xp", N_VAR + n_p)
+            xs, ps = ca.vertsplit(xp, [0, N_VAR, N_VAR + n_p])
+            x2, p2 = ca.MX.sym("x", N_VAR), ca.MX.sym("p", n_p)
+            jac = ca.Function("jac_inner", [x2, p2], [ca.jacobian(inner(x2, p2), x2)])
+            built = ca.Function("rollout_jacobian", [xp], [jac(xs, ps)])
+            if self.backend_requested != "vm":
+                try:
+                    library = compile_function(built, self.cache_dir)
+                    built = ca.external(built.name(), str(library.path))
+                except CompilerUnavailable as exc:
+                    if self.backend_requested == "compiled":
+                        raise
+                    warn_once(
+                        "no C compiler (jacobian)",
+                        f"{exc}; evaluating the Jacobian with CasADi's virtual machine instead "
+                        "(same numbers, slower). Install gcc or set $CC to compile.",
+                    )
+            _BUILT[key] = built
+        return built
+
     @property
     def evaluator(self) -> BoundEvaluator:
         """The batch evaluator ``X (P, 12) -> F, G``, built (and compiled, if needed) on first
