@@ -17,6 +17,10 @@ from .planning.problem import (
 from .scenes import SCENES, Scene
 from .suites import HAS_FRONT, suite_definitions, suite_entries
 
+#: the tag of a problem that offers its CasADi graph (casadi_function, casadi_jacobian):
+#: what a derivative-based optimiser (algorithms.gradient) needs
+GRAPH = "graph"
+
 #: options of the compiled evaluator: they change how, never what, is computed
 EVALUATOR_OPTIONS = tuple(evaluator_options())
 
@@ -42,7 +46,7 @@ def register_builtins() -> None:
             options=default_options(scene.settings),
             objectives=ROBOT_OBJECTIVES,
             execution_options=EVALUATOR_OPTIONS,
-            tags=("robot",),
+            tags=("robot", GRAPH),
         )
     for name, factory, description, options in suite_entries():
         register(
@@ -57,4 +61,13 @@ def register_builtins() -> None:
         register_suite(suite, [SuiteMember(m, {}) for m in members], description=description)
     from .families import register_trajectory_suites  # the frozen suites of robot instances
 
-    register_trajectory_suites(register, register_suite)
+    register_trajectory_suites(_with_graph_tag, register_suite)
+
+
+def _with_graph_tag(name: str, factory: Callable[..., Any], **facts: Any) -> Any:
+    """``register`` that adds the ``graph`` tag to a robot problem (every robot problem is a
+    :class:`TrajectoryProblem`, which offers its graph)."""
+    tags = tuple(facts.pop("tags", ()))
+    if "robot" in tags and GRAPH not in tags:
+        tags += (GRAPH,)
+    return register(name, factory, tags=tags, **facts)

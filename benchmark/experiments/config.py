@@ -289,14 +289,18 @@ def _seed_indices(seeds: Any, seed_list: Any) -> tuple[int, ...]:
 
 def _check_buildable(exp: Experiment) -> None:
     """Build every component once so bad option values fail here, not in every run."""
+    graphless: list[str] = []  # problems a derivative-based algorithm cannot run on
     for comp, suite in exp.problem_origins:
         build = functools.partial(problems.get_problem, comp.name, **comp.options_dict)
         try:
-            _try_build("problem", comp, build)
+            built = _try_build("problem", comp, build)
         except ConfigError as exc:
             if not suite:
                 raise
             raise ConfigError(f"suite {suite!r}: {exc}") from None
+        if not callable(getattr(built, "casadi_function", None)):
+            graphless.append(comp.name)
+    _check_graphs(exp, graphless)
     for comp in exp.algorithm_components:
         opts = comp.options_dict
         if exp.pop is not None and "pop_size" not in opts:
@@ -307,6 +311,21 @@ def _check_buildable(exp: Experiment) -> None:
             raise ConfigError(
                 f"budget={exp.budget} is smaller than one population of {comp.label()} "
                 f"(pop_size={size}); raise --budget or lower --pop"
+            )
+
+
+def _check_graphs(exp: Experiment, graphless: Sequence[str]) -> None:
+    """An algorithm tagged ``needs-graph`` (``ipopt-ms``) runs only on problems that offer
+    their CasADi graph: name the first that does not and the registered ones that do."""
+    if not graphless:
+        return
+    for comp in exp.algorithm_components:
+        if "needs-graph" in algorithms.describe(comp.name).tags:
+            qualify = [n for n in problems.names() if "graph" in problems.describe(n).tags]
+            raise ConfigError(
+                f"algorithm {comp.name!r} cannot run on problem {graphless[0]!r}: it offers no "
+                "CasADi graph (casadi_function()); problems that qualify: "
+                f"{', '.join(qualify)}; drop {comp.name!r} or the problem"
             )
 
 
@@ -448,10 +467,10 @@ def _as_list(value: Any) -> list[str]:
     raise ConfigError(f'suites={value!r} is not allowed; give suite names, e.g. suites = ["zdt"]')
 
 
-def _try_build(kind: str, comp: Component, build: Callable[[], object]) -> None:
-    """Build a component once; any failure is a configuration error naming it."""
+def _try_build(kind: str, comp: Component, build: Callable[[], object]) -> object:
+    """Build a component once and return it; any failure is a configuration error naming it."""
     try:
-        build()
+        return build()
     except (ValueError, TypeError) as exc:
         text = str(exc)  # the registries' messages already name the entry
         named = text.startswith(f"{kind} {comp.name!r}")

@@ -180,6 +180,42 @@ class ArchivingProblem(Problem):
         self.batch_ends.append(done)
         self._inside = done - start
 
+    # --- the CasADi graph seam (algorithms.gradient) ---------------------------------------
+    # properties, not methods: when the inner problem has no graph, reading them raises
+    # AttributeError, so ``hasattr``/``getattr(..., None)`` say "no graph" for the wrapper too
+    @property
+    def casadi_function(self) -> Any:
+        """The inner problem's ``casadi_function`` (AttributeError when it has none)."""
+        return self._forwarded("casadi_function")
+
+    @property
+    def casadi_jacobian(self) -> Any:
+        """The inner problem's ``casadi_jacobian`` (AttributeError when it has none)."""
+        return self._forwarded("casadi_jacobian")
+
+    def _forwarded(self, name: str) -> Any:
+        method = getattr(self.inner, name, None)
+        if not callable(method):
+            raise AttributeError(f"problem {type(self.inner).__name__} has no {name}()")
+        return method
+
+    def charge_evaluations(self, n: int, seconds: float) -> None:
+        """Count ``n`` function-evaluation equivalents that evaluated no point (a derivative
+        evaluation of ``algorithms.gradient``), taking ``seconds``: they advance ``n_eval``,
+        the snapshots and the archive log's ``entered`` indices like evaluations, and enter
+        the batch log as a batch of ``n`` rows (so batches.parquet's ``n_eval`` agrees)."""
+        if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
+            raise ValueError(f"n={n!r} must be a positive integer of evaluation equivalents")
+        start = time.perf_counter()
+        self.n_eval += int(n)
+        while self._next < len(self.checkpoints) and self.n_eval >= self.checkpoints[self._next]:
+            self.snapshots.append((self.n_eval, self.F.copy()))
+            self._next += 1
+        done = time.perf_counter()
+        self.batches.append((start - float(seconds), float(seconds), int(n)))
+        self.harness.append(done - start)
+        self.batch_ends.append(done)
+
     def _merge(
         self, x: np.ndarray, f: np.ndarray, g: np.ndarray, rows: np.ndarray, first: int
     ) -> None:
