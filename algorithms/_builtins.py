@@ -231,4 +231,4 @@ def register_builtins() -> None:
         description="uniform random search in the bounds (the floor)",
         constraints="feasible non-dominated archive of all samples",
     )
-    from .gradient.entries import register_entries as register_gradient; register_gradient()  # fmt: skip
+    importlib.import_module(".gradient.entries", __package__).register_entries()  # ipopt-ms

@@ -34,6 +34,7 @@ out of the NLP (the archive still judges feasibility by the problem's G), and IP
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -71,7 +72,8 @@ class IpoptMultiStart(Algorithm):
         for name, value in (("pop_size", pop_size), ("max_iter", max_iter)):
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name}={value!r} must be a positive integer")
-        if isinstance(jacobian_cost, bool) or not isinstance(jacobian_cost, int) or jacobian_cost < 1:
+        cost = jacobian_cost
+        if isinstance(cost, bool) or not isinstance(cost, int) or cost < 1:
             raise ValueError(
                 f"jacobian_cost={jacobian_cost!r} must be a positive integer (function-evaluation "
                 "equivalents per Jacobian; measured 10.1-10.6 on paper, docs/gradient.md)"
@@ -123,7 +125,10 @@ class IpoptMultiStart(Algorithm):
         G = _g(infills, problem.n_ieq_constr)
         finite = np.isfinite(F).all(axis=1) & (np.abs(F) < FAILED).all(axis=1)
         feasible = finite & (G <= 0).all(axis=1)
-        ref = F[feasible] if feasible.any() else F[finite] if finite.any() else np.zeros((1, problem.n_obj))
+        if not finite.any():  # nothing to normalise by: raw objectives
+            finite[:] = True
+            F = np.zeros_like(F)
+        ref = F[feasible] if feasible.any() else F[finite]
         self._ideal = ref.min(axis=0)
         span = ref.max(axis=0) - self._ideal
         self._scale = np.where(span > 0, span, 1.0)
@@ -162,7 +167,7 @@ class IpoptMultiStart(Algorithm):
         problem = self.problem
         n, m = problem.n_var, problem.n_obj
         session = _Session(self)
-        fg, fg_jac = session.callbacks(self._parts)
+        fg = session.callback(self._parts)
         z = ca.MX.sym("z", n + 1)
         x, t = z[:n], z[n]
         values = fg(x)
@@ -176,6 +181,9 @@ class IpoptMultiStart(Algorithm):
             "ipopt.max_iter": self.max_iter,
             "ipopt.print_level": 0,
             "ipopt.sb": "yes",
+            # IPOPT relaxes the bounds by 1e-8 (relative) by default: every point it
+            # evaluates must lie in the box, as for any other optimiser of the benchmark
+            "ipopt.bound_relax_factor": 0.0,
             "print_time": False,
             "error_on_fail": False,
         }
@@ -265,6 +273,8 @@ class _Session:
         self.jacobians = 0
         self.spent = False
         self.last_x: np.ndarray | None = None
+        self.keep_values: Any = None
+        self.keep_stop: Any = None
         self._fg: tuple[bytes, np.ndarray] | None = None
         self._jac: tuple[bytes, np.ndarray] | None = None
         self._seen: dict[bytes, np.ndarray] = {}
@@ -326,8 +336,9 @@ class _Session:
         """G at ``x`` if this solve evaluated it, else None (no evaluation is spent on it)."""
         return None if x is None else self._seen.get(np.asarray(x, dtype=float).tobytes())
 
-    def callbacks(self, parts: dict[str, Any]) -> tuple[Any, Any]:
-        return _callbacks(self, parts)
+    def callback(self, parts: dict[str, Any]) -> Any:
+        """The CasADi function ``x (n) -> [F; G]`` of this solve, with its Jacobian."""
+        return _callback(self, parts)
 
     def stop_callback(self, n_x: int, n_g: int) -> Any:
         """An IPOPT iteration callback that ends the solve once the budget is spent."""
@@ -335,7 +346,7 @@ class _Session:
 
         session = self
 
-        class Stop(ca.Callback):  # type: ignore[misc]
+        class Stop(ca.Callback):
             def __init__(self) -> None:
                 ca.Callback.__init__(self)
                 self.construct("budget_stop", {})
@@ -357,7 +368,7 @@ class _Session:
                 size = {"f": 1, "g": n_g, "lam_g": n_g, "p": 0, "lam_p": 0}.get(name, n_x)
                 return ca.Sparsity.dense(size, 1)
 
-            def eval(self, args: list[Any]) -> list[Any]:
+            def eval(self, args: Sequence[Any]) -> list[Any]:
                 return [ca.DM(1.0 if session.spent else 0.0)]
 
         stop = Stop()
@@ -365,14 +376,15 @@ class _Session:
         return stop
 
 
-def _callbacks(session: _Session, parts: dict[str, Any]) -> tuple[Any, Any]:
-    """CasADi callbacks ``x (n) -> [F; G]`` and its Jacobian, calling ``session``."""
+def _callback(session: _Session, parts: dict[str, Any]) -> Any:
+    """A CasADi callback ``x (n) -> [F; G]`` whose Jacobian is a second callback, both
+    answered by ``session`` (IPOPT's calls become evaluations and charged Jacobians)."""
     import casadi as ca
 
     problem = session.algorithm.problem
     n, k = problem.n_var, problem.n_obj + problem.n_ieq_constr
 
-    class Jacobian(ca.Callback):  # type: ignore[misc]
+    class Jacobian(ca.Callback):
         def __init__(self) -> None:
             ca.Callback.__init__(self)
             self.construct("fg_jacobian", {})
@@ -389,11 +401,11 @@ def _callbacks(session: _Session, parts: dict[str, Any]) -> tuple[Any, Any]:
         def get_sparsity_out(self, i: int) -> Any:
             return ca.Sparsity.dense(k, n)
 
-        def eval(self, args: list[Any]) -> list[Any]:
+        def eval(self, args: Sequence[Any]) -> list[Any]:
             x = np.array(args[0], dtype=float).ravel()
             return [ca.DM(session.jacobian(x, parts))]
 
-    class Values(ca.Callback):  # type: ignore[misc]
+    class Values(ca.Callback):
         def __init__(self) -> None:
             ca.Callback.__init__(self)
             self.construct("fg", {"enable_fd": False})
@@ -419,10 +431,10 @@ def _callbacks(session: _Session, parts: dict[str, Any]) -> tuple[Any, Any]:
             x, out = ca.MX.sym("x", n), ca.MX.sym("out", k)
             return ca.Function(name, [x, out], [self._jacobian(x, out)], inames, onames)
 
-        def eval(self, args: list[Any]) -> list[Any]:
+        def eval(self, args: Sequence[Any]) -> list[Any]:
             x = np.array(args[0], dtype=float).ravel()
             return [ca.DM(session.values(x))]
 
     values = Values()
-    session.keepalive = values  # type: ignore[attr-defined]
-    return values, None
+    session.keep_values = values  # the solver holds no Python reference to it
+    return values

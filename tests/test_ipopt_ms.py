@@ -1,0 +1,197 @@
+"""The gradient baseline ``ipopt-ms`` (algorithms.gradient) and the CasADi graph seam.
+
+The optimiser contract kit (``algorithms.testing``) runs on pymoo's ZDT/TNK/DTLZ problems,
+which offer no CasADi graph, and counts points rather than evaluation equivalents, so the
+same properties are checked here on ``paper`` (CasADi's VM for speed: no compilation):
+bounds, exact budget in evaluation equivalents, same seed same run (also in a fresh
+process), another seed another run, a picklable fresh algorithm, a feasible non-dominated
+``opt``. The compiled Jacobian against the VM's is a slow test (its first compile takes ~30 s).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import pickle
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from moocore import is_nondominated
+from pymoo.optimize import minimize
+
+import algorithms
+import problems
+from benchmark import ConfigError, Experiment
+from benchmark.cli import main
+from benchmark.experiments.runner import ArchivingProblem, checkpoint_schedule, run_algorithm
+
+
+@pytest.fixture(scope="module")
+def paper() -> problems.Problem:
+    return problems.get_problem("paper", backend="vm", threads=1)
+
+
+def _finite_point(problem, rng: np.random.Generator) -> np.ndarray:
+    graph = problem.casadi_function()
+    while True:
+        x = problem.xl + rng.random(problem.n_var) * (problem.xu - problem.xl)
+        f, g = (np.array(v, dtype=float).ravel() for v in graph(x))
+        if np.isfinite(f).all() and np.isfinite(g).all() and g[0] < -1e-3:
+            return x
+
+
+def test_graph_is_the_evaluators_function(paper) -> None:
+    """casadi_function gives the F, G that evaluate gives (same operations, VM)."""
+    rng = np.random.default_rng(0)
+    x = np.stack([_finite_point(paper, rng) for _ in range(3)])
+    f, g = paper.evaluate(x, return_values_of=["F", "G"])
+    graph = paper.casadi_function()
+    for i in range(3):
+        fi, gi = (np.array(v, dtype=float).ravel() for v in graph(x[i]))
+        np.testing.assert_array_equal(fi, f[i])
+        np.testing.assert_array_equal(gi, g[i])
+
+
+def test_jacobian_matches_central_differences_on_paper(paper) -> None:
+    """d[F; G]/dx from the graph (reverse mode) against central differences of the graph,
+    at points with clearance (away from the collision step), entry by entry relative to the
+    row's largest entry."""
+    rng = np.random.default_rng(4)
+    graph, jacobian = paper.casadi_function(), paper.casadi_jacobian()
+
+    def fg(x: np.ndarray) -> np.ndarray:
+        return np.concatenate([np.array(v, dtype=float).ravel() for v in graph(x)])
+
+    checked = 0
+    for _ in range(3):
+        x = _finite_point(paper, rng)
+        jac = np.array(jacobian(x), dtype=float)
+        assert jac.shape == (paper.n_obj + paper.n_ieq_constr, paper.n_var)
+        fd = np.empty_like(jac)
+        for j in range(paper.n_var):
+            h = 1e-6 * max(1.0, abs(x[j]))
+            e = np.zeros_like(x)
+            e[j] = h
+            fd[:, j] = (fg(x + e) - fg(x - e)) / (2 * h)
+        # every row, kinks included: g2 (a clamped max) is 0 with a zero gradient on both
+        # sides where no limit is crossed, and a random point is almost surely off a kink
+        scale = np.maximum(np.abs(fd).max(axis=1, keepdims=True), 1e-12)
+        np.testing.assert_allclose(jac / scale, fd / scale, atol=1e-4)
+        checked += 1
+    assert checked == 3
+
+
+def _run(problem, budget: int, seed: int, **options):
+    algorithm = algorithms.create("ipopt-ms", pop_size=4, max_iter=15, **options)
+    checkpoints = checkpoint_schedule(4, budget, 5)
+    return run_algorithm(problem, algorithm, budget, seed, checkpoints)
+
+
+def _digest(wrapped: ArchivingProblem) -> str:
+    return hashlib.sha256(wrapped.X.tobytes() + wrapped.F.tobytes()).hexdigest()
+
+
+@pytest.mark.parametrize("tuned", [True, False])
+def test_budget_is_exact_and_every_count_agrees(paper, monkeypatch, tuned: bool) -> None:
+    """Jacobians are charged jacobian_cost each; the termination's count, the archive's
+    n_eval, the batch log and the snapshots agree, the budget is never exceeded and the log's
+    `entered` indices point at real evaluations, never at a charge."""
+    charges: list[tuple[int, int]] = []  # (first index charged, count)
+    original = ArchivingProblem.charge_evaluations
+
+    def spy(self, n, seconds):
+        charges.append((self.n_eval + 1, n))
+        return original(self, n, seconds)
+
+    monkeypatch.setattr(ArchivingProblem, "charge_evaluations", spy)
+    budget = 433  # the last few evaluations cannot pay a Jacobian
+    before = paper.n_evaluated
+    wrapped, res = _run(paper, budget, 3, tuned=tuned)
+    alg = res.algorithm
+    assert alg.evaluator.n_eval == wrapped.n_eval == budget
+    rows = np.array([b[2] for b in wrapped.batches])
+    assert rows.sum() == budget
+    assert wrapped.snapshots[-1][0] == budget
+    charged = {i for first, n in charges for i in range(first, first + n)}
+    assert all(n == 11 for _, n in charges) and charges
+    assert len(charged) + paper.n_evaluated - before == budget
+    entered = np.asarray(wrapped.log.entered)
+    assert len(entered) and not set(entered.tolist()) & charged
+    assert entered.max() <= budget
+    solves = alg.solves
+    assert solves and sum(s["jacobians"] for s in solves) == len(charges)
+    # what the run evaluated lies in the box, and opt is its feasible non-dominated set
+    x, g = wrapped.log.X, wrapped.log.G
+    assert ((x >= paper.xl) & (x <= paper.xu)).all()
+    assert (g <= 0).all()
+    opt_f = res.opt.get("F")
+    assert len(opt_f) and is_nondominated(opt_f).all()
+    assert (res.opt.get("G") <= 0).all()
+
+
+def test_same_seed_same_run_other_seed_other_run_and_pickling(paper) -> None:
+    first, _ = _run(paper, 300, 5)
+    again, _ = _run(paper, 300, 5)
+    other, _ = _run(paper, 300, 6)
+    assert _digest(first) == _digest(again) != _digest(other)
+    fresh = algorithms.create("ipopt-ms", pop_size=4, max_iter=15)
+    copy = pickle.loads(pickle.dumps(fresh))
+    res = minimize(paper, copy, ("n_eval", 300), seed=5)
+    assert res.algorithm.evaluator.n_eval == 300
+
+
+_CHILD = """
+import hashlib, json, sys
+import algorithms, problems
+from benchmark.experiments.runner import checkpoint_schedule, run_algorithm
+paper = problems.get_problem("paper", backend="vm", threads=1)
+alg = algorithms.create("ipopt-ms", pop_size=4, max_iter=15)
+wrapped, _ = run_algorithm(paper, alg, 300, 5, checkpoint_schedule(4, 300, 5))
+print(json.dumps(hashlib.sha256(wrapped.X.tobytes() + wrapped.F.tobytes()).hexdigest()))
+"""
+
+
+def test_same_seed_same_run_in_a_fresh_process(paper) -> None:
+    here, _ = _run(paper, 300, 5)
+    out = subprocess.run(
+        [sys.executable, "-c", _CHILD], capture_output=True, text=True, check=True, timeout=300
+    )
+    assert json.loads(out.stdout.strip().splitlines()[-1]) == _digest(here)
+
+
+def test_a_problem_without_a_graph_is_refused(tmp_path, capsys) -> None:
+    """`bench run` exits 2 naming the problem and the problems that qualify; the Python API
+    raises the same message; the algorithm itself refuses in set-up."""
+    args = ["run", "--algo", "ipopt-ms", "--problem", "zdt1", "--seeds", "1"]
+    assert main([*args, "--budget", "500", "--out", str(tmp_path)]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert "algorithm 'ipopt-ms' cannot run on problem 'zdt1'" in line
+    assert "problems that qualify: paper," in line and "zdt" not in line.split("qualify")[1]
+    with pytest.raises(ConfigError) as api:
+        Experiment(out=tmp_path, problems=["zdt1"], algorithms=["ipopt-ms"])
+    assert str(api.value) == line.removeprefix("bench: error: ")
+    with pytest.raises(ValueError, match="problem ZDT1 offers no CasADi graph"):
+        minimize(problems.get_problem("zdt1"), algorithms.create("ipopt-ms"), ("n_eval", 50))
+    assert "graph" in problems.describe("paper").tags
+    assert "graph" not in problems.describe("zdt1").tags
+
+
+def test_bad_options_name_the_value() -> None:
+    with pytest.raises(ValueError, match=r"jacobian_cost=0 must be a positive integer"):
+        algorithms.create("ipopt-ms", jacobian_cost=0)
+    with pytest.raises(ValueError, match=r"max_iter=-1 must be a positive integer"):
+        algorithms.create("ipopt-ms", max_iter=-1)
+
+
+@pytest.mark.slow
+def test_compiled_jacobian_equals_the_vms() -> None:
+    compiled = problems.get_problem("paper", backend="compiled")
+    vm = problems.get_problem("paper", backend="vm")
+    rng = np.random.default_rng(2)
+    for _ in range(5):
+        x = _finite_point(vm, rng)
+        a = np.array(compiled.casadi_jacobian()(x), dtype=float)
+        b = np.array(vm.casadi_jacobian()(x), dtype=float)
+        np.testing.assert_allclose(a, b, rtol=1e-10, atol=1e-12 * np.abs(b).max())
