@@ -116,7 +116,7 @@ class IpoptMultiStart(Algorithm):
         assert infills is not None
         problem = self.problem
         self._parts = _build(problem)
-        self._weights = das_dennis(problem.n_obj, self.pop_size)
+        self._weights = spread_order(das_dennis(problem.n_obj, self.pop_size))
         self._n_solved = 0
         self._round = infills
         self._next_start = 0
@@ -230,6 +230,20 @@ class IpoptMultiStart(Algorithm):
         state = self.__dict__.copy()
         state["_parts"] = None  # CasADi functions; rebuilt from the problem in a new process
         return state
+
+
+def spread_order(weights: np.ndarray) -> np.ndarray:
+    """``weights`` (k, m) reordered so that every prefix is spread over the simplex: first
+    the one nearest the centroid, then repeatedly the one farthest from those chosen (ties:
+    the lowest index). A run affords only a few solves (a solve costs hundreds of
+    evaluation equivalents), and the lattice's own order starts with every w_1 = 0."""
+    chosen = [int(np.argmin(np.linalg.norm(weights - weights.mean(axis=0), axis=1)))]
+    dist = np.linalg.norm(weights - weights[chosen[0]], axis=1)
+    while len(chosen) < len(weights):
+        nxt = int(np.argmax(dist))
+        chosen.append(nxt)
+        dist = np.minimum(dist, np.linalg.norm(weights - weights[nxt], axis=1))
+    return weights[chosen]
 
 
 def _g(pop: Population, n_ieq: int) -> np.ndarray:
