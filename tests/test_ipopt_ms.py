@@ -115,7 +115,7 @@ def test_budget_is_exact_and_every_count_agrees(paper, monkeypatch, tuned: bool)
     assert rows.sum() == budget
     assert wrapped.snapshots[-1][0] == budget
     charged = {i for first, n in charges for i in range(first, first + n)}
-    assert all(n == 11 for _, n in charges) and charges
+    assert charges and all(n == alg.jacobian_cost == 16 for _, n in charges)
     assert len(charged) + paper.n_evaluated - before == budget
     entered = np.asarray(wrapped.log.entered)
     assert len(entered) and not set(entered.tolist()) & charged

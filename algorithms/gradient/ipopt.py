@@ -54,7 +54,7 @@ class IpoptMultiStart(Algorithm):
 
     ``pop_size`` starts per round (one batch each); ``max_iter`` IPOPT iterations per start;
     ``jacobian_cost`` function-evaluation equivalents charged per Jacobian (a positive
-    integer; measured on ``paper``: 10.1–10.6, docs/gradient.md); ``tuned`` as in the module
+    integer; default 16: on ``paper`` a compiled Jacobian costs 16.3 compiled F, G evaluations, docs/gradient.md); ``tuned`` as in the module
     docstring. ``solves`` lists, per finished solve, a dict: ``weight``, ``start_feasible``,
     ``status`` (IPOPT's return status, or ``"budget"``), ``iterations``, ``end_feasible``
     (the problem's G ≤ 0 at IPOPT's last point), ``evaluations``, ``jacobians``.
@@ -64,7 +64,7 @@ class IpoptMultiStart(Algorithm):
         self,
         pop_size: int = 20,
         max_iter: int = 100,
-        jacobian_cost: int = 11,
+        jacobian_cost: int = 16,
         tuned: bool = True,
         **kwargs: Any,
     ) -> None:
@@ -76,7 +76,7 @@ class IpoptMultiStart(Algorithm):
         if isinstance(cost, bool) or not isinstance(cost, int) or cost < 1:
             raise ValueError(
                 f"jacobian_cost={jacobian_cost!r} must be a positive integer (function-evaluation "
-                "equivalents per Jacobian; measured 10.1-10.6 on paper, docs/gradient.md)"
+                "equivalents per Jacobian; 16 measured on paper, docs/gradient.md)"
             )
         if not isinstance(tuned, bool):
             raise ValueError(f"tuned={tuned!r} must be True or False")
