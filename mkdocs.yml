@@ -62,6 +62,7 @@ nav:
       - Deviations: deviations.md
   - Results:
       - Optimisers: optimisers.md
+      - The gradient baseline: gradient.md
       - Indicators and statistics: indicators.md
       - Reference sets: references.md
       - Runtimes, ECDFs and ERT: runtimes.md

@@ -195,3 +195,88 @@ def test_compiled_jacobian_equals_the_vms() -> None:
         a = np.array(compiled.casadi_jacobian()(x), dtype=float)
         b = np.array(vm.casadi_jacobian()(x), dtype=float)
         np.testing.assert_allclose(a, b, rtol=1e-10, atol=1e-12 * np.abs(b).max())
+
+
+# --- measurements for docs/gradient.md: python -m tests.test_ipopt_ms cost | starts BUDGET SEEDS
+
+
+def _per_point(fn, X: np.ndarray, reps: int = 3) -> float:
+    """Best over ``reps`` of the mean seconds of ``fn(x)`` over the rows of ``X``."""
+    import time
+
+    best = np.inf
+    for _ in range(reps):
+        start = time.perf_counter()
+        for x in X:
+            fn(x)
+        best = min(best, (time.perf_counter() - start) / len(X))
+    return best
+
+
+def measure_cost() -> None:
+    """The Jacobian's cost in F, G evaluations on paper (compiled and VM), printed."""
+    rng = np.random.default_rng(0)
+    comp = problems.get_problem("paper", threads=1)
+    scalar = problems.get_problem("paper", threads=1, lanes=1)
+    vm = problems.get_problem("paper", backend="vm", threads=1)
+    X = comp.xl + rng.random((300, comp.n_var)) * (comp.xu - comp.xl)
+    p = scalar.scene_values
+    base = scalar.evaluator.shared._base  # the scalar C library, called like the Jacobian's
+    jac = comp._built_jacobian()
+    t_j = _per_point(lambda x: jac(np.r_[x, p]), X)
+    t_f = _per_point(lambda x: base(np.r_[x, p]), X)
+    t_f1 = _per_point(lambda x: scalar.evaluator.evaluate(x[None]), X)
+    t_s1 = _per_point(lambda x: comp.evaluator.evaluate(x[None]), X)
+    t_batch = _per_point(lambda _: comp.evaluator.evaluate(X), X[:10]) / len(X)
+    t_jv = _per_point(vm.casadi_jacobian(), X[:50], 1)
+    t_fv = _per_point(vm.casadi_function(), X[:50], 1)
+    path = comp.evaluator.path
+    print(f"compiled Jacobian {t_j * 1e3:.3f} ms/point")
+    print(f"compiled scalar F,G (one CasADi call) {t_f * 1e3:.3f} ms: ratio {t_j / t_f:.1f}")
+    print(f"scalar F,G via the evaluator, one point {t_f1 * 1e3:.3f} ms: ratio {t_j / t_f1:.1f}")
+    print(f"{path} F,G via the evaluator, one point {t_s1 * 1e3:.3f} ms: ratio {t_j / t_s1:.1f}")
+    print(f"{path} F,G in a batch of {len(X)} {t_batch * 1e3:.4f} ms: ratio {t_j / t_batch:.0f}")
+    print(f"VM Jacobian {t_jv * 1e3:.2f} ms, F,G {t_fv * 1e3:.2f} ms: ratio {t_jv / t_fv:.1f}")
+    J = np.stack([np.array(jac(np.r_[x, p])) for x in X])
+    bad = int((~np.isfinite(J).all(axis=(1, 2))).sum())
+    print(f"non-finite Jacobians at {bad} of {len(X)} uniform points")
+
+
+def measure_starts(budget: int, seeds: int) -> None:
+    """Per-start outcomes of ipopt-ms (defaults and tuned) on paper, seeds 0..seeds-1."""
+    import collections
+    import time
+
+    paper = problems.get_problem("paper")
+    for tuned in (False, True):
+        status: collections.Counter[str] = collections.Counter()
+        n = start_ok = end_ok = 0
+        fronts, seconds = [], []
+        for seed in range(seeds):
+            alg = algorithms.create("ipopt-ms", tuned=tuned)
+            began = time.perf_counter()
+            wrapped, res = run_algorithm(
+                paper, alg, budget, seed, checkpoint_schedule(20, budget, 5)
+            )
+            seconds.append(round(time.perf_counter() - began, 1))
+            for s in res.algorithm.solves:
+                if s["status"] == "budget":  # cut by the budget: not an outcome
+                    continue
+                n += 1
+                status[s["status"]] += 1
+                start_ok += s["start_feasible"]
+                end_ok += bool(s["end_feasible"])
+            fronts.append(len(wrapped.F))
+        print(
+            f"tuned={tuned}: {n} finished solves, start feasible {start_ok / n:.1%}, end "
+            f"feasible {end_ok / n:.1%}, statuses {dict(status)}, fronts {fronts}, s {seconds}"
+        )
+
+
+if __name__ == "__main__":
+    if sys.argv[1:2] == ["cost"]:
+        measure_cost()
+    elif sys.argv[1:2] == ["starts"] and len(sys.argv) == 4:
+        measure_starts(int(sys.argv[2]), int(sys.argv[3]))
+    else:
+        raise SystemExit("usage: python -m tests.test_ipopt_ms cost | starts BUDGET SEEDS")
