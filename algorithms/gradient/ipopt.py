@@ -98,7 +98,8 @@ class IpoptMultiStart(Algorithm):
             )
         import casadi as ca
 
-        self.implementation = f"ipopt {_ipopt_version()} (casadi {ca.__version__})"  # type: ignore[attr-defined]
+        # IPOPT is the build CasADi ships; its version is CasADi's
+        self.implementation = f"ipopt (casadi {ca.__version__})"  # type: ignore[attr-defined]
 
     def _draw(self, n: int) -> Population:
         xl, xu = self.problem.xl, self.problem.xu
@@ -267,15 +268,6 @@ def _build(problem: Any) -> dict[str, Any]:
             "graph_jacobian", [x], [ca.jacobian(ca.vertcat(*graph(x)), x)], ["x"], ["J"]
         )
     return {"jacobian": jacobian}
-
-
-def _ipopt_version() -> str:
-    try:
-        from importlib.metadata import version
-
-        return f"via casadi {version('casadi')}"
-    except Exception:  # pragma: no cover - metadata missing
-        return "unknown"
 
 
 class _Session:
