@@ -17,7 +17,7 @@ NEEDS_GRAPH = "needs-graph"
 
 
 def ipopt_ms(
-    *, pop_size: int = 20, max_iter: int = 100, jacobian_cost: int = 16, tuned: bool = True
+    *, pop_size: int = 100, max_iter: int = 100, jacobian_cost: int = 16, tuned: bool = True
 ) -> IpoptMultiStart:
     """Multi-start IPOPT on Tchebycheff scalarisations (``pop_size`` starts per round)."""
     size = check_pop_size(pop_size)

@@ -22,8 +22,9 @@ a Jacobian (or one evaluation), the solve stops there; the last evaluations of t
 no Jacobian can use are spent on uniform random points in one batch, so the run ends exactly
 at the budget.
 
-``tuned=False`` is IPOPT as it comes (all constraints, no guard); ``tuned=True`` adds what
-docs/gradient.md measured to help: a non-finite Jacobian entry becomes 0 and an evaluation at
+``tuned=False`` is IPOPT as it comes (all constraints, no guard, starts in drawing order);
+``tuned=True`` adds what docs/gradient.md measured to help: each weight starts from the
+round's unused start best for it (feasible first), a non-finite Jacobian entry becomes 0 and an evaluation at
 or above :data:`FAILED` (the robot problems' non-finite penalty) is reported to IPOPT as a
 failed evaluation (it shortens the step), a constraint that is exactly 0 at every feasible
 start (degenerate: active everywhere with a zero gradient, like a clamped violation) is left
@@ -62,7 +63,7 @@ class IpoptMultiStart(Algorithm):
 
     def __init__(
         self,
-        pop_size: int = 20,
+        pop_size: int = 100,
         max_iter: int = 100,
         jacobian_cost: int = 16,
         tuned: bool = True,
@@ -121,6 +122,7 @@ class IpoptMultiStart(Algorithm):
         self._n_solved = 0
         self._round = infills
         self._next_start = 0
+        self._used = np.zeros(len(infills), dtype=bool)
         self._absorb(infills)
         F = infills.get("F")
         G = _g(infills, problem.n_ieq_constr)
@@ -155,11 +157,31 @@ class IpoptMultiStart(Algorithm):
             self.evaluator.eval(self.problem, self._round, algorithm=self)
             self._absorb(self._round)
             self._next_start = 0
+            self._used = np.zeros(len(self._round), dtype=bool)
             return
-        k = self._next_start
+        weight = self._weights[self._n_solved % len(self._weights)]
+        k = self._pick(weight)
+        self._used[k] = True
         self._next_start += 1
-        self._solve(self._round[k], self._weights[self._n_solved % len(self._weights)])
+        self._solve(self._round[k], weight)
         self._n_solved += 1
+
+    def _pick(self, weight: np.ndarray) -> int:
+        """The round's next start: in order with the defaults; tuned, the unused start best
+        for ``weight`` (feasible first, then the least total violation, then the lowest
+        scalarised value), since a run affords only a few solves."""
+        unused = np.flatnonzero(~self._used)
+        if not self.tuned:
+            return int(unused[0])
+        F = np.asarray(self._round.get("F"), dtype=float)[unused]
+        G = _g(self._round, self.problem.n_ieq_constr)[unused]
+        violation = np.maximum(G, 0.0).sum(axis=1)
+        value = np.max(weight / self._scale * (F - self._ideal), axis=1)
+        bad = ~(np.isfinite(value) & (np.abs(F) < FAILED).all(axis=1))
+        value[bad] = np.inf
+        violation[bad] = np.inf
+        order = np.lexsort((np.arange(len(unused)), value, violation))
+        return int(unused[order[0]])
 
     def _solve(self, start: Any, weight: np.ndarray) -> None:
         import casadi as ca
