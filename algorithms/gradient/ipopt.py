@@ -224,6 +224,8 @@ class IpoptMultiStart(Algorithm):
             "weight": [float(w) for w in weight],
             "start_feasible": bool((g0 <= 0).all()),
         }
+        # IPOPT's first request is usually the start itself, evaluated with its round
+        session.remember(np.asarray(start.X, dtype=float), f0, g0)
         before = (session.evaluations, session.jacobians)
         sol = solver(
             x0=np.r_[start.X, t0],
@@ -314,6 +316,21 @@ class _Session:
             self.spent = True
         return not self.spent
 
+    def remember(self, x: np.ndarray, f: np.ndarray, g: np.ndarray) -> None:
+        """Memoise F, G already evaluated at ``x`` (n,) (a start), so IPOPT's request for
+        them costs nothing."""
+        out = np.r_[f, g].astype(float)
+        key = np.ascontiguousarray(x, dtype=float).tobytes()
+        self._seen[key] = np.asarray(g, dtype=float)
+        self._fg = (key, self._guarded(out))
+
+    def _guarded(self, out: np.ndarray) -> np.ndarray:
+        """``out`` as IPOPT gets it: tuned, a failed evaluation (non-finite or ≥ FAILED)
+        becomes NaN, on which IPOPT shortens the step."""
+        if self.algorithm.tuned and not (np.isfinite(out).all() and (np.abs(out) < FAILED).all()):
+            return np.full_like(out, np.nan)
+        return out
+
     def values(self, x: np.ndarray) -> np.ndarray:
         """[F; G] at ``x`` (n,), one evaluation through pymoo's evaluator unless memoised."""
         key = x.tobytes()
@@ -334,8 +351,7 @@ class _Session:
         g = _g(pop, alg.problem.n_ieq_constr).ravel()
         out = np.r_[f, g]
         self._seen[key] = g
-        if alg.tuned and not (np.isfinite(out).all() and (np.abs(out) < FAILED).all()):
-            out = np.full_like(out, np.nan)  # IPOPT shortens the step on a failed evaluation
+        out = self._guarded(out)
         self._fg = (key, out)
         return out
 
