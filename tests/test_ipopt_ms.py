@@ -185,6 +185,33 @@ def test_bad_options_name_the_value() -> None:
         algorithms.create("ipopt-ms", max_iter=-1)
 
 
+def test_the_archiving_wrapper_forwards_the_graph_only_when_there_is_one(paper) -> None:
+    wrapped = ArchivingProblem(paper, np.array([10]))
+    assert wrapped.casadi_function == paper.casadi_function
+    assert wrapped.casadi_jacobian == paper.casadi_jacobian
+    plain = ArchivingProblem(problems.get_problem("zdt1"), np.array([10]))
+    assert getattr(plain, "casadi_function", None) is None
+    with pytest.raises(ValueError, match=r"n=0 must be a positive integer"):
+        wrapped.charge_evaluations(0, 0.0)
+    wrapped.charge_evaluations(12, 0.5)
+    assert wrapped.n_eval == 12 and wrapped.batches[-1][1:] == (0.5, 12)
+    assert wrapped.snapshots and wrapped.snapshots[0][0] == 12  # the checkpoint at 10
+
+
+def test_the_jacobian_falls_back_to_the_vm_without_a_compiler(tmp_path, monkeypatch) -> None:
+    from problems.planning import toolchain
+
+    monkeypatch.setenv("CC", str(tmp_path / "no-such-cc"))
+    monkeypatch.setattr(toolchain, "_WARNED", set())
+    problem = problems.get_problem("paper", cache_dir=tmp_path, threads=1)
+    with pytest.warns(RuntimeWarning, match=r"evaluating the Jacobian with CasADi's virtual"):
+        jacobian = problem.casadi_jacobian()
+    x = _finite_point(problem, np.random.default_rng(1))
+    reference = problems.get_problem("paper", backend="vm").casadi_jacobian()
+    np.testing.assert_array_equal(np.array(jacobian(x)), np.array(reference(x)))
+    assert not list(tmp_path.glob("*.so"))
+
+
 @pytest.mark.slow
 def test_compiled_jacobian_equals_the_vms() -> None:
     compiled = problems.get_problem("paper", backend="compiled")
