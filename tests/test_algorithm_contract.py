@@ -25,8 +25,13 @@ from algorithms.testing import (
     run_digest,
 )
 
-#: every entry but those tagged paper-scale (same code as another entry, far larger)
-NAMES = [n for n in algorithms.names() if "paper-scale" not in algorithms.describe(n).tags]
+#: every entry but those tagged paper-scale (same code as another entry, far larger) and
+#: needs-graph (ipopt-ms: the kit's problems offer no CasADi graph; tests/test_ipopt_ms.py)
+NAMES = [
+    n
+    for n in algorithms.names()
+    if not {"paper-scale", "needs-graph"} & algorithms.describe(n).tags
+]
 BUDGET, POP, SEED = 530, 40, 3
 
 #: Entries whose fresh algorithm does not pickle today (none since the array-native classes:

@@ -657,4 +657,4 @@ def test_bench_list_verbose_prints_each_entrys_own_facts(
     assert blocks["hv"] == ["higher_is_better: True", "pareto_compliant: True", "empty_value: 0.0"]
     assert "empty_value: nan" in blocks["gspread"]
     assert {"analytic_front: True", "n_var = 30"} <= set(blocks["zdt1"])
-    assert {"tags: robot", "backend = 'auto'  (execution only)"} <= set(blocks["paper"])
+    assert {"tags: graph, robot", "backend = 'auto'  (execution only)"} <= set(blocks["paper"])

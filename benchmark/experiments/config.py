@@ -40,6 +40,7 @@ import numpy as np
 import algorithms
 import problems
 from algorithms.core.options import check_value
+from algorithms.gradient.entries import NEEDS_GRAPH
 from algorithms.population import check_pop_size
 
 from .. import plugins
@@ -320,7 +321,7 @@ def _check_graphs(exp: Experiment, graphless: Sequence[str]) -> None:
     if not graphless:
         return
     for comp in exp.algorithm_components:
-        if "needs-graph" in algorithms.describe(comp.name).tags:
+        if NEEDS_GRAPH in algorithms.describe(comp.name).tags:
             qualify = [n for n in problems.names() if "graph" in problems.describe(n).tags]
             raise ConfigError(
                 f"algorithm {comp.name!r} cannot run on problem {graphless[0]!r}: it offers no "

@@ -45,10 +45,14 @@ SKIP_TAG = "paper-scale"
 
 
 def default_algorithms() -> list[str]:
-    """Every registered algorithm (plug-ins included) not tagged ``paper-scale``."""
+    """Every registered algorithm (plug-ins included) not tagged ``paper-scale`` or
+    ``needs-graph`` (ZDT/DTLZ offer no CasADi graph for ipopt-ms)."""
+    from algorithms.gradient.entries import NEEDS_GRAPH
+
     from .. import plugins
 
-    return [n for n, e in plugins.entries("algorithms").items() if SKIP_TAG not in e.tags]
+    skip = {SKIP_TAG, NEEDS_GRAPH}
+    return [n for n, e in plugins.entries("algorithms").items() if not skip & e.tags]
 
 
 def front_hypervolume(
