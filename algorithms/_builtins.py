@@ -231,3 +231,4 @@ def register_builtins() -> None:
         description="uniform random search in the bounds (the floor)",
         constraints="feasible non-dominated archive of all samples",
     )
+    importlib.import_module(f"{__package__}.asktell.entries").register_entries()  # outside libs
