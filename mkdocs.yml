@@ -62,6 +62,7 @@ nav:
       - Deviations: deviations.md
   - Results:
       - Optimisers: optimisers.md
+      - Optimisers from outside pymoo: outside.md
       - Indicators and statistics: indicators.md
       - Reference sets: references.md
       - Runtimes, ECDFs and ERT: runtimes.md

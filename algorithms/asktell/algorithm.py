@@ -168,7 +168,7 @@ class AskTellAlgorithm(Algorithm):
         if bad.any():
             row, col = (int(v) for v in np.argwhere(bad)[0])
             raise OptimizerOutputError(
-                f"{who}: ask({k}) returned x[{row}, {col}] = {x[row, col]!r}; every value must "
+                f"{who}: ask({k}) returned x[{row}, {col}] = {float(x[row, col])!r}; every value must "
                 "be finite"
             )
         xl = np.asarray(problem.xl, dtype=float)
@@ -178,8 +178,8 @@ class AskTellAlgorithm(Algorithm):
         if outside.any():
             row, col = (int(v) for v in np.argwhere(outside)[0])
             raise OptimizerOutputError(
-                f"{who}: ask({k}) returned x[{row}, {col}] = {x[row, col]!r} outside its bounds "
-                f"[{xl[col]!r}, {xu[col]!r}] ({int(outside.any(axis=1).sum())} of {k} rows "
+                f"{who}: ask({k}) returned x[{row}, {col}] = {float(x[row, col])!r} outside its bounds "
+                f"[{float(xl[col])!r}, {float(xu[col])!r}] ({int(outside.any(axis=1).sum())} of {k} rows "
                 "outside); the optimiser must sample inside [xl, xu]"
             )
         return np.minimum(np.maximum(x, xl), xu)  # within the slack: onto the bound
