@@ -301,3 +301,16 @@ def test_the_docs_plug_in_example_is_short_and_meets_the_contract(
     first = problem.evaluate(np.full((1, problem.n_var), 0.5))
     # it optimises: its best sum of objectives beats the start (the box centre)
     assert res.F.sum(axis=1).min() < 0.8 * first.sum()
+
+
+def test_nevergrad_never_turns_a_feasible_loss_into_nan() -> None:
+    """Nevergrad 1.0.12 gives some feasible points the loss inf (their "distance" to its
+    front); its penalty formula times a zero violation would make it NaN (a RuntimeWarning
+    first). This run of ng-ngopt on tnk hits it when feasible rows are told a violation."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        minimize(
+            get_problem("tnk"), algorithms.create("ng-ngopt", pop_size=40), ("n_eval", 530), seed=3
+        )

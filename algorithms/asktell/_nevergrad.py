@@ -10,9 +10,10 @@ is 0), so the reference is a deterministic function of the run, and is recorded 
 ``upper_bounds``. Constraints reach Nevergrad as its ``tell(..., constraint_violation=...)``
 documents: the vector max(g, 0) (> 0 violated), which it turns into a penalty on the loss
 and keeps violating points out of its Pareto archive. It is passed for violating rows only:
-Nevergrad 1.0.12 gives a point beyond the reference in every objective the loss inf, and its
-penalty formula multiplies that by the zero violation of a feasible point (inf · 0 = NaN);
-without a violation the penalty is 0 anyway. A row whose F is not finite is told
+Nevergrad 1.0.12 gives some points the loss inf (a point that adds no hypervolume gets its
+distance to the front, inf when no point of the front it compares with dominates it), and
+its penalty formula multiplies that loss by the violation, so a feasible point's zero
+violation makes it NaN (inf · 0); without a violation the penalty is 0 anyway. A row whose F is not finite is told
 the loss 5e20 in every objective (Nevergrad clips larger values to it anyway).
 """
 
