@@ -314,3 +314,25 @@ def test_nevergrad_never_turns_a_feasible_loss_into_nan() -> None:
         minimize(
             get_problem("tnk"), algorithms.create("ng-ngopt", pop_size=40), ("n_eval", 530), seed=3
         )
+
+
+def test_optuna_nsga2_generations_are_the_adapters_batches() -> None:
+    """Optuna's first generation is random sampling (as pymoo's NSGA-II's initial population);
+    with population_size = batch each later batch is exactly one bred generation. A batch
+    that is not the population would mix generations (7 per batch: 0 for two batches)."""
+    from algorithms.asktell._optuna import OptunaAskTell
+
+    problem = get_problem("zdt1", n_var=5)
+
+    def generations(batch: int) -> list[int]:
+        space = SearchSpace(
+            xl=problem.xl, xu=problem.xu, n_obj=2, n_ieq=0, batch=10, budget=30, seed=1
+        )
+        adapter = OptunaAskTell(space, sampler="nsga2")
+        for _ in range(3):
+            x = adapter.ask(batch)
+            adapter.tell(x, problem.evaluate(x), np.zeros((batch, 0)))
+        return [t.system_attrs["NSGAIISampler:generation"] for t in adapter.study.trials]
+
+    assert generations(10) == [i // 10 for i in range(30)]
+    assert generations(7) != [i // 7 for i in range(21)]
