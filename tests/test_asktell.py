@@ -336,3 +336,16 @@ def test_optuna_nsga2_generations_are_the_adapters_batches() -> None:
 
     assert generations(10) == [i // 10 for i in range(30)]
     assert generations(7) != [i // 7 for i in range(21)]
+
+
+def test_pymoos_flow_through_populations_gives_the_same_run() -> None:
+    from pymoo.core.evaluator import Evaluator
+
+    problem = get_problem("tnk")
+    arrays = minimize(problem, algorithms.create("ng-de", pop_size=20), ("n_eval", 110), seed=2)
+    algorithm = algorithms.create("ng-de", pop_size=20)
+    algorithm.evaluator = Evaluator()  # not an ArrayEvaluator: pymoo's infill/advance
+    pops = minimize(problem, algorithm, ("n_eval", 110), seed=2)
+    assert type(pops.algorithm.evaluator) is Evaluator and pops.algorithm.evaluator.n_eval == 110
+    assert np.array_equal(arrays.F, pops.F) and np.array_equal(arrays.X, pops.X)
+    assert np.array_equal(arrays.pop.get("X"), pops.pop.get("X"))

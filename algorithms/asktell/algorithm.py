@@ -96,7 +96,7 @@ class AskTellAlgorithm(Algorithm):
         self.overhead_seconds = 0.0
         self.front: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._last_batch: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
-        self._opt_of: Any = None
+        self._opt_of: Any = False  # the front opt was made from (False: none yet)
 
     # --- set-up ------------------------------------------------------------------------------
     def _setup(self, problem: Problem, **kwargs: Any) -> None:
