@@ -62,7 +62,9 @@ nav:
       - Deviations: deviations.md
   - Results:
       - Optimisers: optimisers.md
+      - Optimisers from outside pymoo: outside.md
       - The gradient baseline: gradient.md
+      - "Comparison: every optimiser": comparison.md
       - Indicators and statistics: indicators.md
       - Reference sets: references.md
       - Runtimes, ECDFs and ERT: runtimes.md

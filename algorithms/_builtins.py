@@ -231,4 +231,5 @@ def register_builtins() -> None:
         description="uniform random search in the bounds (the floor)",
         constraints="feasible non-dominated archive of all samples",
     )
-    importlib.import_module(".gradient.entries", __package__).register_entries()  # ipopt-ms
+    importlib.import_module(f"{__package__}.asktell.entries").register_entries()  # outside libs
+    importlib.import_module(f"{__package__}.gradient.entries").register_entries()  # ipopt-ms
