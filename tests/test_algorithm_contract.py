@@ -25,12 +25,14 @@ from algorithms.testing import (
     run_digest,
 )
 
-#: every entry but those tagged paper-scale (same code as another entry, far larger) and
-#: needs-graph (ipopt-ms: the kit's problems offer no CasADi graph; tests/test_ipopt_ms.py)
+#: every entry but those tagged paper-scale (same code as another entry, far larger),
+#: needs-graph (ipopt-ms: the kit's problems offer no CasADi graph; tests/test_ipopt_ms.py) and
+#: outside (Optuna's and Nevergrad's: tests/test_asktell.py runs the kit on them at budgets
+#: their libraries' own cost per trial allows)
 NAMES = [
     n
     for n in algorithms.names()
-    if not {"paper-scale", "needs-graph"} & algorithms.describe(n).tags
+    if not {"paper-scale", "needs-graph", "outside"} & algorithms.describe(n).tags
 ]
 BUDGET, POP, SEED = 530, 40, 3
 
