@@ -56,6 +56,7 @@ from pymoo.optimize import minimize
 from pymoo.problems import get_problem as pymoo_problem
 
 from ._registry import create, describe
+from .bounds import outside_bounds
 
 __all__ = [
     "DEFAULT_PROBLEMS",
@@ -70,7 +71,6 @@ AlgorithmFactory = Callable[..., Algorithm]
 
 #: pymoo problems of the default contract: 2 objectives, constrained, 3 objectives
 DEFAULT_PROBLEMS: tuple[str, ...] = ("zdt1", "tnk", "dtlz2")
-_BOUND_SLACK = 1e-12
 _CHILD_TIMEOUT_S = 900.0
 
 
@@ -338,8 +338,7 @@ def _check_run(
 
     xl = np.asarray(problem.xl, dtype=float)
     xu = np.asarray(problem.xu, dtype=float)
-    slack = _BOUND_SLACK * np.maximum(1.0, np.maximum(np.abs(xl), np.abs(xu)))
-    outside = (seen_x < xl - slack) | (seen_x > xu + slack)
+    outside = outside_bounds(seen_x, xl, xu)
     if outside.any():
         row, col = (int(v) for v in np.argwhere(outside)[0])
         raise AssertionError(

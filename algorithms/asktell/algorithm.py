@@ -20,15 +20,12 @@ from pymoo.core.population import Population
 from pymoo.core.problem import Problem
 from pymoo.termination.max_eval import MaximumFunctionCallTermination
 
+from ..bounds import outside_bounds
 from ..native.evaluator import ArrayEvaluator, constraint_violation
 from ..population import check_pop_size
 from .protocol import AskTell, SearchSpace
 
 Maker = Callable[[SearchSpace], AskTell]
-
-#: asked points may overshoot a bound by this much (relative, as the contract kit's slack)
-#: from the library's own float arithmetic; they are clipped to the bound, larger ones fail
-_BOUND_SLACK = 1e-12
 
 
 class OptimizerOutputError(ValueError):
@@ -173,8 +170,7 @@ class AskTellAlgorithm(Algorithm):
             )
         xl = np.asarray(problem.xl, dtype=float)
         xu = np.asarray(problem.xu, dtype=float)
-        slack = _BOUND_SLACK * np.maximum(1.0, np.maximum(np.abs(xl), np.abs(xu)))
-        outside = (x < xl - slack) | (x > xu + slack)
+        outside = outside_bounds(x, xl, xu)
         if outside.any():
             row, col = (int(v) for v in np.argwhere(outside)[0])
             raise OptimizerOutputError(
@@ -182,7 +178,8 @@ class AskTellAlgorithm(Algorithm):
                 f"[{float(xl[col])!r}, {float(xu[col])!r}] ({int(outside.any(axis=1).sum())} of {k} rows "
                 "outside); the optimiser must sample inside [xl, xu]"
             )
-        return np.minimum(np.maximum(x, xl), xu)  # within the slack: onto the bound
+        # within the slack (the library's float arithmetic): onto the bound
+        return np.minimum(np.maximum(x, xl), xu)
 
     def _tell(self, x: np.ndarray, f: np.ndarray, g: np.ndarray, cv: np.ndarray) -> None:
         assert self.optimizer is not None
