@@ -10,6 +10,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 import pandas as pd
@@ -475,3 +476,43 @@ def test_runs_evaluate_with_blas_single_threaded(tmp_path: Path, monkeypatch) ->
     assert any(i["num_threads"] > 1 for i in threadpool_info() if i["user_api"] == "blas") or (
         os.cpu_count() == 1
     )  # and the limit is lifted after the run
+
+
+class _SlowToPrepare:
+    """A plug-in factory whose algorithm spends PREPARE_SECONDS in ``prepare`` (as a
+    Jacobian's compile would) and records the problem it was given."""
+
+    seen: ClassVar[list[object]] = []
+
+    def __call__(self, pop_size: int = 20) -> object:
+        from pymoo.algorithms.moo.nsga2 import NSGA2
+
+        class Prepared(NSGA2):
+            def prepare(self, problem: object) -> None:
+                _SlowToPrepare.seen.append(problem)
+                time.sleep(PREPARE_SECONDS)
+
+        return Prepared(pop_size=pop_size)
+
+
+PREPARE_SECONDS = 1.0
+slow_to_prepare = _SlowToPrepare()
+
+
+def test_an_algorithms_prepare_is_set_up_time_not_run_time(tmp_path: Path) -> None:
+    """What ``prepare(problem)`` costs (``ipopt-ms`` compiles its Jacobian there) is counted
+    in ``setup_seconds``; the run's clock (algorithm time, the batch log) starts after it."""
+    exp = build_experiment(
+        {"problems": ["zdt1"], "algorithms": ["tests.test_campaign:slow_to_prepare"]},
+        name="prep", out=str(tmp_path), seeds=1, budget=200, pop=20,
+    )  # fmt: skip
+    cell = plan(exp)[0]
+    _SlowToPrepare.seen.clear()
+    result = runner.execute(cell.key, cell.config)
+    assert result.status == "ok", result.error
+    assert (
+        len(_SlowToPrepare.seen) == 1
+        and type(_SlowToPrepare.seen[0]).__name__ != "ArchivingProblem"
+    )
+    assert result.timings["setup_seconds"] >= PREPARE_SECONDS
+    assert result.timings["algorithm_seconds"] < PREPARE_SECONDS / 2

@@ -92,6 +92,16 @@ class IpoptMultiStart(Algorithm):
         self._parts: dict[str, Any] | None = None
 
     # --- set-up ----------------------------------------------------------------------------
+    def prepare(self, problem: Any) -> None:
+        """Build (compile, or load from the cache) the Jacobian of ``problem`` before the run
+        starts, so that a one-off compile (~25 s for ``paper``'s graph, ~2 min for the Panda's
+        on 2 cores) is counted as the run's set-up, as the evaluator's compile is, and not
+        as optimiser time in its first round. The harness calls it when the algorithm has
+        it; without the call the first round builds the Jacobian itself (the problem keeps it
+        for the process either way)."""
+        if has_graph(problem):
+            _build(problem)
+
     def _setup(self, problem: Any, **kwargs: Any) -> None:
         if not has_graph(problem):
             raise ValueError(

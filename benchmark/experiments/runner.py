@@ -305,6 +305,16 @@ def build_algorithm(config: RunConfig, *, reference: bool = False) -> Algorithm:
     return make(config.algorithm.name, **as_tuples(dict(config.algorithm.options)))
 
 
+def prepare_algorithm(algorithm: Algorithm, problem: Problem) -> None:
+    """Let ``algorithm`` build what it needs of ``problem`` before the run is timed: an
+    optional ``prepare(problem)`` method (``ipopt-ms`` compiles the problem's Jacobian there).
+    Called in the set-up phase, so a one-off compile is set-up time, as the evaluator's is,
+    never optimiser time or part of the batch log's clock."""
+    prepare = getattr(algorithm, "prepare", None)
+    if callable(prepare):
+        prepare(problem)
+
+
 def run_algorithm(
     problem: Problem, algorithm: Algorithm, budget: int, seed: int, checkpoints: Any
 ) -> tuple[ArchivingProblem, Result]:
@@ -421,6 +431,7 @@ def execute(
     try:
         inner = build_problem(config, threads)
         alg = build_algorithm(config)
+        prepare_algorithm(alg, inner)
         built = time.perf_counter()
         wrapped, res = run_algorithm(inner, alg, config.budget, config.run_seed, config.checkpoints)
         return run_result(

@@ -44,6 +44,7 @@ from ..experiments.runner import (
     build_algorithm,
     build_problem,
     execute,
+    prepare_algorithm,
     run_algorithm,
     run_result,
 )
@@ -297,6 +298,7 @@ def _measure_cell(
     t0 = time.perf_counter()
     problem = build_problem(config)
     alg = build_algorithm(config, reference=kind == "reference")
+    prepare_algorithm(alg, problem)
     t1 = time.perf_counter()
     wrapped, res = run_algorithm(problem, alg, config.budget, config.run_seed, config.checkpoints)
     t2 = time.perf_counter()
