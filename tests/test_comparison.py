@@ -14,6 +14,8 @@ from benchmark.studies.comparison import (
     equal_time_tidy,
     pace_seconds,
     run_seconds,
+    suite_comparison_markdown,
+    suite_comparison_table,
 )
 
 
@@ -77,3 +79,74 @@ def test_comparison_table_and_markdown(results) -> None:  # type: ignore[no-unty
     assert (
         text.count("| best |") >= 1 and len(text.splitlines()) == 2 + 2 + 3
     )  # title, blank, header, rule, rows
+
+
+# --------------------------------------------------------------------------------------------
+# across a suite's instances
+
+SUITE = "test-comparison"
+
+
+@pytest.fixture(scope="module")
+def suite_results(tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-untyped-def]
+    import problems
+    from problems import SuiteMember
+
+    members = [
+        SuiteMember("zdt1", {"n_var": 6}, "zdt1/6", {"kind": "a"}),
+        SuiteMember("zdt2", {"n_var": 6}, "zdt2/6", {"kind": "a"}),
+        SuiteMember("zdt3", {"n_var": 6}, "zdt3/6", {"kind": "b"}),
+        SuiteMember("dtlz2", {"n_obj": 2, "n_var": 6}, "dtlz2/2", {"kind": "b"}),
+    ]
+    problems.register_suite(SUITE, members, replace=True)
+    exp = Experiment(
+        name="suite-cmp",
+        out=tmp_path_factory.mktemp("suite-comparison"),
+        suites=[SUITE],
+        algorithms=["nsga2", "random", "mopso"],
+        seeds=3,
+        budget=400,
+        pop=20,
+    )
+    return run_experiment(exp)
+
+
+def test_suite_comparison_ranks_the_per_instance_medians(suite_results) -> None:  # type: ignore[no-untyped-def]
+    table = suite_comparison_table(suite_results, by="kind")
+    assert list(dict.fromkeys(table.group)) == ["all", "kind = a", "kind = b"]
+    assert table.groupby("group").instances.first().to_dict() == {
+        "all": 4, "kind = a": 2, "kind = b": 2
+    }  # fmt: skip
+    summary = suite_results.summary()
+    medians = summary[summary.indicator == "hv"].pivot(
+        index="problem", columns="algorithm", values="median"
+    )
+    seconds = pace_seconds(suite_results)
+    timed = equal_time_tidy(suite_results, seconds)
+    time_medians = timed.pivot_table(
+        index="problem", columns="algorithm", values="value", aggfunc="median"
+    )
+    done = timed.pivot_table(
+        index="problem", columns="algorithm", values="evaluations", aggfunc="median"
+    )
+    for group, problems_in in (
+        ("all", list(medians.index)),
+        ("kind = a", ["zdt1[n_var=6]", "zdt2[n_var=6]"]),
+        ("kind = b", ["dtlz2[n_obj=2,n_var=6]", "zdt3[n_var=6]"]),
+    ):
+        rows = table[table.group == group].set_index("algorithm")
+        for side, m in (("", medians), ("time_", time_medians)):
+            m = m.loc[problems_in]
+            ranks = (-m).rank(axis=1, method="average").mean(axis=0)
+            assert rows[f"{side}rank"].to_dict() == pytest.approx(ranks.to_dict())
+            assert rows[f"{side}hv"].to_dict() == pytest.approx(m.median(axis=0).to_dict())
+            assert rows[f"{side}wins"].sum() == pytest.approx(len(problems_in))
+            assert rows[f"{side}tied"].loc[ranks.idxmin()]
+        assert rows.time_evaluations.to_dict() == pytest.approx(
+            done.loc[problems_in].median(axis=0).to_dict()
+        )
+    text = suite_comparison_markdown(table)
+    assert text.startswith("**all** (4 instances; Friedman p = ")
+    assert text.count("| mopso |") == 3
+    with pytest.raises(ValueError, match=r"by='arm' is not a problem-group column; .*kind"):
+        suite_comparison_table(suite_results, by="arm")

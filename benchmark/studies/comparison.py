@@ -23,12 +23,20 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pandas as pd
 
-from ..analysis.statistics import summary_table
+from ..analysis.ranking import rank_across_problems
+from ..analysis.statistics import median_table, summary_table
 
 if TYPE_CHECKING:
     from ..results import Results
 
-__all__ = ["comparison_table", "equal_time_tidy", "pace_seconds", "run_seconds"]
+__all__ = [
+    "comparison_table",
+    "equal_time_tidy",
+    "pace_seconds",
+    "run_seconds",
+    "suite_comparison_markdown",
+    "suite_comparison_table",
+]
 
 #: the optimiser whose whole-budget wall time sets the equal-time comparison by default
 PACE_SETTER = "nsga2"
@@ -164,6 +172,118 @@ def comparison_markdown(table: pd.DataFrame) -> str:
                 f"| {row.time_hv:.3f} ({row.time_iqr:.3f}) "
                 f"| {p(row.time_p_holm, row.algorithm == row.time_best)} "
                 f"| {row.time_evaluations:,.0f} | {row.run_seconds:.2f} |"
+            )
+        parts.append("")
+    return "\n".join(parts)
+
+
+def suite_comparison_table(
+    results: Results,
+    *,
+    pace_setter: str = PACE_SETTER,
+    by: str = "arm",
+    alpha: float = 0.05,
+) -> pd.DataFrame:
+    """The comparison read across a suite's instances, for every instance together
+    (``group`` "all") and per value of the problem-group column ``by`` (``"arm"`` for
+    ``trajectory-v1``; :meth:`Results.problem_groups`): per ``group`` and ``algorithm``,
+
+    * ``rank`` and ``time_rank``: the mean Friedman rank over the group's instances of the
+      per-instance median hypervolume at equal evaluations and at equal time (the
+      pace-setter's median whole-run seconds on each instance), 1 = best;
+    * ``tied`` and ``time_tied``: True when the Nemenyi test at ``alpha`` does not separate it
+      from the first-ranked optimiser (the critical-difference diagram's top group);
+    * ``wins`` and ``time_wins``: the instances where its median is the best (ties share);
+    * ``hv`` and ``time_hv``: the median over instances of the per-instance medians;
+    * ``time_evaluations``: the median over instances of the evaluations done by the time;
+    * ``run_seconds``: the median over instances of its median whole-run seconds;
+    * ``instances``: how many instances the group has.
+
+    The table's ``attrs`` hold, per group, Friedman's p and the critical difference of both
+    rankings. A ``ValueError`` says what is missing when a group has fewer than 2 instances
+    or an optimiser did not run on every instance."""
+    summary = results.summary()
+    hv = summary[summary.indicator == "hv"][["problem", "indicator", "algorithm", "median"]]
+    instances = sorted(set(hv.problem))
+    seconds = pace_seconds(results, pace_setter)
+    tidy = equal_time_tidy(results, {p: seconds[p] for p in instances if p in seconds})
+    timed = median_table(tidy.drop(columns="evaluations"), {"hv": True})
+    done = tidy.groupby(["problem", "algorithm"])["evaluations"].median().rename("done")
+    whole = run_seconds(results).groupby(["problem", "algorithm"])["seconds"].median()
+    groups = results.problem_groups().set_index("problem")
+    if by not in groups.columns:
+        raise ValueError(
+            f"by={by!r} is not a problem-group column; the columns are "
+            f"{', '.join(c for c in groups.columns if c != 'suite') or '(none)'}"
+        )
+    chosen: list[tuple[str, list[str]]] = [("all", instances)]
+    for value in sorted({str(groups.at[p, by]) for p in instances if p in groups.index}):
+        if value:
+            chosen.append((f"{by} = {value}", [p for p in instances if groups.at[p, by] == value]))
+    frames, attrs = [], {}
+    for name, members in chosen:
+        part = {}
+        for side, medians in (("", hv), ("time_", timed)):
+            block = medians[medians.problem.isin(members)]
+            ranking = rank_across_problems(block, "hv", True, alpha)
+            scores = ranking.scores
+            best = scores.eq(scores.max(axis=1), axis=0)
+            wins = best.div(best.sum(axis=1), axis=0).sum(axis=0)
+            first = str(ranking.ranks.index[0])
+            part[f"{side}rank"] = ranking.ranks
+            part[f"{side}tied"] = pd.Series(
+                {
+                    a: a == first or ranking.pairwise.at[first, a] >= alpha
+                    for a in ranking.ranks.index
+                }
+            )
+            part[f"{side}wins"] = wins
+            part[f"{side}hv"] = scores.median(axis=0)
+            attrs[f"{name}: {side}friedman_p"] = ranking.p_value
+            attrs[f"{name}: {side}critical_difference"] = ranking.cd
+        frame = pd.DataFrame(part)
+        inside = done.index.get_level_values("problem").isin(members)
+        frame["time_evaluations"] = done[inside].groupby(level="algorithm").median()
+        inside = whole.index.get_level_values("problem").isin(members)
+        frame["run_seconds"] = whole[inside].groupby(level="algorithm").median()
+        frame["instances"] = len(members)
+        frames.append(frame.rename_axis("algorithm").reset_index().assign(group=name))
+    table = pd.concat(frames, ignore_index=True)
+    order = ["group", "algorithm", "rank", "tied", "wins", "hv", "time_rank", "time_tied"]
+    order += ["time_wins", "time_hv", "time_evaluations", "run_seconds", "instances"]
+    table = table[order].sort_values(["group", "rank"], kind="stable").reset_index(drop=True)
+    table.attrs.update(attrs, alpha=alpha, pace_setter=pace_setter)
+    return table
+
+
+def suite_comparison_markdown(table: pd.DataFrame) -> str:
+    """The table of :func:`suite_comparison_table` as one Markdown table per group: mean
+    rank (a "*" marks the top group the Nemenyi test cannot separate), instances won and the
+    median hypervolume, at equal evaluations and at equal time, then the evaluations done by
+    the equal time and the seconds per run."""
+
+    def mark(rank: float, tied: bool) -> str:
+        return f"{rank:.2f}{' *' if tied else ''}"
+
+    parts = []
+    for group, block in table.groupby("group", sort=False):
+        a = table.attrs
+        parts += [
+            f"**{group}** ({int(block.instances.iloc[0])} instances; Friedman p = "
+            f"{a.get(f'{group}: friedman_p', float('nan')):.2g} at equal evaluations, "
+            f"{a.get(f'{group}: time_friedman_p', float('nan')):.2g} at equal time; critical "
+            f"difference {a.get(f'{group}: critical_difference', float('nan')):.2f})",
+            "",
+            "| algorithm | mean rank, equal evaluations | instances won | median hv "
+            "| mean rank, equal time | instances won | median hv | evaluations by then "
+            "| seconds per run |",
+            "|---|---|---|---|---|---|---|---|---|",
+        ]
+        for row in block.itertuples(index=False):
+            parts.append(
+                f"| {row.algorithm} | {mark(row.rank, row.tied)} | {row.wins:.1f} "
+                f"| {row.hv:.3f} | {mark(row.time_rank, row.time_tied)} | {row.time_wins:.1f} "
+                f"| {row.time_hv:.3f} | {row.time_evaluations:,.0f} | {row.run_seconds:.2f} |"
             )
         parts.append("")
     return "\n".join(parts)
