@@ -454,12 +454,22 @@ class Results:
     def fixed_time(self, seconds: Sequence[float] | Mapping[str, float]) -> pd.DataFrame:
         """The gap at fixed wall times: per ``problem``, ``algorithm`` and ``seconds`` since
         the optimiser started, as :meth:`fixed_budget`, plus ``evaluations`` (the median
-        count the runs had finished by then). ``seconds`` is a list applied to every problem
-        or a mapping problem -> one time (e.g. the median wall time of one optimiser's runs
-        there, for a comparison at equal time). A run stops contributing at its end: past its
-        last batch it keeps its final archive (a run that finished its budget early is not
-        given more evaluations). Exact for runs with a batch log ("log"); older runs
-        without batch times raise ``ValueError``."""
+        count the runs had finished by then); the per-run rows are :meth:`at_time`'s."""
+        runs = self.at_time(seconds).drop(columns="hv")
+        return aggregates.fixed_time_table(runs)
+
+    def at_time(self, seconds: Sequence[float] | Mapping[str, float]) -> pd.DataFrame:
+        """Every run read at fixed wall times: one row per (run, time) with ``problem``,
+        ``algorithm``, ``seed``, ``seconds`` (since the optimiser started), ``gap`` and
+        ``hv`` (the reference set's hypervolume minus the gap: the normalised hypervolume of
+        the archive after the batches that ended by then), ``evaluations`` (how many that
+        was) and ``resolution``. ``seconds`` is a list applied to every problem or a mapping
+        problem -> one time (e.g. the median wall time of one optimiser's runs there, for a
+        comparison at equal time). A run stops at its end: past its last batch it keeps its
+        final archive (a run that finished its budget early is not given more evaluations);
+        a run that raised has an empty archive (``hv`` 0, ``resolution`` "failed"). Exact
+        for runs with a batch log ("log"); older runs without batch times raise
+        ``ValueError``."""
         if isinstance(seconds, Mapping):
             chosen = {str(p): [float(t)] for p, t in seconds.items()}
         else:
@@ -482,21 +492,19 @@ class Results:
                 )
             gaps = trace.gap(done)
             rows += [
-                (ident["problem"], ident["algorithm"], ident["seed"], t, g, e, trace.resolution)
+                (ident["problem"], ident["algorithm"], ident["seed"], t, g,
+                 trace.reference_hv - g, e, trace.resolution)
                 for t, g, e in zip(times, gaps, done, strict=True)
-            ]
+            ]  # fmt: skip
         refs = self.reference_sets()
         for cfg in self._failed_here():
             hv = ReferenceScale.of(refs[cfg.problem.label]).hv
             rows += [
-                (cfg.problem.label, cfg.algorithm.label, cfg.seed_index, t, hv, 0.0, "failed")
+                (cfg.problem.label, cfg.algorithm.label, cfg.seed_index, t, hv, 0.0, 0.0, "failed")
                 for t in chosen.get(cfg.problem.label, [])
             ]
-        frame = pd.DataFrame(
-            rows,
-            columns=["problem", "algorithm", "seed", "seconds", "gap", "evaluations", "resolution"],
-        )
-        return aggregates.fixed_time_table(frame)
+        columns = ["problem", "algorithm", "seed", "seconds", "gap", "hv", "evaluations"]
+        return pd.DataFrame(rows, columns=[*columns, "resolution"])
 
     def first_feasible(self) -> pd.DataFrame:
         """One row per run: ``problem``, ``algorithm``, ``seed``, ``first_feasible`` (the

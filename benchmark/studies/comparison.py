@@ -79,30 +79,12 @@ def pace_seconds(results: Results, pace_setter: str = PACE_SETTER) -> dict[str, 
 def equal_time_tidy(results: Results, seconds: Mapping[str, float]) -> pd.DataFrame:
     """One row per run on a problem of ``seconds``: ``problem``, ``algorithm``, ``seed``,
     ``indicator`` ("hv"), ``value`` (the normalised hypervolume of the archive after the batches
-    that ended within that problem's time), ``evaluations`` (how many that was). Runs that
-    raised count as an empty archive (hypervolume 0)."""
-    rows = []
-    for run in results.runs:
-        problem = run.config.problem.label
-        if problem not in seconds:
-            continue
-        trace = results.trace(run.key)
-        done = trace.evaluations_by([seconds[problem]])
-        if np.isnan(done).any():
-            raise ValueError(
-                f"run {run.key} ({run.config.algorithm.label} on {problem}) has no batch log "
-                "(stored before format 3); re-run it for a comparison at equal time"
-            )
-        hv = trace.reference_hv - float(trace.gap(done)[0])
-        rows.append(
-            (problem, run.config.algorithm.label, run.config.seed_index, "hv", hv, float(done[0]))
-        )
-    for cfg in results.failed:
-        if cfg.problem.label in seconds:
-            rows.append((cfg.problem.label, cfg.algorithm.label, cfg.seed_index, "hv", 0.0, 0.0))
-    return pd.DataFrame(
-        rows, columns=["problem", "algorithm", "seed", "indicator", "value", "evaluations"]
-    )
+    that ended within that problem's time), ``evaluations`` (how many that was): the tidy form
+    of :meth:`Results.at_time` that the statistics take. Runs that raised count as an empty
+    archive (hypervolume 0)."""
+    runs = results.at_time(seconds)
+    tidy = runs[["problem", "algorithm", "seed"]].assign(indicator="hv", value=runs.hv)
+    return tidy.assign(evaluations=runs.evaluations)
 
 
 def comparison_table(
