@@ -15,13 +15,12 @@ from typing import Any
 
 import numpy as np
 from moocore import is_nondominated
-from pymoo.core.algorithm import Algorithm
 from pymoo.core.population import Population
 from pymoo.core.problem import Problem
 from pymoo.termination.max_eval import MaximumFunctionCallTermination
 
 from ..bounds import outside_bounds
-from ..native.evaluator import ArrayEvaluator, constraint_violation
+from ..native.evaluator import ArrayAlgorithm, ArrayEvaluator, constraint_violation
 from ..population import check_pop_size
 from .protocol import AskTell, SearchSpace
 
@@ -33,7 +32,7 @@ class OptimizerOutputError(ValueError):
     outside the bounds); the message names the optimiser and the value."""
 
 
-class AskTellAlgorithm(Algorithm):
+class AskTellAlgorithm(ArrayAlgorithm):
     """Wraps an ask/tell optimiser (see :mod:`algorithms.asktell.protocol`) as a pymoo
     ``Algorithm``.
 
@@ -49,8 +48,9 @@ class AskTellAlgorithm(Algorithm):
         the optimiser's name in error messages (default: ``make``'s qualified name).
     implementation:
         what produced the run, recorded with it (e.g. ``"optuna 5.1.0"``); default ``name``.
-    termination, seed, verbose, callback, save_history, output, display:
-        as for any pymoo algorithm.
+    options:
+        pymoo's own keyword arguments (``termination``, ``seed``, ``verbose``, ...:
+        :class:`~algorithms.native.evaluator.ArrayAlgorithm`).
     """
 
     def __init__(
@@ -60,13 +60,7 @@ class AskTellAlgorithm(Algorithm):
         pop_size: int = 100,
         name: str | None = None,
         implementation: str | None = None,
-        termination: Any = None,
-        seed: int | None = None,
-        verbose: bool = False,
-        callback: Any = None,
-        save_history: bool = False,
-        output: Any = None,
-        display: Any = None,
+        **options: Any,
     ) -> None:
         if not callable(make):
             raise TypeError(
@@ -74,16 +68,7 @@ class AskTellAlgorithm(Algorithm):
                 "and returning an object with ask(n) and tell(x, f, g)"
             )
         size = check_pop_size(pop_size)
-        super().__init__(
-            termination=termination,
-            seed=seed,
-            verbose=verbose,
-            callback=callback,
-            save_history=save_history,
-            output=output,
-            display=display,
-            evaluator=ArrayEvaluator(),
-        )
+        super().__init__(**options)
         self.make = make
         self.pop_size = size
         self.name = name or getattr(make, "__qualname__", None) or repr(make)

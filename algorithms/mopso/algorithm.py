@@ -50,8 +50,9 @@ class MOPSO(SwarmAlgorithm):
     sampling:
         Initial swarm: a pymoo ``Sampling`` or an (n_P, n_var) array (default: uniform in the
         bounds, drawn from ``self.random_state``).
-    termination, seed, verbose, callback, save_history, output, display:
-        As for any pymoo algorithm (``minimize`` passes them too).
+    options:
+        pymoo's own keyword arguments (``termination``, ``seed``, ``verbose``, ...:
+        :class:`~algorithms.native.evaluator.ArrayAlgorithm`).
     """
 
     #: which implementation produced a run (recorded with it): ours, not a port of pymoo's
@@ -62,24 +63,9 @@ class MOPSO(SwarmAlgorithm):
         config: MOPSOConfig | None = None,
         *,
         sampling: Sampling | np.ndarray | None = None,
-        termination: Any = None,
-        seed: int | None = None,
-        verbose: bool = False,
-        callback: Any = None,
-        save_history: bool = False,
-        output: Any = None,
-        display: Any = None,
+        **options: Any,
     ) -> None:
-        super().__init__(
-            termination=termination,
-            seed=seed,
-            verbose=verbose,
-            callback=callback,
-            save_history=save_history,
-            output=output,
-            display=display,
-            evaluator=ArrayEvaluator(),
-        )
+        super().__init__(**options)
         self.config = config if config is not None else MOPSOConfig()
         if not isinstance(self.config, MOPSOConfig):
             raise TypeError(f"config must be a MOPSOConfig, not {type(self.config).__name__}")

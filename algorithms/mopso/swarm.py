@@ -9,12 +9,13 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from pymoo.core.algorithm import Algorithm
 from pymoo.core.population import Population
 from pymoo.termination.max_eval import MaximumFunctionCallTermination
 
+from ..native.evaluator import ArrayAlgorithm
 
-class SwarmAlgorithm(Algorithm):
+
+class SwarmAlgorithm(ArrayAlgorithm):
     """The shared part of the project's swarms (see the module docstring)."""
 
     _last_batch: tuple[np.ndarray, np.ndarray, np.ndarray] | None

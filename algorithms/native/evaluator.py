@@ -1,9 +1,13 @@
 """Evaluation on arrays: pymoo's ``Evaluator`` without a ``Population`` of ``Individual``
-objects, for the algorithms that iterate on arrays (our MOPSO and :mod:`algorithms.native`)."""
+objects, for the algorithms that iterate on arrays (our MOPSO and :mod:`algorithms.native`),
+and :class:`ArrayAlgorithm`, the pymoo ``Algorithm`` base of those written here."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
+from pymoo.core.algorithm import Algorithm
 from pymoo.core.evaluator import Evaluator
 from pymoo.core.individual import Individual, calc_cv
 from pymoo.core.problem import Problem
@@ -52,3 +56,35 @@ def constraint_violation(g: np.ndarray, h: np.ndarray | None = None) -> np.ndarr
         return np.sum(np.maximum(0.0, g), axis=1) + 0.0
     rows = [calc_cv(G=g[i], H=None if h is None else h[i]) for i in range(len(g))]
     return np.asarray(rows, dtype=float).reshape(-1)
+
+
+class ArrayAlgorithm(Algorithm):
+    """A pymoo ``Algorithm`` that evaluates through :class:`ArrayEvaluator`: the base of the
+    algorithms written here (MOPSO, SMPSO, the ask/tell adapter). Its keyword arguments are
+    pymoo's own (``minimize`` passes them too), so a subclass takes its options and forwards
+    the rest: ``termination``, ``seed``, ``verbose``, ``callback``, ``save_history``,
+    ``output`` and ``display``."""
+
+    evaluator: ArrayEvaluator
+
+    def __init__(
+        self,
+        *,
+        termination: Any = None,
+        seed: int | None = None,
+        verbose: bool = False,
+        callback: Any = None,
+        save_history: bool = False,
+        output: Any = None,
+        display: Any = None,
+    ) -> None:
+        super().__init__(
+            termination=termination,
+            seed=seed,
+            verbose=verbose,
+            callback=callback,
+            save_history=save_history,
+            output=output,
+            display=display,
+            evaluator=ArrayEvaluator(),
+        )

@@ -107,8 +107,9 @@ class SMPSO(SwarmAlgorithm):
     ----------
     config:
         :class:`SMPSOConfig` (default ``SMPSOConfig()``).
-    termination, seed, verbose, callback, save_history, output, display:
-        As for any pymoo algorithm (``minimize`` passes them too).
+    options:
+        pymoo's own keyword arguments (``termination``, ``seed``, ``verbose``, ...:
+        :class:`~algorithms.native.evaluator.ArrayAlgorithm`).
     """
 
     #: which implementation produced a run (recorded with it): ours, not a port of jMetalPy's
@@ -117,25 +118,9 @@ class SMPSO(SwarmAlgorithm):
     def __init__(
         self,
         config: SMPSOConfig | None = None,
-        *,
-        termination: Any = None,
-        seed: int | None = None,
-        verbose: bool = False,
-        callback: Any = None,
-        save_history: bool = False,
-        output: Any = None,
-        display: Any = None,
+        **options: Any,
     ) -> None:
-        super().__init__(
-            termination=termination,
-            seed=seed,
-            verbose=verbose,
-            callback=callback,
-            save_history=save_history,
-            output=output,
-            display=display,
-            evaluator=ArrayEvaluator(),
-        )
+        super().__init__(**options)
         self.config = config if config is not None else SMPSOConfig()
         if not isinstance(self.config, SMPSOConfig):
             raise TypeError(f"config must be an SMPSOConfig, not {type(self.config).__name__}")
