@@ -25,10 +25,11 @@ listing the registry stays light.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from ._builtins import register_builtins
 from ._registry import AlgorithmEntry, create, create_reference, describe, names, register
+from .core.lazy import lazy_exports
 from .mopso.config import PAPER, MOPSOConfig
 
 if TYPE_CHECKING:
@@ -48,15 +49,4 @@ __all__ = [
 
 register_builtins()
 
-
-def __getattr__(name: str) -> Any:
-    if name == "MOPSO":
-        from .mopso.algorithm import MOPSO
-
-        globals()[name] = MOPSO  # later look-ups skip this function
-        return MOPSO
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_exports(__name__, {"MOPSO": ".mopso.algorithm"}, __all__)

@@ -19,6 +19,8 @@ import importlib
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
+from algorithms.core.lazy import lazy_exports
+
 if TYPE_CHECKING:
     from pymoo.core.problem import Problem
 
@@ -57,14 +59,7 @@ _LAZY = frozenset(
     | {f"ZDT{i}" for i in (1, 2, 3, 4, 6)}
     | {f"DTLZ{i}" for i in range(1, 8)}
 )
-
-
-def __getattr__(name: str) -> Any:
-    if name not in _LAZY:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module("._suite_problems", __package__), name)
-    globals()[name] = value
-    return value
+__getattr__, __dir__ = lazy_exports(__name__, dict.fromkeys(_LAZY, "._suite_problems"))
 
 
 # --------------------------------------------------------------------------------------------

@@ -15,9 +15,9 @@ registering the entries stays light.
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
+from ..core.lazy import lazy_exports
 from ._libraries import OutsideLibraryMissing
 from .protocol import AskTell, SearchSpace
 
@@ -34,14 +34,4 @@ __all__ = [
 
 _LAZY = {"AskTellAlgorithm": ".algorithm", "OptimizerOutputError": ".algorithm"}
 
-
-def __getattr__(name: str) -> Any:
-    if name not in _LAZY:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(_LAZY[name], __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_exports(__name__, _LAZY, __all__)

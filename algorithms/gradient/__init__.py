@@ -16,15 +16,10 @@ hook through which the derivative evaluations are charged in function-evaluation
 
 from __future__ import annotations
 
+from ..core.lazy import lazy_exports
 from .seam import GRAPH_REQUIRED, has_graph
 
 __all__ = ["GRAPH_REQUIRED", "IpoptMultiStart", "has_graph"]
 
-
-def __getattr__(name: str) -> object:
-    # the algorithm imports CasADi; registering the entry and `bench list` must not
-    if name == "IpoptMultiStart":
-        from .ipopt import IpoptMultiStart
-
-        return IpoptMultiStart
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+# the algorithm imports CasADi; registering the entry and `bench list` must not
+__getattr__, __dir__ = lazy_exports(__name__, {"IpoptMultiStart": ".ipopt"}, __all__)

@@ -7,9 +7,9 @@ neither.
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
+from ..core.lazy import lazy_exports
 from .config import SMPSOConfig, clamp_velocity, constriction_coefficient, velocity_limit
 
 if TYPE_CHECKING:
@@ -27,14 +27,4 @@ __all__ = [
 #: the names loaded on first use, and their module
 _LAZY = {"SMPSO": ".algorithm", "CrowdingArchive": ".algorithm"}
 
-
-def __getattr__(name: str) -> Any:
-    if name not in _LAZY:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(_LAZY[name], __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_exports(__name__, _LAZY, __all__)
