@@ -239,6 +239,37 @@ def test_optuna_sees_the_constraints() -> None:
     assert [list(t.constraints.values()) for t in trials] == out["G"].tolist()
 
 
+def test_the_optuna_4_path_constraints_func_runs_as_optuna_5s(monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """Without ``Trial.set_constraint`` (Optuna 4) the G rows go in as a user attribute that
+    the sampler's ``constraints_func`` reads; the run must be the one Optuna 5's per-trial
+    constraints give (same asks, batch after batch), so both paths feed NSGA-II alike."""
+    from algorithms.asktell._optuna import OptunaAskTell
+
+    problem = get_problem("tnk")
+
+    def asks(adapter: OptunaAskTell) -> list[np.ndarray]:
+        seen = []
+        for _ in range(4):
+            x = adapter.ask(10)
+            out = problem.evaluate(x, return_as_dictionary=True)
+            adapter.tell(x, out["F"], out["G"])
+            seen.append(x)
+        return seen
+
+    space = SearchSpace(xl=problem.xl, xu=problem.xu, n_obj=2, n_ieq=2, batch=10, budget=40, seed=3)
+    optuna5 = asks(OptunaAskTell(space, sampler="nsga2"))
+    for cls in optuna.trial.Trial.__mro__:  # as Optuna 4: no class has the method
+        if "set_constraint" in vars(cls):
+            monkeypatch.delattr(cls, "set_constraint")
+    adapter = OptunaAskTell(space, sampler="nsga2")
+    assert not adapter.set_constraint
+    optuna4 = asks(adapter)
+    stored = [t.user_attrs["constraints"] for t in adapter.study.trials]
+    assert len(stored) == 40 and any(max(g) > 0 for g in stored)  # some infeasible rows
+    for a, b in zip(optuna5, optuna4, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
 def test_batched_tpe_with_the_constant_liar_has_no_near_duplicates() -> None:
     """Six batches of 20 on a 5-variable ZDT1, then the closest pair in the next batch: with
     the liar it is ≥ 0.04 apart in the unit box; without it (the pitfall) closer."""
