@@ -307,3 +307,36 @@ if __name__ == "__main__":
         measure_starts(int(sys.argv[2]), int(sys.argv[3]))
     else:
         raise SystemExit("usage: python -m tests.test_ipopt_ms cost | starts BUDGET SEEDS")
+
+
+def test_a_run_records_what_its_solves_did(tmp_path) -> None:
+    """``details.report``: the solves' outcomes, counted from the algorithm's own records."""
+    from benchmark import Experiment
+    from benchmark.experiments.cells import plan
+    from benchmark.experiments.runner import execute
+
+    exp = Experiment(
+        name="r",
+        out=tmp_path,
+        # the VM's Jacobian: compiling it would add ~30 s to the default run on a clean cache
+        problems=[{"name": "paper", "options": {"backend": "vm"}}],
+        algorithms=[{"name": "ipopt-ms", "options": {"max_iter": 15}}],
+        seeds=1,
+        budget=150,
+        pop=4,
+    )
+    cell = plan(exp)[0]
+    result = execute(cell.key, cell.config, keep_algorithm=True)
+    assert result.status == "ok", result.error
+    report, solves = result.details["report"], result.algorithm.solves
+    assert report["solves"] == len(solves) > 0
+    assert sum(report["status"].values()) == len(solves)
+    assert report["status"] == {s: [r["status"] for r in solves].count(s) for s in report["status"]}
+    assert report["end_feasible"] == sum(bool(r["end_feasible"]) for r in solves)
+    assert 0 <= report["start_feasible"] <= len(solves)
+    json.dumps(report)  # storable as the record's JSON
+    nsga2 = Experiment(
+        name="n", out=tmp_path, problems=["zdt1"], algorithms=["nsga2"], seeds=1, budget=40, pop=20
+    )
+    other = plan(nsga2)[0]
+    assert execute(other.key, other.config).details["report"] is None

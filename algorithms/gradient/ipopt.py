@@ -253,6 +253,23 @@ class IpoptMultiStart(Algorithm):
         record["jacobians"] = session.jacobians - before[1]
         self.solves.append(record)
 
+    def run_report(self) -> dict[str, Any]:
+        """What the solves of this run did, for the run's record (``details.report``):
+        ``solves``, how many started and ended feasible (``start_feasible``,
+        ``end_feasible``), IPOPT's return statuses with their counts (``status``; "budget":
+        stopped by the evaluation budget) and the median ``iterations``."""
+        statuses: dict[str, int] = {}
+        for record in self.solves:
+            statuses[record["status"]] = statuses.get(record["status"], 0) + 1
+        iterations = [record["iterations"] for record in self.solves]
+        return {
+            "solves": len(self.solves),
+            "start_feasible": sum(bool(r["start_feasible"]) for r in self.solves),
+            "end_feasible": sum(bool(r["end_feasible"]) for r in self.solves),
+            "status": dict(sorted(statuses.items())),
+            "iterations": float(np.median(iterations)) if iterations else None,
+        }
+
     # --- bookkeeping ------------------------------------------------------------------------
     def _absorb(self, pop: Population) -> None:
         merged = Population.merge(self.front, pop) if len(self.front) else pop

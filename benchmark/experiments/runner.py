@@ -305,6 +305,12 @@ def build_algorithm(config: RunConfig, *, reference: bool = False) -> Algorithm:
     return make(config.algorithm.name, **as_tuples(dict(config.algorithm.options)))
 
 
+def _report_of(algorithm: Any) -> dict[str, Any] | None:
+    """The algorithm's optional ``run_report()``: a JSON-ready dict about its finished run."""
+    report = getattr(algorithm, "run_report", None)
+    return dict(report()) if callable(report) else None
+
+
 def prepare_algorithm(algorithm: Algorithm, problem: Problem) -> None:
     """Let ``algorithm`` build what it needs of ``problem`` before the run is timed: an
     optional ``prepare(problem)`` method (``ipopt-ms`` compiles the problem's Jacobian there).
@@ -381,6 +387,8 @@ def run_result(
                 getattr(res.algorithm, "config", None), "archive_size", None
             ),
             "implementation": getattr(res.algorithm, "implementation", "pymoo"),
+            # what an algorithm says of its own run (ipopt-ms: its solves' outcomes), or None
+            "report": _report_of(res.algorithm),
             "evaluator_signature": _signature_of(inner),
             "builds": dict(builds) if builds else None,
             # "exact", or why the run has no archive log (then its runtimes are coarser)
