@@ -98,7 +98,8 @@ def suite_results(tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-
         SuiteMember("zdt3", {"n_var": 6}, "zdt3/6", {"kind": "b"}),
         SuiteMember("dtlz2", {"n_obj": 2, "n_var": 6}, "dtlz2/2", {"kind": "b"}),
     ]
-    problems.register_suite(SUITE, members, replace=True)
+    # not built-in: the package's reference collections cover the built-in suites only
+    problems.register_suite(SUITE, members, origin="tests.test_comparison", replace=True)
     exp = Experiment(
         name="suite-cmp",
         out=tmp_path_factory.mktemp("suite-comparison"),
