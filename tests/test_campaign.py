@@ -10,7 +10,6 @@ import subprocess
 import sys
 import time
 from pathlib import Path
-from typing import ClassVar
 
 import numpy as np
 import pandas as pd
@@ -478,25 +477,22 @@ def test_runs_evaluate_with_blas_single_threaded(tmp_path: Path, monkeypatch) ->
     )  # and the limit is lifted after the run
 
 
-class _SlowToPrepare:
+PREPARE_SECONDS = 1.0
+#: the problems ``slow_to_prepare``'s algorithms were prepared for
+PREPARED: list[object] = []
+
+
+def slow_to_prepare(pop_size: int = 20) -> object:
     """A plug-in factory whose algorithm spends PREPARE_SECONDS in ``prepare`` (as a
     Jacobian's compile would) and records the problem it was given."""
+    from pymoo.algorithms.moo.nsga2 import NSGA2
 
-    seen: ClassVar[list[object]] = []
+    class Prepared(NSGA2):
+        def prepare(self, problem: object) -> None:
+            PREPARED.append(problem)
+            time.sleep(PREPARE_SECONDS)
 
-    def __call__(self, pop_size: int = 20) -> object:
-        from pymoo.algorithms.moo.nsga2 import NSGA2
-
-        class Prepared(NSGA2):
-            def prepare(self, problem: object) -> None:
-                _SlowToPrepare.seen.append(problem)
-                time.sleep(PREPARE_SECONDS)
-
-        return Prepared(pop_size=pop_size)
-
-
-PREPARE_SECONDS = 1.0
-slow_to_prepare = _SlowToPrepare()
+    return Prepared(pop_size=pop_size)
 
 
 def test_an_algorithms_prepare_is_set_up_time_not_run_time(tmp_path: Path) -> None:
@@ -507,12 +503,9 @@ def test_an_algorithms_prepare_is_set_up_time_not_run_time(tmp_path: Path) -> No
         name="prep", out=str(tmp_path), seeds=1, budget=200, pop=20,
     )  # fmt: skip
     cell = plan(exp)[0]
-    _SlowToPrepare.seen.clear()
+    PREPARED.clear()
     result = runner.execute(cell.key, cell.config)
     assert result.status == "ok", result.error
-    assert (
-        len(_SlowToPrepare.seen) == 1
-        and type(_SlowToPrepare.seen[0]).__name__ != "ArchivingProblem"
-    )
+    assert len(PREPARED) == 1 and type(PREPARED[0]).__name__ != "ArchivingProblem"
     assert result.timings["setup_seconds"] >= PREPARE_SECONDS
     assert result.timings["algorithm_seconds"] < PREPARE_SECONDS / 2

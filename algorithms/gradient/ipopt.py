@@ -88,7 +88,7 @@ class IpoptMultiStart(Algorithm):
         self.front = Population.empty()
         self.solves: list[dict[str, Any]] = []
         self.implementation = "ipopt (casadi)"
-        # CasADi objects are built in _initialize_advance: a fresh algorithm pickles
+        # CasADi objects are built in prepare or _initialize_advance: a fresh algorithm pickles
         self._parts: dict[str, Any] | None = None
 
     # --- set-up ----------------------------------------------------------------------------
@@ -97,10 +97,9 @@ class IpoptMultiStart(Algorithm):
         starts, so that a one-off compile (~25 s for ``paper``'s graph, ~2 min for the Panda's
         on 2 cores) is counted as the run's set-up, as the evaluator's compile is, and not
         as optimiser time in its first round. The harness calls it when the algorithm has
-        it; without the call the first round builds the Jacobian itself (the problem keeps it
-        for the process either way)."""
+        it; without the call the first round builds the Jacobian itself."""
         if has_graph(problem):
-            _build(problem)
+            self._parts = _build(problem)
 
     def _setup(self, problem: Any, **kwargs: Any) -> None:
         if not has_graph(problem):
@@ -127,7 +126,8 @@ class IpoptMultiStart(Algorithm):
     def _initialize_advance(self, infills: Population | None = None, **kwargs: Any) -> None:
         assert infills is not None
         problem = self.problem
-        self._parts = _build(problem)
+        if self._parts is None:  # not prepared (or unpickled): build it now
+            self._parts = _build(problem)
         self._weights = spread_order(das_dennis(problem.n_obj, self.pop_size))
         self._n_solved = 0
         self._round = infills

@@ -190,7 +190,7 @@ def suite_comparison_table(
     seconds = pace_seconds(results, pace_setter)
     tidy = equal_time_tidy(results, {p: seconds[p] for p in instances if p in seconds})
     timed = median_table(tidy.drop(columns="evaluations"), {"hv": True})
-    done = tidy.groupby(["problem", "algorithm"])["evaluations"].median().rename("done")
+    done = tidy.groupby(["problem", "algorithm"])["evaluations"].median()
     whole = run_seconds(results).groupby(["problem", "algorithm"])["seconds"].median()
     groups = results.problem_groups().set_index("problem")
     if by not in groups.columns:
