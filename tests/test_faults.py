@@ -360,19 +360,16 @@ def test_dask_giving_up_on_a_cell_records_it_as_failed(
             distributed.Client(cluster) as client,
         ):
             summary = campaign.run_campaign(exp, scheduler=client)
-            # a task that shared a worker with a crashing one may be given up on too (Dask
-            # counts the failure against every task the dead worker held, and may do so again
-            # in the next run): the next runs retry it until it completes
+            # Dask counts a death against every task the dead worker held: a good cell given
+            # up on that way is run again alone and completes in this same campaign
             store = RunStore(exp.directory)
-            for _ in range(4):
-                again = campaign.run_campaign(exp, scheduler=client)
-                if len(store.keys()) == 2:
-                    break
-    assert summary.ran == 4 and summary.errors >= 2
+            assert len(store.keys()) == 2
+            assert (summary.ran, summary.errors) == (4, 2)
+            again = campaign.run_campaign(exp, scheduler=client)  # the failed cells only
     errors = store.errors()
     assert all("KilledWorker" in e["error"] for e in errors)
     assert sorted(e["config"]["algorithm"]["options"].get("crash") for e in errors) == [1, 1]
-    assert len(store.keys()) == 2 and again.errors == 2  # the crashing cells, once more
+    assert (again.ran, again.errors) == (2, 2) and len(store.keys()) == 2
 
 
 def test_a_file_in_the_way_of_a_run_folder_fails_that_run_with_its_path(

@@ -8,7 +8,11 @@ from __future__ import annotations
 import dataclasses
 import gzip
 import json
+import os
+import platform
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +20,7 @@ import pandas as pd
 import pytest
 
 import problems
-from benchmark.analysis import references
+from benchmark.analysis import last_bits, references
 from benchmark.analysis.reference_build import analytic_members, union_entries
 from benchmark.analysis.report import reference_set, summarise, tidy_table, write_report
 from benchmark.cli import main
@@ -65,16 +69,67 @@ def _values(tidy: pd.DataFrame, algorithm: str) -> pd.DataFrame:
 # --- the package's analytic collection --------------------------------------------------------
 
 
-def test_the_analytic_collection_is_every_suite_front_exactly() -> None:
+def test_the_analytic_collection_is_every_suite_front_up_to_the_last_bits() -> None:
     coll = references.load_package("analytic-v1")
     members = analytic_members()
     assert len(members) == len(coll.entries) >= 30
+    identical = 0
     for _, cfg in members:
         entry = coll.entries[references.identity_key(cfg)]
         front = problems.get_problem(cfg.name, **cfg.options).pareto_front()
-        np.testing.assert_array_equal(entry.points, front)  # bit for bit, in pymoo's order
-        assert entry.kind == "analytic" and entry.sha256 == references.points_sha256(front)
+        found = last_bits.compare(entry.points, front)  # in pymoo's order, shape and all
+        assert found.same, f"{cfg.name}: {found.describe()}"
+        assert entry.kind == "analytic"
+        if found.state == "identical":
+            identical += 1
+            assert entry.sha256 == references.points_sha256(front)
+    # NumPy's dispatch touches only fronts drawn through sin/cos/power (WFG1 on AVX2)
+    assert identical >= len(members) - 2
     assert references.check_collection(coll) == []
+
+
+def test_last_bits_tells_another_cpu_from_another_front() -> None:
+    rng = np.random.default_rng(3)
+    front = rng.uniform(0.0, 6.0, (200, 3))
+    front[0, 0] = 0.0
+    assert last_bits.compare(front, front.copy()).state == "identical"
+    near = front.copy()
+    near[5, 1] = np.nextafter(np.nextafter(near[5, 1], 9.0), 9.0)  # two ulp up
+    near[0, 0] = np.spacing(front[:, 0].max())  # zero becomes one ulp of the column's scale
+    found = last_bits.compare(front, near)
+    assert (found.state, found.n_differing, found.same) == ("last bits", 2, True)
+    assert 1.0 <= found.max_ulps <= 2.0 and "2 of 600 values" in found.describe()
+    for changed in (
+        front + 1e-9,  # a changed formula: far beyond the last bits
+        front[::-1],  # the same points in another order
+        front[:-1],  # a point fewer
+        np.where(np.arange(200)[:, None] == 7, np.nan, front),  # a value lost
+    ):
+        assert not last_bits.compare(front, changed).same
+    far = front.copy()
+    far[9, 2] += 10 * np.spacing(front[:, 2].max())
+    assert last_bits.compare(front, far).state == "different"
+
+
+#: NumPy's dispatch levels of an x86-64 CPU, named as NPY_DISABLE_CPU_FEATURES takes them:
+#: the default (AVX-512 where the CPU has it), AVX2 and SSE4.2
+DISPATCH_LEVELS = {"default": "", "avx2": "X86_V4 AVX512_ICL AVX512_SPR",
+                   "sse": "X86_V3 X86_V4 AVX512_ICL AVX512_SPR"}  # fmt: skip
+
+
+@pytest.mark.skipif(platform.machine() != "x86_64", reason="NumPy's x86-64 dispatch levels")
+@pytest.mark.parametrize("level", DISPATCH_LEVELS)
+def test_reference_check_passes_at_every_numpy_dispatch_level(level: str) -> None:
+    env = dict(os.environ, NPY_DISABLE_CPU_FEATURES=DISPATCH_LEVELS[level])
+    out = subprocess.run(
+        [sys.executable, "-m", "benchmark.cli", "reference", "check", "--collection",
+         "analytic-v1"], capture_output=True, text=True, env=env, timeout=300,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert "analytic-v1: 32 reference sets, ok" in out.stdout
+    assert "FAIL" not in out.stdout
+    for note in [line for line in out.stdout.splitlines() if line.startswith("note ")]:
+        assert "differs in the last bits" in note and "stay the reference" in note
 
 
 def test_analytic_problems_keep_their_numbers_bit_identical(

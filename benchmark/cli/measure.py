@@ -9,6 +9,7 @@ import json
 import os
 import sys
 from pathlib import Path
+from typing import Any
 
 from .. import atomic
 from ..experiments.options import ExperimentOptions
@@ -441,10 +442,9 @@ def _reproduce(args: argparse.Namespace) -> int:
     from ..studies.reproduction import reproduce, write
 
     with usage_errors():
-        config = ReproductionConfig(
-            **declared_values(args, ReproductionConfig)
-            | {"out": Path(args.out) if args.out else results_dir()}
-        )
+        values: dict[str, Any] = declared_values(args, ReproductionConfig)
+        values["out"] = Path(args.out) if args.out else results_dir()
+        config = ReproductionConfig(**values)
         docs = Path(args.docs) if args.docs is not None else docs_dir()
     try:
         docs.mkdir(parents=True, exist_ok=True)

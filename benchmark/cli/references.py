@@ -89,7 +89,8 @@ def _configure(p: argparse.ArgumentParser) -> None:
     for name, text in (
         ("show", "one line per problem of the collections: label, kind, points, hv, SHA-256"),
         ("check", "verify the package's collection files (and extra ones): pinned SHA-256, "
-         "checksums, ideal/nadir/hv, analytic fronts recomputed"),
+         "checksums, ideal/nadir/hv, analytic fronts recomputed (equal up to the last bits, "
+         "which differ per CPU)"),
     ):  # fmt: skip
         q = sub.add_parser(name, help=text, description=text[0].upper() + text[1:] + ".")
         q.add_argument("--collection", help="only this collection (default: every one)")
@@ -225,30 +226,50 @@ def _check(args: argparse.Namespace) -> int:
         print(f"FAIL {exc}")
         return EXIT_RUN_ERRORS
     for coll in chosen:
-        found = references.check_collection(coll) + _recomputed(coll)
+        failed, notes = _recomputed(coll)
+        found = references.check_collection(coll) + failed
         bad += found
         state = "ok" if not found else f"{len(found)} problem(s)"
         print(f"{coll.name}: {len(coll.entries)} reference sets, {state} ({coll.path})")
+        for line in notes:
+            print(f"note {line}")
     for line in bad:
         print(f"FAIL {line}")
     return EXIT_RUN_ERRORS if bad else EXIT_OK
 
 
-def _recomputed(coll: Any) -> list[str]:
-    """The analytic entries whose points differ from the problem's ``pareto_front()`` now."""
+def _recomputed(coll: Any) -> tuple[list[str], list[str]]:
+    """The analytic entries whose points ``pareto_front()`` no longer gives (failures), and
+    those it gives but for the last bits on this CPU (notes: the shipped points stay the
+    reference; :mod:`~benchmark.analysis.last_bits`)."""
     import numpy as np
 
     import problems
 
-    out = []
+    from ..analysis import last_bits
+
+    failed, notes = [], []
     for e in coll.entries.values():
         if e.kind != "analytic" or "plugin" in e.identity:
             continue
         options = dict(e.identity["resolved"])
         front = problems.get_problem(str(e.identity["name"]), **options).pareto_front()
-        if front is None or not np.array_equal(np.atleast_2d(front), e.points):
-            out.append(f"{coll.name}: {e.problem}: pareto_front() no longer gives these points")
-    return out
+        if front is None:
+            failed.append(f"{coll.name}: {e.problem}: the problem has no analytic front now")
+            continue
+        found = last_bits.compare(e.points, np.atleast_2d(front))
+        if not found.same:
+            failed.append(
+                f"{coll.name}: {e.problem}: pareto_front() no longer gives these points "
+                f"({found.describe()}; a changed problem or pymoo, or a damaged install)"
+            )
+        elif found.state == "last bits":
+            notes.append(
+                f"{coll.name}: {e.problem}: pareto_front() on this CPU {found.describe()}; "
+                "NumPy's vectorised functions round per instruction set, so this is expected, "
+                "and the shipped points stay the reference"
+            )
+    return failed, notes
 
 
 COMMANDS = (

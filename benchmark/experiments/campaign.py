@@ -30,8 +30,9 @@ from .cells import Cell, plan
 from .config import Experiment
 from .progress import Progress
 
-#: how often a cell whose local worker process died is tried again before it is recorded as
-#: failed (Dask retries by itself, ``distributed.scheduler.allowed-failures``)
+#: how often a cell whose own worker process died is run again before it is recorded as
+#: failed, unless the backend says otherwise (Dask has retried it itself,
+#: ``distributed.scheduler.allowed-failures``)
 WORKER_RETRIES = 2
 
 #: releases a claimed cell (its lock in the store) once its result is handled
@@ -323,12 +324,14 @@ def execute_cells(
     a function that releases it once its result is handled, or ``None`` to skip the cell;
     ``on_result`` receives every result as it arrives.
 
-    A cell whose local worker died is submitted again, up to :data:`WORKER_RETRIES` times,
-    then recorded as a failed run. A dead worker breaks the whole local pool, so every cell in
-    flight fails with it and none can be told from the culprit: each is run again *alone*
-    (nothing else in flight), so that a good cell is never given up on for another cell's
-    crash and only the cell whose own process dies uses up its retries. On any exception (a
-    signal among them) the runs in flight are abandoned and released before it propagates.
+    A cell whose worker process died is run again; only the deaths of its *own* process count
+    against it, and after :attr:`Backend.own_retries` of them more it is recorded as a failed
+    run. Where each worker holds one cell (the local backend, ``isolated``), every death is
+    the cell's own and it is simply submitted again. Where a dying worker takes several cells
+    down with it (Dask), none can be told from the culprit, so each is run again *alone*
+    (nothing else in flight): a good cell is never given up on for another cell's crash. On
+    any exception (a signal among them) the runs in flight are abandoned and released before
+    it propagates.
     """
     pending = collections.deque(cells)
     with contextlib.closing(open_backend(list(pending), jobs=jobs, scheduler=scheduler)) as backend:
@@ -345,6 +348,15 @@ def _nothing() -> None:
     return None
 
 
+@dataclass
+class _Flight:
+    """A submitted cell: its release, and whether it runs with nothing else in flight."""
+
+    cell: Cell
+    release: Release
+    alone: bool
+
+
 class _Loop:
     """The scheduling loop of :func:`execute_cells` over one backend."""
 
@@ -357,14 +369,18 @@ class _Loop:
         self.backend = backend
         self.claim = claim
         self.on_result = on_result
-        self.inflight: dict[RunFuture, tuple[Cell, Release]] = {}
-        self.attempts: collections.Counter[str] = collections.Counter()
-        #: cells whose worker died, still claimed, waiting to be run again one at a time
+        self.isolated = bool(getattr(backend, "isolated", False))
+        self.own_retries = int(getattr(backend, "own_retries", WORKER_RETRIES))
+        self.inflight: dict[RunFuture, _Flight] = {}
+        #: deaths of each cell's own worker process
+        self.deaths: collections.Counter[str] = collections.Counter()
+        #: claimed cells to run again: as usual (``retry``), or alone (``suspects``)
+        self.retry: collections.deque[tuple[Cell, Release]] = collections.deque()
         self.suspects: collections.deque[tuple[Cell, Release]] = collections.deque()
 
     def run(self, pending: collections.deque[Cell]) -> None:
         try:
-            while pending or self.inflight or self.suspects:
+            while pending or self.inflight or self.retry or self.suspects:
                 self._fill(pending)
                 if not self.inflight:
                     break
@@ -373,57 +389,72 @@ class _Loop:
         except BaseException:
             # stop: abandon the runs in flight (nothing of theirs is stored yet) and free them
             self.backend.abandon(list(self.inflight))
-            for _, release in [*self.inflight.values(), *self.suspects]:
+            held = [(f.cell, f.release) for f in self.inflight.values()]
+            for _, release in [*held, *self.retry, *self.suspects]:
                 release()
             raise
 
     def _fill(self, pending: collections.deque[Cell]) -> None:
-        """Claim and submit cells until the backend is full or none are left; while cells
-        whose worker died wait or run, only one of them runs, alone."""
-        if self.suspects or any(self.attempts[c.key] for c, _ in self.inflight.values()):
+        """Submit cells until the backend is full or none are left: cells to retry first;
+        while suspects wait or one runs, only that one runs, alone."""
+        if self.suspects or any(f.alone for f in self.inflight.values()):
             if not self.inflight and self.suspects:
-                self._submit(*self.suspects.popleft())
+                self._submit(*self.suspects.popleft(), alone=True)
             return
+        while self.retry and len(self.inflight) < self.backend.capacity:
+            self._submit(*self.retry.popleft(), alone=False)
         while pending and len(self.inflight) < self.backend.capacity:
             cell = pending.popleft()
             claimed = self.claim(cell)
             if claimed is not None:
-                self._submit(cell, claimed)
+                self._submit(cell, claimed, alone=False)
 
-    def _submit(self, cell: Cell, release: Release) -> None:
+    def _submit(self, cell: Cell, release: Release, *, alone: bool) -> None:
         try:
             fut = self.backend.submit(cell)
         except BaseException:  # interrupted inside an in-process run
             release()
             raise
-        self.inflight[fut] = (cell, release)
+        self.inflight[fut] = _Flight(cell, release, alone)
 
     def _finish(self, fut: RunFuture) -> None:
-        """Hand on the result of ``fut``, or submit its cell again if its worker died."""
-        cell, release = self.inflight.pop(fut)
+        """Hand on the result of ``fut``, or run its cell again if its worker died."""
+        flight = self.inflight.pop(fut)
+        cell, release = flight.cell, flight.release
         try:
             result = fut.result()
-        except Exception as exc:  # the worker died (or the pool broke) under it
-            self.attempts[cell.key] += 1
-            if self.backend.retry_after(exc) and self.attempts[cell.key] <= WORKER_RETRIES:
-                self.suspects.append((cell, release))  # run again, alone (see execute_cells)
+        except Exception as exc:  # the worker died (or the cluster gave up on it) under it
+            if not self.backend.retry_after(exc):
+                result = _worker_failure(cell, exc, None)
+            elif not (self.isolated or flight.alone):
+                self.suspects.append((cell, release))  # maybe another cell's death: alone
                 return
-            result = _worker_failure(cell, exc, self.attempts[cell.key])
+            else:
+                self.deaths[cell.key] += 1  # its own process died
+                if self.deaths[cell.key] <= self.own_retries:
+                    self.retry.append((cell, release))
+                    return
+                result = _worker_failure(cell, exc, self.deaths[cell.key])
         try:
             self.on_result(cell, result)
         finally:
             release()
 
 
-def _worker_failure(cell: Cell, exc: BaseException, attempts: int) -> RunResult:
-    """A failed run for a cell whose worker died ``attempts`` times (a crash of the process,
-    not an exception of the run: those come back as results)."""
+def _worker_failure(cell: Cell, exc: BaseException, deaths: int | None) -> RunResult:
+    """A failed run for a cell whose own worker died ``deaths`` times (a crash of the
+    process, not an exception of the run: those come back as results), or that the backend
+    could not run at all (``deaths=None``)."""
+    what = (
+        f"the worker process running it died {deaths} time(s); last"
+        if deaths is not None
+        else "the backend could not run it"
+    )
     return RunResult(
         key=cell.key,
         config=cell.config,
         status="error",
-        error=f"the worker process running it died {attempts} time(s); last: "
-        f"{type(exc).__name__}: {exc}",
+        error=f"{what}: {type(exc).__name__}: {exc}",
         started=time.time(),
         finished=time.time(),
     )

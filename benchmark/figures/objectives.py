@@ -184,7 +184,8 @@ def fronts_figure(
         ax3.set_ylabel(labels[1], fontsize=7)
         ax3.set_zlabel(labels[2], fontsize=7)
     for ax, dims in panels:
-        setters = (ax.set_xlim, ax.set_ylim, getattr(ax, "set_zlim", None))
+        set_zlim: Any = getattr(ax, "set_zlim", None)  # a 3-D panel's only
+        setters = [s for s in (ax.set_xlim, ax.set_ylim, set_zlim) if s is not None]
         for setter, d in zip(setters, dims, strict=False):
             setter(*window.axis[d])
         note = _beyond_note(union, window, dims, labels)

@@ -235,7 +235,9 @@ def _body(urdf: Any, links: list[tuple[str, np.ndarray]]) -> Body:
     for m, c, inertia in zip(masses, coms, inertias, strict=True):
         d = c - com
         total += inertia + m * (float(d @ d) * np.eye(3) - np.outer(d, d))
-    cx, cy, cz = (float(v) for v in com)  # not snapped: a lumped centre of mass is data
+    cx, cy, cz = (
+        float(v) for v in np.asarray(com, dtype=float)
+    )  # not snapped: a lumped centre of mass is data
     return Body(mass, (cx, cy, cz), _mat3(total))
 
 

@@ -7,8 +7,9 @@ module each, chosen by :func:`open_backend`:
 
 - :class:`~.inprocess.InProcess` (``jobs=1``): each cell runs in this process as it is
   submitted; robot evaluations use every core;
-- :class:`~.local.LocalProcesses` (``jobs>1``): fresh worker processes of a loky executor that
-  belongs to the campaign; a worker that dies is replaced and its cells tried again;
+- :class:`~.local.LocalProcesses` (``jobs>1``): fresh worker processes of a pool that belongs
+  to the campaign, one pipe and one run each (:mod:`~.workers`); a worker that dies is
+  replaced and its cell tried again;
 - :class:`~.dask.DaskCluster` (``scheduler=``): the workers of a Dask cluster, checked for the
   planned plug-in versions and sent the single-file plug-ins before the first run.
 
@@ -38,7 +39,14 @@ class RunFuture(Protocol):
 
 
 class Backend(Protocol):
-    """Where runs execute. ``capacity`` is how many runs the campaign keeps in flight."""
+    """Where runs execute. ``capacity`` is how many runs the campaign keeps in flight.
+
+    Optional attributes the campaign reads: ``isolated`` (default False), whether a failure
+    of :meth:`retry_after`'s kind belongs to its own cell only (one run per worker process);
+    when not, the campaign re-runs such a cell alone before it blames it. ``own_retries``
+    (default :data:`~benchmark.experiments.campaign.WORKER_RETRIES`), how often a cell whose
+    own process died is run again.
+    """
 
     capacity: int
 

@@ -2,9 +2,14 @@
 
 Before the first run every worker must have the planned version of each plug-in distribution
 (:func:`check_worker_versions`) and receives the single-file ``module:callable`` plug-ins
-(:func:`files_to_ship`). Dask retries a task whose worker died by itself
-(``distributed.scheduler.allowed-failures``) and raises ``KilledWorker`` when it gives up; the
-campaign then records the cell as failed.
+(:func:`files_to_ship`).
+
+Dask retries a task whose worker died by itself (``distributed.scheduler.allowed-failures``)
+and raises ``KilledWorker`` when it gives up. It counts a death against *every* task the dead
+worker held, so a good cell that shared a worker with a crashing one can be given up on too:
+the campaign therefore runs a cell that met ``KilledWorker`` again alone (nothing else of the
+campaign in flight), where every death is its own, and records it as failed only if Dask
+gives up on it there as well.
 """
 
 from __future__ import annotations
@@ -60,8 +65,13 @@ class DaskCluster:
 
         return list(wait(futures, return_when="FIRST_COMPLETED").done)
 
+    #: a dying worker takes every task it held down with it: suspects are re-run alone
+    isolated = False
+    #: once alone, ``KilledWorker`` is final: the scheduler has already retried the cell
+    own_retries = 0
+
     def retry_after(self, exc: BaseException) -> bool:
-        return False  # the scheduler has retried already; its KilledWorker is final
+        return type(exc).__name__ == "KilledWorker"
 
     def abandon(self, futures: Sequence[Any]) -> None:
         for fut in futures:

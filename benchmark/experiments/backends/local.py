@@ -1,36 +1,24 @@
-"""The local-processes backend (``bench run --jobs N``, N > 1): a loky executor per campaign.
+"""The local-processes backend (``bench run --jobs N``, N > 1): a pool of N worker processes
+that belongs to the campaign (:class:`~.workers.WorkerPool`).
 
-Why loky: it is made for this (joblib's executor). It detects a worker that dies under a run
-(a crash, the OOM killer, a ``kill -9``) and fails that worker's futures with
-:class:`loky.process_executor.TerminatedWorkerError` instead of hanging, refuses further
-submissions with the same error, and its ``shutdown(kill_workers=True)`` ends the workers
-at once — all through its public interface, where the standard library's pool had to be read
-through private attributes.
+Each worker is a fresh interpreter with a pipe of its own and one run at a time, so a worker
+that dies (a crash, the OOM killer, a ``kill -9``, even part-way through sending its result)
+fails exactly the cell it held, at once, and is replaced; no other run waits on it. Ending the
+campaign kills the workers and waits only for them to be gone (a second or two at most),
+whatever state they are in. Starting 2–8 interpreters costs about a second per campaign,
+small against runs of seconds to hours.
 
-Why fresh processes: the ``"loky"`` start method execs a new interpreter for each worker (no
-fork), so a worker inherits neither this process's loaded CasADi libraries, threads and locks
-nor the evaluator caches of the problems planned here; each builds its own.
-
-Why one executor per campaign, not loky's reusable executor: the reusable one is global to
-the process and shared with anything else that asks for it (joblib's ``Parallel`` does), so
-abandoning a campaign by killing its workers could kill someone else's tasks, and a campaign
-could inherit workers started with other settings (or left broken by another user). A
-campaign's own executor is started with it, ended with it (its workers gone when
-:meth:`LocalProcesses.close` or :meth:`~LocalProcesses.abandon` returns) and, when a worker
-dies, replaced by a new one of its own. Starting 2–8 interpreters costs about a second per
-campaign, small against runs of seconds to hours.
+Why a pool per campaign and not a process-wide one: abandoning a campaign kills its workers,
+which must never be someone else's.
 """
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
-import loky
-from loky.backend import get_context
-
 from ..runner import execute
+from .workers import WorkerDied, WorkerPool
 
 if TYPE_CHECKING:
     from ..cells import Cell
@@ -40,38 +28,28 @@ class LocalProcesses:
     """``jobs`` worker processes on this machine; robot evaluations use one thread each (the
     cores are shared by the processes)."""
 
+    #: a failure names its own cell (one run per worker): nothing else needs re-running
+    isolated = True
+
     def __init__(self, jobs: int) -> None:
         if jobs < 1:
             raise ValueError(f"jobs={jobs} must be at least 1")
         self.capacity = jobs
-        self.pool = self._new_pool()
+        self.pool = WorkerPool(jobs)
         self._ended = False
 
-    def _new_pool(self) -> loky.ProcessPoolExecutor:
-        return loky.ProcessPoolExecutor(max_workers=self.capacity, context=get_context("loky"))
-
     def submit(self, cell: Cell) -> Any:
-        try:
-            return self.pool.submit(execute, cell.key, cell.config, 1)
-        except cf.process.BrokenProcessPool:
-            # a worker died since the last submission: one new pool replaces the broken one
-            # for every cell it took down (their futures have failed; they are resubmitted)
-            self.pool.shutdown(wait=True, kill_workers=True)
-            self.pool = self._new_pool()
-            return self.pool.submit(execute, cell.key, cell.config, 1)
+        return self.pool.submit(execute, cell.key, cell.config, 1, label=f"cell {cell.key}")
 
     def wait_any(self, futures: Sequence[Any]) -> list[Any]:
-        return list(cf.wait(futures, return_when=cf.FIRST_COMPLETED).done)
+        return self.pool.wait_any(futures)
 
     def retry_after(self, exc: BaseException) -> bool:
-        # loky's BrokenProcessPool (TerminatedWorkerError among them) derives from this one
-        return isinstance(exc, cf.process.BrokenProcessPool)
+        return isinstance(exc, WorkerDied)
 
     def abandon(self, futures: Sequence[Any]) -> None:
         # the workers never write to the store (the parent stores what they return), so
         # ending them mid-run loses nothing but the runs in flight
-        for fut in futures:
-            fut.cancel()
         self._end(kill=True)
 
     def close(self) -> None:
@@ -80,4 +58,4 @@ class LocalProcesses:
     def _end(self, kill: bool) -> None:
         if not self._ended:
             self._ended = True
-            self.pool.shutdown(wait=True, kill_workers=kill)
+            self.pool.shutdown(kill=kill)
