@@ -1,17 +1,68 @@
-"""Shared set-up. Compiled rollouts go to a cache of this test session (removed at its end),
-so tests never touch ~/.cache and never reuse a library another session built."""
+"""Shared set-up.
+
+Compiled rollouts go to a cache of this test session (removed at its end), so tests never
+touch ~/.cache and never reuse a library another session built. The session's processes
+share it: pytest-xdist's workers (started with the environment of the controller, which
+made the cache) and every subprocess a test starts. The cache is safe for concurrent
+builders (one lock per library, each renamed into place), and a test that counts builds uses
+a cache of its own.
+
+The report header names what the results depend on: the CPU, the instruction sets NumPy's
+vectorised functions dispatch to, and the SIMD widths of the compiled evaluator that run here
+(the others are skipped, and say so).
+"""
 
 from __future__ import annotations
 
 import os
+import platform
 import shutil
 import tempfile
+from pathlib import Path
 
 import pytest
 
-_CACHE = tempfile.mkdtemp(prefix="trajbench-test-cache-")
+#: set by the process that made the session's cache, so that the others reuse it
+_SESSION_VAR = "TRAJBENCH_TEST_SESSION_CACHE"
+
+if os.environ.get("PYTEST_XDIST_WORKER") and os.environ.get(_SESSION_VAR):
+    _CACHE, _OWNER = os.environ[_SESSION_VAR], False
+else:
+    _CACHE, _OWNER = tempfile.mkdtemp(prefix="trajbench-test-cache-"), True
+    os.environ[_SESSION_VAR] = _CACHE
 os.environ["TRAJBENCH_CACHE_DIR"] = _CACHE  # set at import: subprocesses of every test inherit it
 
 
 def pytest_unconfigure(config: pytest.Config) -> None:
-    shutil.rmtree(_CACHE, ignore_errors=True)
+    if _OWNER:
+        shutil.rmtree(_CACHE, ignore_errors=True)
+
+
+def cpu_model() -> str:
+    """The CPU's model name (Linux), else what the platform module says."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.partition(":")[2].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def pytest_report_header(config: pytest.Config) -> list[str]:
+    from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
+
+    from problems.planning import simd
+
+    dispatch = [f for f in __cpu_dispatch__ if __cpu_features__.get(f)]
+    disabled = os.environ.get("NPY_DISABLE_CPU_FEATURES", "")
+    widths = simd.cpu_lane_widths()
+    skipped = sorted(set(simd.WIDTHS) - set(widths))
+    return [
+        f"cpu: {cpu_model()} ({os.cpu_count()} logical CPUs)",
+        f"numpy dispatch: {', '.join(dispatch) or 'baseline only'}"
+        + (f" (NPY_DISABLE_CPU_FEATURES={disabled})" if disabled else ""),
+        "evaluator paths: vm, compiled C (1 lane)"
+        + "".join(f", SIMD {w} lanes" for w in sorted(widths))
+        + (f"; skipped: {', '.join(f'SIMD {w} lanes' for w in skipped)}" if skipped else ""),
+    ]

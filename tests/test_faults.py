@@ -164,6 +164,32 @@ def test_a_full_disk_while_storing_records_the_run_as_failed(
     assert again is not None and again.ran == 1 and len(store.keys()) == 3 and not store.errors()
 
 
+@pytest.mark.parametrize(("sig", "status"), [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_a_signal_ends_a_campaign_whose_workers_are_frozen_within_seconds(
+    tmp_path: Path, sig: int, status: int
+) -> None:
+    root = tmp_path / "f"
+    proc = bench("run", *ARGS, "--name", "f", "--out", str(tmp_path), "--quiet", "--jobs", "2")
+    deadline = time.monotonic() + 120
+    while not stored(root) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    workers = _workers_of(proc.pid)
+    assert len(workers) == 2 and proc.poll() is None
+    for worker in workers:  # frozen mid-run or mid-result: alive, but never answering
+        os.kill(worker, signal.SIGSTOP)
+    time.sleep(0.5)
+    sent = time.monotonic()
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    took = time.monotonic() - sent
+    assert proc.returncode == status, err
+    assert took < 10, f"{took:.1f} s to end"
+    assert not [w for w in workers if _alive(w)]  # killed, though stopped
+    assert "interrupted by" in err and "Traceback" not in err
+    store = RunStore(root)
+    assert store.keys() and all(store.check(k).status == "ok" for k in store.keys())
+
+
 def test_a_worker_killed_from_outside_leaves_the_tables_unchanged(
     tmp_path: Path, undisturbed: dict[str, pd.DataFrame]
 ) -> None:
