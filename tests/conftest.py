@@ -7,6 +7,11 @@ made the cache) and every subprocess a test starts. The cache is safe for concur
 builders (one lock per library, each renamed into place), and a test that counts builds uses
 a cache of its own.
 
+Registrations are undone: what a test registers (a problem, an algorithm, an indicator, a
+suite, or the installed plug-ins it loads) is gone after it, and what a test module's own
+fixtures register is gone after the module, so no test sees what another left behind,
+whatever the order and whichever worker runs it.
+
 The report header names what the results depend on: the CPU, the instruction sets NumPy's
 vectorised functions dispatch to, and the SIMD widths of the compiled evaluator that run here
 (the others are skipped, and say so).
@@ -18,7 +23,9 @@ import os
 import platform
 import shutil
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -36,6 +43,48 @@ os.environ["TRAJBENCH_CACHE_DIR"] = _CACHE  # set at import: subprocesses of eve
 def pytest_unconfigure(config: pytest.Config) -> None:
     if _OWNER:
         shutil.rmtree(_CACHE, ignore_errors=True)
+
+
+def _registrations() -> tuple[dict[Any, Any], dict[str, Any]]:
+    """The project's entries in catalogue's registry, and the plug-in loader's state."""
+    import catalogue
+
+    from benchmark import plugins
+
+    entries = {k: v for k, v in catalogue.REGISTRY.items() if k and k[0] == "trajbench"}
+    state = {name: getattr(plugins, name) for name in _PLUGIN_STATE}
+    return entries, {k: v.copy() if isinstance(v, dict) else v for k, v in state.items()}
+
+
+def _restore(saved: tuple[dict[Any, Any], dict[str, Any]]) -> None:
+    import catalogue
+
+    from benchmark import plugins
+
+    entries, state = saved
+    for key in [k for k in catalogue.REGISTRY if k and k[0] == "trajbench" and k not in entries]:
+        del catalogue.REGISTRY[key]
+    catalogue.REGISTRY.update(entries)
+    for name, value in state.items():
+        setattr(plugins, name, value)
+
+
+#: what benchmark.plugins remembers of the plug-ins it loaded
+_PLUGIN_STATE = ("_loaded", "_broken", "_clashes", "_provenance", "_entry_point_sources")
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _registrations_of_the_module() -> Iterator[None]:
+    saved = _registrations()
+    yield
+    _restore(saved)
+
+
+@pytest.fixture(autouse=True)
+def _registrations_of_the_test() -> Iterator[None]:
+    saved = _registrations()
+    yield
+    _restore(saved)
 
 
 def cpu_model() -> str:

@@ -78,20 +78,26 @@ def _alive(pid: int) -> bool:
     return state not in ("Z", "X")
 
 
+def _campaign_under_way(out: Path, *extra: str) -> tuple[subprocess.Popen, Path, list[int]]:
+    """``bench run`` of :data:`ARGS` into ``out`` once its first run is stored: the process,
+    its experiment folder and its worker processes."""
+    root = out / "f"
+    proc = bench("run", *ARGS, "--name", "f", "--out", str(out), "--quiet", *extra)
+    deadline = time.monotonic() + 120
+    while not stored(root) and time.monotonic() < deadline:
+        time.sleep(0.05)  # wait for the first stored run: the campaign is under way
+    assert proc.poll() is None, "the campaign finished before it could be disturbed"
+    return proc, root, _workers_of(proc.pid)
+
+
 @pytest.mark.parametrize(("sig", "status", "jobs"), [
     (signal.SIGTERM, 143, "1"), (signal.SIGINT, 130, "1"), (signal.SIGTERM, 143, "2"),
 ])  # fmt: skip
 def test_a_signal_stops_cleanly_and_the_same_command_completes(
     tmp_path: Path, undisturbed: dict[str, pd.DataFrame], sig: int, status: int, jobs: str
 ) -> None:
-    root = tmp_path / "f"
+    proc, root, workers = _campaign_under_way(tmp_path, "--jobs", jobs)
     cmd = ["run", *ARGS, "--name", "f", "--out", str(tmp_path), "--quiet", "--jobs", jobs]
-    proc = bench(*cmd)
-    deadline = time.monotonic() + 120
-    while not stored(root) and time.monotonic() < deadline:
-        time.sleep(0.05)  # wait for the first stored run: the campaign is under way
-    assert proc.poll() is None, "the campaign finished before it could be interrupted"
-    workers = _workers_of(proc.pid)
     assert len(workers) == (0 if jobs == "1" else int(jobs))
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=120)
@@ -168,13 +174,8 @@ def test_a_full_disk_while_storing_records_the_run_as_failed(
 def test_a_signal_ends_a_campaign_whose_workers_are_frozen_within_seconds(
     tmp_path: Path, sig: int, status: int
 ) -> None:
-    root = tmp_path / "f"
-    proc = bench("run", *ARGS, "--name", "f", "--out", str(tmp_path), "--quiet", "--jobs", "2")
-    deadline = time.monotonic() + 120
-    while not stored(root) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    workers = _workers_of(proc.pid)
-    assert len(workers) == 2 and proc.poll() is None
+    proc, root, workers = _campaign_under_way(tmp_path, "--jobs", "2")
+    assert len(workers) == 2
     for worker in workers:  # frozen mid-run or mid-result: alive, but never answering
         os.kill(worker, signal.SIGSTOP)
     time.sleep(0.5)
@@ -193,14 +194,8 @@ def test_a_signal_ends_a_campaign_whose_workers_are_frozen_within_seconds(
 def test_a_worker_killed_from_outside_leaves_the_tables_unchanged(
     tmp_path: Path, undisturbed: dict[str, pd.DataFrame]
 ) -> None:
-    root = tmp_path / "f"
-    proc = bench("run", *ARGS, "--name", "f", "--out", str(tmp_path), "--quiet", "--jobs", "2")
-    deadline = time.monotonic() + 120
-    while not stored(root) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    workers = _workers_of(proc.pid)
+    proc, root, workers = _campaign_under_way(tmp_path, "--jobs", "2")
     assert workers, "no worker processes found"
-    assert proc.poll() is None, "the campaign finished before a worker could be killed"
     os.kill(workers[-1], signal.SIGKILL)
     _, err = proc.communicate(timeout=300)
     assert proc.returncode == 0, err
