@@ -29,7 +29,7 @@ import signal
 import threading
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 #: seconds between checks of a worker on its parent (a worker whose parent is gone exits)
@@ -95,7 +95,7 @@ class _Queued:
     future: cf.Future[Any]
     function: Callable[..., Any]
     args: tuple[Any, ...]
-    label: str = field(default="")
+    label: str = ""
 
 
 class WorkerPool:
@@ -166,10 +166,6 @@ class WorkerPool:
             worker.conn.close()
             _fail(worker, "the pool was shut down")
         self._workers.clear()
-
-    def pids(self) -> list[int]:
-        """The process ids of the live workers."""
-        return [w.process.pid for w in self._workers if w.process.is_alive()]
 
     # --- the pool's side ---------------------------------------------------------------------
 
