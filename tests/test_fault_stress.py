@@ -8,6 +8,7 @@ Run it with ``python -m pytest -m slow tests/test_fault_stress.py -s`` (``-s`` s
 
 from __future__ import annotations
 
+import collections
 import contextlib
 import os
 import random
@@ -21,6 +22,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from benchmark.experiments.backends.workers import IDLE_NAME
 from benchmark.store import RunStore
 
 from .test_faults import _workers_of, bench, fronts, stored
@@ -52,14 +54,22 @@ def two_cpu_hogs() -> Iterator[None]:
             hog.wait()
 
 
-def _campaign_under_fire(root: Path, rng: random.Random) -> tuple[int, bool, int]:
-    """One ``bench run --jobs 2`` into ``root`` whose workers are killed at random moments;
-    after each kill, the next waits until three more runs are stored, so that a cell rarely
-    dies three times (and is then rightly given up on: the same command completes it).
-    Returns (kills, hung, cells given up on)."""
+def _running(pid: int) -> str:
+    """The task a worker shows it runs (``cell <key>``, cut to 15 characters), or ``""``."""
+    try:
+        return Path(f"/proc/{pid}/comm").read_text().strip()
+    except OSError:
+        return ""
+
+
+def _campaign_under_fire(root: Path, rng: random.Random) -> tuple[int, bool]:
+    """One ``bench run --jobs 2`` into ``root`` whose workers are killed at random moments,
+    the next kill once three more runs are stored. A cell is killed at most twice (read from
+    the worker's process name), so that none dies the three times that rightly make the
+    campaign give up on it. Returns (kills, hung)."""
     proc = bench("run", *ARGS, "--name", "s", "--out", str(root), "--quiet", "--jobs", "2")
     kills, last_count, last_change = 0, 0, time.monotonic()
-    armed_at = 0
+    armed_at, killed = 0, collections.Counter[str]()
     while proc.poll() is None:
         count = stored(root / "s") if (root / "s" / "runs").exists() else 0
         if count != last_count:
@@ -69,25 +79,27 @@ def _campaign_under_fire(root: Path, rng: random.Random) -> tuple[int, bool, int
                 with contextlib.suppress(ProcessLookupError):
                     os.kill(pid, signal.SIGKILL)
             proc.communicate()
-            return kills, True, 0
+            return kills, True
         if count >= armed_at:
             time.sleep(rng.uniform(0.0, 0.25))  # between runs, mid-run or mid-result
-            workers = _workers_of(proc.pid)
-            if workers and proc.poll() is None:
+            tasks = {w: _running(w) for w in _workers_of(proc.pid)}
+            # a worker still starting ("python") may hold a retried cell: it is left alone
+            eligible = [
+                w
+                for w, task in tasks.items()
+                if task == IDLE_NAME or (task.startswith("cell ") and killed[task] < 2)
+            ]
+            if eligible and proc.poll() is None:
+                victim = rng.choice(eligible)
                 with contextlib.suppress(ProcessLookupError):
-                    os.kill(rng.choice(workers), signal.SIGKILL)
+                    os.kill(victim, signal.SIGKILL)
                     kills += 1
+                    killed[tasks[victim]] += 1
                 armed_at = stored(root / "s") + 3 if (root / "s" / "runs").exists() else 3
         time.sleep(0.01)
     _, err = proc.communicate()
-    errors = [e["error"] for e in RunStore(root / "s").errors()]
-    assert proc.returncode == (1 if errors else 0), err
-    # a cell is given up on only for dying three times, each time by our SIGKILL
-    assert all("died 3 time(s)" in e and "killed by signal 9" in e for e in errors), errors
-    if errors:  # the same command, undisturbed, completes the experiment
-        again = bench("run", *ARGS, "--name", "s", "--out", str(root), "--quiet", "--jobs", "2")
-        assert again.wait(timeout=600) == 0
-    return kills, False, len(errors)
+    assert proc.returncode == 0, (err, [e["error"] for e in RunStore(root / "s").errors()])
+    return kills, False
 
 
 def test_random_worker_kills_under_load_never_hang_and_change_no_table(tmp_path: Path) -> None:
@@ -96,14 +108,13 @@ def test_random_worker_kills_under_load_never_hang_and_change_no_table(tmp_path:
     assert undisturbed.wait(timeout=600) == 0
     expected = fronts(calm / "s")
     rng = random.Random(20261224)
-    total, campaigns, hangs, given_up = 0, 0, 0, 0
+    total, campaigns, hangs = 0, 0, 0
     with two_cpu_hogs():
         while total < KILLS:
             root = tmp_path / f"fire-{campaigns}"
-            kills, hung, lost = _campaign_under_fire(root, rng)
+            kills, hung = _campaign_under_fire(root, rng)
             campaigns += 1
             total += kills
-            given_up += lost
             if hung:
                 hangs += 1
                 continue
@@ -112,8 +123,5 @@ def test_random_worker_kills_under_load_never_hang_and_change_no_table(tmp_path:
             assert got.keys() == expected.keys()
             for key, front in expected.items():
                 pd.testing.assert_frame_equal(got[key], front)
-    print(
-        f"\nstress: {total} worker kills over {campaigns} campaigns, {hangs} hung, "
-        f"{given_up} cell(s) given up on after three deaths and completed by a second run"
-    )
+    print(f"\nstress: {total} worker kills over {campaigns} campaigns, {hangs} hung")
     assert hangs == 0, f"{hangs} of {campaigns} campaigns hung ({total} kills)"

@@ -25,6 +25,7 @@ import contextlib
 import multiprocessing as mp
 import multiprocessing.connection as mpc
 import os
+import pickle
 import signal
 import threading
 import time
@@ -34,6 +35,10 @@ from typing import Any
 
 #: seconds between checks of a worker on its parent (a worker whose parent is gone exits)
 PARENT_CHECK_SECONDS = 1.0
+
+#: what an idle worker is called in ``ps`` (a busy one shows the first 15 characters of its
+#: task's label, e.g. ``cell 3f2a9c01d4``)
+IDLE_NAME = "trajbench-idle"
 
 #: seconds a worker asked to stop gets before it is killed
 STOP_GRACE_SECONDS = 2.0
@@ -54,6 +59,7 @@ def _serve(conn: mpc.Connection, parent: int) -> None:
     the parent process ``parent`` is gone."""
     # Ctrl-C reaches the whole process group: the parent decides, and ends its workers
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _name_process(IDLE_NAME)
     threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True).start()
     while True:
         try:
@@ -62,17 +68,27 @@ def _serve(conn: mpc.Connection, parent: int) -> None:
             return
         if message is None:
             return
-        function, args = message
+        label, task = message
+        _name_process(label or "task")  # before unpickling the task, which may import a lot
         try:
+            function, args = pickle.loads(task)
             reply: tuple[bool, Any] = (True, function(*args))
         except BaseException as exc:
             reply = (False, exc)
+        _name_process(IDLE_NAME)
         try:
             conn.send(reply)
         except (BrokenPipeError, EOFError):
             return  # the parent is gone
         except Exception as exc:  # the result (or the exception) does not pickle
             conn.send((False, RuntimeError(f"the task's reply could not be sent: {exc!r}")))
+
+
+def _name_process(name: str) -> None:
+    """Show what this worker runs in ``ps`` and ``top`` (Linux: the first 15 characters)."""
+    with contextlib.suppress(OSError):
+        with open("/proc/self/comm", "w") as comm:
+            comm.write(name[:15])
 
 
 def _exit_with_parent(parent: int) -> None:
@@ -193,7 +209,7 @@ class WorkerPool:
                 continue
             idle.future, idle.task = queued.future, queued.label
             try:
-                idle.conn.send((queued.function, queued.args))
+                idle.conn.send((queued.label, pickle.dumps((queued.function, queued.args))))
             except (BrokenPipeError, ConnectionResetError, EOFError):
                 self._bury(idle)  # it died while idle: the task fails like any other
             except Exception as exc:  # the task does not pickle: its fault, not the worker's
