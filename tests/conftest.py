@@ -12,6 +12,10 @@ suite, or the installed plug-ins it loads) is gone after it, and what a test mod
 fixtures register is gone after the module, so no test sees what another left behind,
 whatever the order and whichever worker runs it.
 
+A test that runs longer than pyproject's ``timeout`` (a slow study: :data:`SLOW_TIMEOUT`)
+fails with the stack of every thread, so a hang is a red test with its place, not a CI run
+that never ends.
+
 The report header names what the results depend on: the CPU, the instruction sets NumPy's
 vectorised functions dispatch to, and the SIMD widths of the compiled evaluator that run here
 (the others are skipped, and say so).
@@ -85,6 +89,16 @@ def _registrations_of_the_test() -> Iterator[None]:
     saved = _registrations()
     yield
     _restore(saved)
+
+
+#: seconds a slow study may take before it counts as hung (the default tests get pyproject's)
+SLOW_TIMEOUT = 4 * 3600
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    for item in items:
+        if item.get_closest_marker("slow") and not item.get_closest_marker("timeout"):
+            item.add_marker(pytest.mark.timeout(SLOW_TIMEOUT))
 
 
 def cpu_model() -> str:

@@ -209,7 +209,9 @@ def test_a_run_stores_the_library_version(tmp_path: Path) -> None:
 
 def test_listing_the_registry_imports_neither_library() -> None:
     code = "import sys, algorithms; algorithms.describe('ng-de'); print(sorted(m for m in ('optuna', 'nevergrad') if m in sys.modules))"
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=300
+    )
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "[]"
 

@@ -36,6 +36,7 @@ def _heavy_imports(argv: list[str], heavy: tuple[str, ...] = HEAVY) -> list[str]
         capture_output=True,
         text=True,
         check=True,
+        timeout=300,
     )
     return list(json.loads(out.stdout.strip().splitlines()[-1]))
 
@@ -85,7 +86,9 @@ def test_list_imports_no_library_an_entry_needs_only_when_built(argv: list[str])
 
 def _printed(code: str) -> list[str]:
     """The words ``code`` prints in a fresh interpreter."""
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=300
+    )
     return out.stdout.split()
 
 
@@ -166,7 +169,7 @@ def test_a_flag_that_breaks_its_declared_rule_is_refused_before_the_stack_loads(
     # before the registries' problems, the evaluators or the campaign engine
     assert _heavy_imports(argv, NOT_FOR_LISTING) == []
     done = subprocess.run(
-        [sys.executable, "-m", "benchmark.cli", *argv], capture_output=True, text=True
+        [sys.executable, "-m", "benchmark.cli", *argv], capture_output=True, text=True, timeout=300
     )
     assert done.returncode == 2
     assert done.stderr.startswith(f"bench: error: {argv[1][2:]}=")

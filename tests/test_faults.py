@@ -57,7 +57,7 @@ def undisturbed(tmp_path_factory: pytest.TempPathFactory) -> dict[str, pd.DataFr
 def _workers_of(pid: int) -> list[int]:
     """The worker processes of the ``bench run`` process ``pid`` (its children but the
     multiprocessing resource tracker)."""
-    children = subprocess.run(["pgrep", "-P", str(pid)], capture_output=True, text=True)
+    children = subprocess.run(["pgrep", "-P", str(pid)], capture_output=True, text=True, timeout=60)
     workers = []
     for child in map(int, children.stdout.split()):
         try:

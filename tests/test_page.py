@@ -356,7 +356,8 @@ def _headless(browser: str, *args: str, offline: bool = False) -> subprocess.Com
     cmd = [browser, "--headless=new", "--no-sandbox", "--disable-gpu", *args]
     if offline:
         unshare = shutil.which("unshare")
-        if unshare and subprocess.run([unshare, "-n", "true"], capture_output=True).returncode == 0:
+        probe = unshare and subprocess.run([unshare, "-n", "true"], capture_output=True, timeout=60)
+        if probe and probe.returncode == 0:
             cmd = [unshare, "-n", *cmd]  # an empty network namespace: nothing can be fetched
         else:  # no namespaces here: every host unresolvable and a dead proxy instead
             cmd[1:1] = ["--host-resolver-rules=MAP * ~NOTFOUND", "--proxy-server=127.0.0.1:9"]

@@ -288,8 +288,9 @@ def test_registering_first_does_not_hide_the_builtins() -> None:
         "import algorithms, json; print(json.dumps(algorithms.names()))\n"
     )
     out = subprocess.run(
-        [sys.executable, "-c", code], env=_env(), capture_output=True, text=True, check=True
-    )
+        [sys.executable, "-c", code], env=_env(), capture_output=True, text=True, check=True,
+        timeout=300,
+    )  # fmt: skip
     names = json.loads(out.stdout)
     assert "early" in names and "mopso" in names and "nsga2" in names
 

@@ -255,7 +255,7 @@ def test_fresh_processes_on_different_paths_give_identical_tables(tmp_path: Path
     for lanes in (None, *forced, 1):
         proc = subprocess.run(
             [sys.executable, "-c", _CHILD, str(tmp_path / str(lanes)), json.dumps(lanes)],
-            capture_output=True, text=True, check=False, cwd=Path(__file__).parents[1],
+            capture_output=True, text=True, check=False, cwd=Path(__file__).parents[1], timeout=600,
         )  # fmt: skip
         assert proc.returncode == 0, proc.stderr
         runs[lanes] = json.loads(proc.stdout.strip().splitlines()[-1])

@@ -95,6 +95,11 @@ def _compiler_identity(compiler: str) -> str:
     return out.stdout.splitlines()[0] if out.stdout else compiler
 
 
+#: seconds one library may take to compile (the largest, IPOPT's Jacobians, take about 40 s
+#: here: docs/gradient.md); past it the compiler is stopped, so a stuck build cannot hang a run
+COMPILE_TIMEOUT_SECONDS = 1800
+
+
 @contextlib.contextmanager
 def _locked(path: Path) -> Iterator[None]:
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -180,7 +185,15 @@ def compile_source(
             source_path.write_bytes(source)
             partial = Path(tmp) / f"{name}.so"
             cmd = [compiler, *flags, str(source_path), "-o", str(partial), "-lm"]
-            result = subprocess.run(cmd, capture_output=True, text=True)
+            try:
+                result = subprocess.run(
+                    cmd, capture_output=True, text=True, timeout=COMPILE_TIMEOUT_SECONDS
+                )
+            except subprocess.TimeoutExpired as exc:
+                raise RuntimeError(
+                    f"compiling the CasADi rollout took over {COMPILE_TIMEOUT_SECONDS} s and was "
+                    f"stopped ({' '.join(cmd)}); a loaded machine may need `--jobs 1`"
+                ) from exc
             if result.returncode != 0:
                 raise RuntimeError(
                     f"compiling the CasADi rollout failed ({' '.join(cmd)}):\n{result.stderr}"
