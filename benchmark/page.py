@@ -35,6 +35,7 @@ import pandas as pd
 from . import atomic
 from .analysis import tables
 from .analysis.report import summary_indicators
+from .analysis.statistics import test_label
 from .figures import PlotOptions, draw_problem
 from .figures.output import slug
 from .page_html import cell, figure_html, note, scroll, table
@@ -201,7 +202,7 @@ def _problem_section(
     n_seeds = int(summary[summary.problem == label]["n"].max())
     ref = results.reference_sets().get(label)
     normalised = f", normalisation {normalisation(ref)}" if ref is not None else ""
-    legend = tables.legend(ALPHA)
+    legend = tables.legend(ALPHA, test_label(summary.loc[summary.problem == label, "test"]))
     caption = f"{label}, {n_seeds} seeds{normalised}. {legend[0].upper()}{legend[1:]}."
     cmp = tables.html_cells(cells, "optimiser", caption, table_id=f"cmp-{ident}")
     items = [f'<div class="cell">{scroll(cmp)}</div>']
@@ -361,7 +362,9 @@ def render(results: Results) -> str:
             f"Summary ({len(summary)} rows: problem × indicator × optimiser)",
             note(
                 "median, IQR, mean, std over the seeds; best = the optimiser with the best "
-                "median; p_holm = Holm-corrected Mann–Whitney p-value against the best; a12 = "
+                "median; p_holm = Holm-corrected p-value against the best, of the test named "
+                "in the test column (wilcoxon: signed-rank over the seed pairs; mann-whitney: "
+                "rank-sum, where the seeds differ); a12 = "
                 "Vargha–Delaney effect size; friedman_rank = mean rank over the seeds. Failed "
                 "and undefined runs count as the worst value."
             )

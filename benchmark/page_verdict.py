@@ -7,8 +7,8 @@ whole experiment and the area under it (:meth:`Results.plot_ecdf`, :meth:`Result
 ECDF per group of problems where the suites' members are grouped (by suite, arm, family,
 tier: ``Results.problem_groups()``; folded), and a line per problem: which optimiser has the
 best median hypervolume and whether the difference to each other one is significant (the
-summary's ``p_holm``, Holm-corrected Mann–Whitney). With one problem, that line is the
-verdict.
+summary's ``p_holm``, Holm-corrected Wilcoxon signed-rank over the seed pairs, or Mann–Whitney
+where the seeds differ). With one problem, that line is the verdict.
 
 A part that cannot be computed (an experiment a method refuses, or a trajbench without the
 method) leaves a one-line note saying why in its place: the page never fails for it.
@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, Any, TypeVar
 
 import pandas as pd
 
+from .analysis.statistics import test_label
 from .page_html import figure_html, note, table
 
 if TYPE_CHECKING:
@@ -97,7 +98,7 @@ def problem_sentence(summary: pd.DataFrame, label: str, alpha: float = ALPHA) ->
     best = f"<strong>{html.escape(found['best'])}</strong>"
     where = html.escape(label)
     sep, tied = found["separated"], found["not_separated"]
-    test = f"Holm-corrected Mann–Whitney test at α = {alpha:g}"
+    test = f"{test_label(summary.loc[summary.problem == label, 'test'])} at α = {alpha:g}"
     if found["shared"]:
         names = [best, *(f"<strong>{html.escape(a)}</strong>" for a in found["shared"])]
         head = (

@@ -373,7 +373,13 @@ def test_dask_giving_up_on_a_cell_records_it_as_failed(
 
     monkeypatch.chdir(tmp_path)
     exp = crash_experiment(tmp_path)
-    with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
+    # LocalCluster closes a nanny whose worker is not back within lost-worker-timeout; a
+    # worker killed over and over under load may not be, and the cluster would end up empty
+    config = {
+        "distributed.scheduler.allowed-failures": 1,
+        "distributed.deploy.lost-worker-timeout": "1h",
+    }
+    with dask.config.set(config):
         with (
             distributed.LocalCluster(
                 n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
@@ -391,6 +397,36 @@ def test_dask_giving_up_on_a_cell_records_it_as_failed(
     assert all("KilledWorker" in e["error"] for e in errors)
     assert sorted(e["config"]["algorithm"]["options"].get("crash") for e in errors) == [1, 1]
     assert (again.ran, again.errors) == (2, 2) and len(store.keys()) == 2
+
+
+def test_a_dask_cluster_without_workers_stops_the_campaign_with_a_clear_error(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    distributed = pytest.importorskip("distributed")
+    from benchmark import Experiment
+    from benchmark.experiments import campaign
+    from benchmark.experiments.backends import dask as backend
+
+    monkeypatch.setattr(backend, "NO_WORKERS_SECONDS", 1.0)
+    monkeypatch.setattr(backend, "CHECK_SECONDS", 0.2)
+    exp = Experiment(
+        name="w", out=tmp_path, problems=["zdt1"], algorithms=["nsga2"], seeds=2, budget=200,
+        pop=20,
+    )  # fmt: skip
+    with (
+        distributed.LocalCluster(n_workers=0, processes=False, dashboard_address=None) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        start = time.monotonic()
+        with pytest.raises(backend.NoWorkers, match=r"no worker for \d+ s while 2 run\(s\)"):
+            campaign.run_campaign(exp, scheduler=client)
+        assert time.monotonic() - start < 60
+    store = RunStore(exp.directory)
+    assert not store.keys()
+    for lock in (exp.directory / "runs" / ".locks").iterdir():  # every claim released
+        handle = store.try_lock(lock.name.removesuffix(".lock"))
+        assert handle is not None
+        store.unlock(handle)
 
 
 def test_a_file_in_the_way_of_a_run_folder_fails_that_run_with_its_path(

@@ -7,16 +7,27 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from benchmark.analysis.statistics import COLUMNS, a12, holm, summary_table
+from benchmark.analysis.statistics import (
+    COLUMNS,
+    PAIRED,
+    UNPAIRED,
+    a12,
+    holm,
+    paired_p,
+    summary_table,
+)
 
 NAN, INF = float("nan"), float("inf")
 
 
-def tidy_of(values: dict[str, list[float]], indicator: str, problem: str = "p") -> pd.DataFrame:
-    """Tidy rows for one problem and indicator, seeds 0, 1, ... per algorithm."""
+def tidy_of(
+    values: dict[str, list[float]], indicator: str, problem: str = "p", paired: bool = True
+) -> pd.DataFrame:
+    """Tidy rows for one problem and indicator, seeds 0, 1, ... per algorithm (``paired``),
+    or seeds of their own: 0, 1, ... for the first, 100, 101, ... for the second, and so on."""
     rows = [
-        (problem, alg, seed, indicator, v)
-        for alg, vals in values.items()
+        (problem, alg, seed + (0 if paired else 100 * i), indicator, v)
+        for i, (alg, vals) in enumerate(values.items())
         for seed, v in enumerate(vals)
     ]
     return pd.DataFrame(rows, columns=["problem", "algorithm", "seed", "indicator", "value"])
@@ -174,13 +185,62 @@ def test_a_single_algorithm_has_no_comparisons() -> None:
 def test_rank_sum_p_value_on_infinite_data_is_scipys_on_finite_extremes(
     higher: bool, x: list[float], y: list[float]
 ) -> None:
-    s = by_alg(summary_table(tidy_of({"x": x, "y": y}, "ind"), {"ind": higher}))
-    assert (s["best"] == "y").all()
+    s = by_alg(summary_table(tidy_of({"x": x, "y": y}, "ind", paired=False), {"ind": higher}))
+    assert (s["best"] == "y").all() and s.loc["x", "test"] == UNPAIRED
     worst = -1e6 if higher else 1e6
     finite_x = [worst if np.isnan(v) else float(np.clip(v, -1e6, 1e6)) for v in x]
     expected = stats.mannwhitneyu(finite_x, y, alternative="two-sided").pvalue
     assert np.isfinite(s.loc["x", "p_holm"])
     assert s.loc["x", "p_holm"] == pytest.approx(expected, rel=1e-12)
+
+
+def test_shared_seeds_are_tested_in_pairs_exactly_as_scipys_wilcoxon() -> None:
+    rng = np.random.default_rng(7)
+    best = rng.normal(1.0, 0.1, 10)
+    other = best + rng.normal(-0.05, 0.05, 10)  # paired: each seed's values move together
+    s = by_alg(summary_table(tidy_of({"a": list(best), "b": list(other)}, "hv"), {"hv": True}))
+    assert (s["best"] == "a").all() and s.loc["b", "test"] == PAIRED
+    assert s.loc["b", "p_holm"] == stats.wilcoxon(other, best).pvalue  # one comparison: no Holm
+    # the pairing matters: the same values unpaired are not separated
+    unpaired = by_alg(
+        summary_table(
+            tidy_of({"a": list(best), "b": list(other)}, "hv", paired=False), {"hv": True}
+        )
+    )
+    assert unpaired.loc["b", "test"] == UNPAIRED
+    assert unpaired.loc["b", "p_holm"] > 0.05 > s.loc["b", "p_holm"]
+
+
+def test_paired_tests_against_the_best_are_holm_corrected_in_seed_order() -> None:
+    rng = np.random.default_rng(3)
+    best = rng.normal(1.0, 0.1, 8)
+    b, c = best - rng.uniform(0.01, 0.05, 8), best - rng.normal(0.0, 0.05, 8)
+    tidy = tidy_of({"a": list(best), "b": list(b), "c": list(c)}, "hv")
+    shuffled = tidy.sample(frac=1.0, random_state=1)  # the pairs are found by seed, not by row
+    s = by_alg(summary_table(shuffled, {"hv": True}))
+    raw = [stats.wilcoxon(b, best).pvalue, stats.wilcoxon(c, best).pvalue]
+    assert list(s.loc[["b", "c"], "p_holm"]) == pytest.approx(holm(raw), rel=1e-15)
+
+
+@pytest.mark.parametrize(
+    ("x", "y"),
+    [
+        ([INF, 0.2, 0.3, 0.4, INF, 0.1], [0.25, 0.35, 0.1, 0.5, 0.6, 0.05]),
+        ([INF, INF, 0.3, 0.4], [INF, 0.2, 0.1, 0.6]),  # (inf, inf) is a tie: dropped
+    ],
+)
+def test_paired_p_with_infinities_is_scipys_on_finite_extremes(
+    x: list[float], y: list[float]
+) -> None:
+    # an infinite difference is larger than every finite one, and infinite ones are one size
+    d = [
+        0.0 if a == b else (1e6 if a == INF else -1e6 if b == INF else a - b)
+        for a, b in zip(x, y, strict=True)
+    ]
+    assert paired_p(np.array(x), np.array(y)) == pytest.approx(stats.wilcoxon(d).pvalue, rel=1e-12)
+    assert paired_p(np.array(x), np.array(x)) == 1.0
+    with pytest.raises(ValueError, match="one shape"):
+        paired_p(np.array(x), np.array(y[:-1]))
 
 
 def test_identical_samples_have_p_one() -> None:

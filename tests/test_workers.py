@@ -1,6 +1,7 @@
 """The worker pool of ``bench run --jobs N`` (benchmark.experiments.backends.workers): a worker
 that dies at any moment, even part-way through sending its result, fails its own task within
-seconds and is replaced; a frozen one never keeps the pool from shutting down."""
+seconds and is replaced; a frozen one keeps only its own task waiting and never keeps the
+pool from shutting down."""
 
 from __future__ import annotations
 
@@ -100,6 +101,27 @@ def test_a_worker_dying_mid_result_is_noticed_not_waited_for(pool: WorkerPool) -
     assert again.result() == 9 and pool.deaths == 1
 
 
+def test_a_worker_frozen_mid_result_keeps_only_its_own_task_waiting(pool: WorkerPool) -> None:
+    frozen = pool.submit(cut_off_then, True, label="frozen")
+    time.sleep(1.0)  # its 100 bytes are in the pipe, the rest never comes
+    start = time.monotonic()
+    assert pool.wait_any([frozen], timeout=2.0) == []  # waited as asked, not for ever
+    assert time.monotonic() - start < 2.0 + NOTICED_WITHIN
+    others = [pool.submit(square, i) for i in range(4)]  # one worker left: they queue up
+    finish(pool, others)
+    assert [f.result() for f in others] == [0, 1, 4, 9] and not frozen.done()
+    start = time.monotonic()
+    pool.shutdown(kill=True)
+    assert time.monotonic() - start < NOTICED_WITHIN
+    assert isinstance(frozen.exception(), WorkerDied)
+
+
+def test_a_long_reply_arriving_in_pieces_is_read_whole(pool: WorkerPool) -> None:
+    future = pool.submit(bytes, 5_000_000)  # far more than a pipe holds: many reads
+    finish(pool, [future])
+    assert future.result() == bytes(5_000_000) and pool.deaths == 0
+
+
 class Alarm(Exception):
     pass
 
@@ -119,7 +141,7 @@ def test_a_signal_reaches_a_pool_blocked_on_a_worker_frozen_mid_result() -> None
     signal.alarm(4)
     try:
         with pytest.raises(Alarm):  # like SIGTERM in a campaign: the handler raises
-            pool.wait_any([frozen, other])  # reads the cut-off reply: blocked until the signal
+            pool.wait_any([frozen, other])  # no timeout: blocked until the signal
     finally:
         signal.alarm(0)
         signal.signal(signal.SIGALRM, previous)

@@ -8,20 +8,42 @@ never improves its algorithm's median, its chance of being the best, its tests o
 
 Per (problem, indicator) and algorithm, :func:`summary_table` reports the median, IQR, mean and
 std of the values (these are ±inf or NaN when infinities are present: honest, not dropped);
-against the algorithm with the best median, the two-sided Mann–Whitney U p-value with Holm's
-correction over the other algorithms and the Vargha–Delaney A12; and the Friedman average rank
-over the seeds all algorithms share (rank 1 = best).
+against the algorithm with the best median, a two-sided test with Holm's correction over the
+other algorithms and the Vargha–Delaney A12; and the Friedman average rank over the seeds all
+algorithms share (rank 1 = best).
+
+Which test: seeds are common random numbers (every optimiser's run with seed *i* starts from
+the same first population and meets the same random instance draws), so when two algorithms
+ran the same seeds their values are *pairs*, and the test is Wilcoxon's signed-rank test over
+the seed pairs (:func:`paired_p`, ``scipy.stats.wilcoxon`` with its defaults). When the seed
+lists differ (runs gathered from different experiments), there are no pairs and the test is
+the Mann–Whitney U rank-sum test (:func:`unpaired_p`). The ``test`` column says which was used.
+A p-value at or above the significance level means the data do not separate the two, not that
+they are equivalent.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
 from scipy import stats
 
-__all__ = ["COLUMNS", "a12", "holm", "summary_table"]
+__all__ = [
+    "COLUMNS",
+    "PAIRED",
+    "UNPAIRED",
+    "a12",
+    "holm",
+    "paired_p",
+    "summary_table",
+    "unpaired_p",
+]
+
+#: the ``test`` column's values
+PAIRED = "wilcoxon"
+UNPAIRED = "mann-whitney"
 
 COLUMNS = [
     "problem",
@@ -35,6 +57,7 @@ COLUMNS = [
     "std",
     "best",
     "p_holm",
+    "test",
     "a12",
     "friedman_rank",
 ]
@@ -69,6 +92,45 @@ def holm(pvalues: Sequence[float] | np.ndarray) -> list[float]:
     return adjusted.tolist()
 
 
+def test_label(tests: Iterable[str]) -> str:
+    """How the p-values with these ``test`` column values were obtained, for a caption:
+    e.g. ``"Holm-corrected Wilcoxon signed-rank test over the seed pairs"``."""
+    used = {t for t in tests if t}
+    paired = "Wilcoxon signed-rank test over the seed pairs"
+    if used == {UNPAIRED}:
+        return "Holm-corrected Mann–Whitney test"
+    if used == {PAIRED, UNPAIRED}:
+        return f"Holm-corrected {paired} (Mann–Whitney where the seeds differ)"
+    return f"Holm-corrected {paired}"
+
+
+def paired_p(x: np.ndarray, y: np.ndarray) -> float:
+    """Two-sided Wilcoxon signed-rank p-value of the pairs ``(x[i], y[i])`` (both (n,)):
+    ``scipy.stats.wilcoxon(x, y)`` with its defaults (zero differences dropped); ±inf allowed;
+    1.0 when every pair is equal."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if x.shape != y.shape:
+        raise ValueError(f"paired samples must have one shape, got {x.shape} and {y.shape}")
+    with np.errstate(invalid="ignore"):
+        d = np.where(x == y, 0.0, x - y)  # a worst value on both sides (inf, inf) is a tie
+    if not np.any(d):
+        return 1.0
+    infinite = np.isinf(d)
+    if infinite.any():
+        # The test depends on the signs of the differences and the ranks of their sizes only;
+        # an infinite difference is the largest, so any finite value beyond the others keeps
+        # both (inf − x cannot enter SciPy's arithmetic).
+        big = 2.0 * (np.abs(d[~infinite]).max(initial=0.0) + 1.0)
+        d = np.where(infinite, np.sign(d) * big, d)
+    return float(stats.wilcoxon(d).pvalue)
+
+
+def unpaired_p(x: np.ndarray, y: np.ndarray) -> float:
+    """Two-sided Mann–Whitney U p-value of samples ``x`` (n,) and ``y`` (k,); ±inf allowed,
+    1.0 if all values are equal."""
+    return _rank_sum_p(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+
+
 def _rank_sum_p(x: np.ndarray, y: np.ndarray) -> float:
     """Two-sided Mann–Whitney U p-value; ±inf allowed, 1.0 if all values are equal."""
     # The test depends only on the joint ranks, and those are finite (−inf below, +inf above
@@ -79,6 +141,16 @@ def _rank_sum_p(x: np.ndarray, y: np.ndarray) -> float:
     return float(
         stats.mannwhitneyu(ranks[: len(x)], ranks[len(x) :], alternative="two-sided").pvalue
     )
+
+
+def _test_against(x: pd.Series, best: pd.Series) -> tuple[str, float]:
+    """The test of ``x`` against ``best`` (values indexed by seed) and its p-value: paired
+    when both hold the same seeds (each once), else unpaired."""
+    same = x.index.is_unique and best.index.is_unique and set(x.index) == set(best.index)
+    if same and len(x) > 0:
+        seeds = sorted(x.index)
+        return PAIRED, paired_p(x.loc[seeds].to_numpy(), best.loc[seeds].to_numpy())
+    return UNPAIRED, unpaired_p(x.to_numpy(), best.to_numpy())
 
 
 def _iqr(values: np.ndarray) -> float:
@@ -134,8 +206,10 @@ def summary_table(tidy: pd.DataFrame, higher_is_better: Mapping[str, bool]) -> p
     :data:`COLUMNS`: ``n`` runs, ``n_undefined`` runs whose value is not finite (NaN or ±inf),
     ``median``, ``iqr`` (q3 − q1; inf when the quartiles involve infinities and their difference
     is undefined), ``mean``, ``std`` (ddof 1; NaN for one run), ``best`` (the algorithm with the
-    best median, ties broken by name), ``p_holm`` (two-sided Mann–Whitney U against the best,
-    Holm-corrected over the other algorithms; 1.0 when both samples hold one same value), ``a12``
+    best median, ties broken by name), ``p_holm`` (two-sided test against the best,
+    Holm-corrected over the other algorithms; 1.0 when both samples hold one same value),
+    ``test`` (:data:`PAIRED`, Wilcoxon's signed-rank test over the seed pairs, when the
+    algorithm and the best ran the same seeds, else :data:`UNPAIRED`, Mann–Whitney), ``a12``
     (Vargha–Delaney against the best) and ``friedman_rank`` (average rank over the seeds all
     algorithms share, rank 1 = best; NaN with a single algorithm). ``p_holm`` and ``a12`` are NaN
     in the best algorithm's own row.
@@ -156,9 +230,8 @@ def summary_table(tidy: pd.DataFrame, higher_is_better: Mapping[str, bool]) -> p
             med = {a: float(np.median(vals[a])) for a in names}
         best = min(names, key=lambda a: _badness(med[a], higher))
         others = [a for a in names if a != best]
-        p_adj = dict(
-            zip(others, holm([_rank_sum_p(vals[a], vals[best]) for a in others]), strict=True)
-        )
+        tests = {a: _test_against(by_alg[a], by_alg[best]) for a in others}
+        p_adj = dict(zip(others, holm([p for _, p in tests.values()]), strict=True))
         ranks = _friedman_ranks(by_alg, higher)
         for a in names:
             v = vals[a]
@@ -178,6 +251,7 @@ def summary_table(tidy: pd.DataFrame, higher_is_better: Mapping[str, bool]) -> p
                     "std": std,
                     "best": best,
                     "p_holm": p_adj.get(a, float("nan")),
+                    "test": tests[a][0] if a in tests else "",
                     "a12": float("nan") if a == best else a12(v, vals[best], higher),
                     "friedman_rank": ranks.get(a, float("nan")),
                 }

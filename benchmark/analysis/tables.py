@@ -4,8 +4,9 @@ indicator, in LaTeX (booktabs), Markdown and HTML (the page of ``bench report --
 Each cell is the median and the IQR of the indicator over the seeds (from the summary of
 :mod:`benchmark.analysis.statistics`). Per row the best median is bold and the second best
 underlined (the indicator's direction decides); a dagger marks an optimiser whose values
-differ significantly from the best's (Holm-corrected Mann–Whitney p < ``alpha``, the summary's
-``p_holm``). Every text that reaches LaTeX — labels such as ``my_module:make`` or
+differ significantly from the best's (the summary's ``p_holm`` < ``alpha``: Wilcoxon's
+signed-rank test over the seed pairs, or Mann–Whitney where the seeds differ; the caption
+says which). Every text that reaches LaTeX — labels such as ``my_module:make`` or
 ``trajectory-v1[instance="paper/bar/hard/0"]``, column names such as ``p_holm`` — is escaped by
 :func:`latex_escape`, so the output compiles as it is (``\\usepackage{booktabs}``).
 """
@@ -17,6 +18,8 @@ import math
 from dataclasses import dataclass
 
 import pandas as pd
+
+from .statistics import test_label
 
 #: LaTeX's special characters and what stands for each in text mode (forms that need no
 #: font encoding beyond LaTeX's default OT1)
@@ -85,7 +88,13 @@ def comparison(
                 significant=bool(pd.notna(p) and p < alpha),
             )
         rows[problem] = row
-    return pd.DataFrame.from_dict(rows, orient="index", columns=algorithms)
+    table = pd.DataFrame.from_dict(rows, orient="index", columns=algorithms)
+    table.attrs["test"] = test_label(part["test"]) if "test" in part else test_label([])
+    return table
+
+
+def _test(table: pd.DataFrame) -> str:
+    return str(table.attrs.get("test") or test_label([]))
 
 
 def latex_table(table: pd.DataFrame, indicator: str, alpha: float = 0.05) -> str:
@@ -108,8 +117,8 @@ def latex_table(table: pd.DataFrame, indicator: str, alpha: float = 0.05) -> str
     ]
     caption = (
         f"{latex_escape(indicator)}: median (IQR) over the seeds; best in bold, second best "
-        rf"underlined; $^\dagger$: differs from the best (Holm-corrected Mann--Whitney, "
-        rf"$p < {alpha:g}$)."
+        rf"underlined; $^\dagger$: differs from the best "
+        rf"({latex_escape(_test(table)).replace('–', '--')}, $p < {alpha:g}$)."
     )
     return "\n".join(
         [
@@ -146,7 +155,7 @@ def markdown_table(table: pd.DataFrame, indicator: str, alpha: float = 0.05) -> 
 
     lines = [
         f"**{indicator}**: median (IQR); best bold, second best italic; †: differs from the "
-        f"best (Holm-corrected Mann–Whitney, p < {alpha:g})",
+        f"best ({_test(table)}, p < {alpha:g})",
         "",
         "| problem | " + " | ".join(map(md, table.columns)) + " |",
         "|---|" + "---|" * len(table.columns),
@@ -156,11 +165,12 @@ def markdown_table(table: pd.DataFrame, indicator: str, alpha: float = 0.05) -> 
     return "\n".join(lines)
 
 
-def legend(alpha: float = 0.05) -> str:
-    """What the marks of an HTML comparison table mean (plain text)."""
+def legend(alpha: float = 0.05, test: str = "") -> str:
+    """What the marks of an HTML comparison table mean (plain text); ``test``: how the
+    p-values were obtained (:func:`~.statistics.test_label`)."""
     return (
         "median (IQR) over the seeds; best in bold, second best underlined; †: differs from "
-        f"the best (Holm-corrected Mann–Whitney, p < {alpha:g})"
+        f"the best ({test or test_label([])}, p < {alpha:g})"
     )
 
 
@@ -203,7 +213,7 @@ def html_cells(frame: pd.DataFrame, corner: str, caption: str = "", table_id: st
 def html_table(table: pd.DataFrame, indicator: str, alpha: float = 0.05) -> str:
     """:func:`comparison`'s ``table`` (problems × optimisers) in HTML, with the legend as
     its caption."""
-    return html_cells(table, "problem", f"{indicator}: {legend(alpha)}")
+    return html_cells(table, "problem", f"{indicator}: {legend(alpha, _test(table))}")
 
 
 def paper_tables(

@@ -66,6 +66,7 @@ def _run(args: argparse.Namespace) -> int:
     flags = declared_values(args, ExperimentOptions)
     _check_flags(flags)
     from ..api import run_experiment
+    from ..experiments.backends.dask import NoWorkers
     from ..experiments.campaign import Interrupted, stop_on_sigterm
     from ..experiments.config import build_experiment, load_toml
 
@@ -96,6 +97,9 @@ def _run(args: argparse.Namespace) -> int:
             )
     except KeyboardInterrupt:
         return EXIT_SIGINT
+    except NoWorkers as exc:
+        print(f"bench: error: {exc}", file=sys.stderr)
+        return 1
     except Interrupted as exc:
         return 128 + exc.signum
     finally:

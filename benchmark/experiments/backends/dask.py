@@ -10,10 +10,17 @@ worker held, so a good cell that shared a worker with a crashing one can be give
 the campaign therefore runs a cell that met ``KilledWorker`` again alone (nothing else of the
 campaign in flight), where every death is its own, and records it as failed only if Dask
 gives up on it there as well.
+
+A cluster can lose every worker for good (a node gone; or a ``LocalCluster`` whose nanny is
+closed because its worker, dying over and over, was not back within
+``distributed.deploy.lost-worker-timeout``). Dask then keeps the tasks queued for ever, so the
+campaign checks: after :data:`NO_WORKERS_SECONDS` with no worker and runs waiting it stops
+with :class:`NoWorkers` (the stored runs stay; the same command completes the rest).
 """
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -23,6 +30,17 @@ from ..runner import execute
 
 if TYPE_CHECKING:
     from ..cells import Cell
+
+
+#: seconds without a single worker, runs waiting, before the campaign gives up on the cluster
+NO_WORKERS_SECONDS = 300.0
+
+#: seconds between checks of the cluster's workers while the campaign waits for results
+CHECK_SECONDS = 5.0
+
+
+class NoWorkers(RuntimeError):
+    """The Dask cluster has had no worker for :data:`NO_WORKERS_SECONDS` while runs waited."""
 
 
 class DaskCluster:
@@ -63,7 +81,26 @@ class DaskCluster:
     def wait_any(self, futures: Sequence[Any]) -> list[Any]:
         from distributed import wait
 
-        return list(wait(futures, return_when="FIRST_COMPLETED").done)
+        alone_since: float | None = None  # when the cluster was first seen without workers
+        while True:
+            try:
+                return list(
+                    wait(futures, timeout=CHECK_SECONDS, return_when="FIRST_COMPLETED").done
+                )
+            except TimeoutError:
+                pass
+            if self.client.nthreads():
+                alone_since = None
+                continue
+            now = time.monotonic()
+            alone_since = now if alone_since is None else alone_since
+            if now - alone_since >= NO_WORKERS_SECONDS:
+                raise NoWorkers(
+                    f"the Dask cluster {self.client.scheduler.address} has had no worker for "
+                    f"{now - alone_since:.0f} s while {len(futures)} run(s) waited; start "
+                    "workers (dask worker ADDRESS) and run the same command again: the stored "
+                    "runs are kept"
+                )
 
     #: a dying worker takes every task it held down with it: suspects are re-run alone
     isolated = False

@@ -8,7 +8,10 @@ partial message on that pipe; the manager thread then blocks reading the rest of
 joins that thread, so even SIGTERM hangs. Here each worker has its own duplex pipe and is
 the only process holding the far end: when it dies, mid-task or mid-result, the pipe reports
 end-of-file and the process's sentinel becomes ready, both within milliseconds. The parent
-reads in its main thread (no helper thread to join), so a signal always reaches it.
+reads in its main thread (no helper thread to join), so a signal always reaches it, and it
+reads only what has arrived: a reply is gathered piece by piece as the pipe has data and
+unpickled once complete, so a worker frozen part-way through its reply (stopped, or starved
+of memory) keeps only its own task waiting, never the parent.
 
 Why fresh interpreters (the ``spawn`` start method): a worker inherits neither the parent's
 loaded CasADi libraries, threads and locks nor another worker's pipe ends (only the
@@ -27,10 +30,11 @@ import multiprocessing.connection as mpc
 import os
 import pickle
 import signal
+import struct
 import threading
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 #: seconds between checks of a worker on its parent (a worker whose parent is gone exits)
@@ -98,12 +102,38 @@ def _exit_with_parent(parent: int) -> None:
     os._exit(1)
 
 
+#: bytes read from a worker's pipe at a time
+READ_CHUNK = 1 << 20
+
+
 @dataclass
 class _Worker:
     process: Any  # multiprocessing's SpawnProcess
     conn: mpc.Connection
     future: cf.Future[Any] | None = None
     task: str = ""
+    #: the part of the worker's reply read so far (the framing of ``Connection.send``)
+    reply: bytearray = field(default_factory=bytearray)
+
+
+def _complete(buffer: bytearray) -> bytes | None:
+    """The message in ``buffer`` once all of it has arrived, else None.
+
+    ``Connection.send`` frames a message as a 4-byte big-endian signed length, or, for
+    messages of 2 GiB and more, -1 followed by an 8-byte unsigned length, then the bytes.
+    """
+    if len(buffer) < 4:
+        return None
+    (size,) = struct.unpack("!i", buffer[:4])
+    start = 4
+    if size == -1:
+        if len(buffer) < 12:
+            return None
+        (size,) = struct.unpack("!Q", buffer[4:12])
+        start = 12
+    if len(buffer) < start + size:
+        return None
+    return bytes(buffer[start : start + size])
 
 
 @dataclass
@@ -225,22 +255,42 @@ class WorkerPool:
         ready = set(mpc.wait([w.conn for w in busy] + [w.process.sentinel for w in busy], timeout))
         for worker in busy:
             died = worker.process.sentinel in ready
+            ended = False  # the pipe reached end-of-file: the worker closed it, or died
+            if worker.conn in ready:
+                ended = self._read(worker)
             # a reply sent just before a normal exit is read, not mistaken for a death
-            if worker.conn in ready or (died and worker.conn.poll(0)):
-                try:
-                    ok, value = worker.conn.recv()
-                except (EOFError, OSError):
-                    self._bury(worker)  # died mid-result: the message is cut off
-                    continue
-                future, worker.future, worker.task = worker.future, None, ""
-                assert future is not None
-                if ok:
-                    future.set_result(value)
-                else:
-                    future.set_exception(value)
-            elif died:
-                self._bury(worker)
+            while died and not ended and mpc.wait([worker.conn], 0):
+                ended = self._read(worker)
+            message = _complete(worker.reply)
+            if message is not None:
+                worker.reply.clear()
+                self._deliver(worker, message)
+            elif died or ended:
+                self._bury(worker)  # mid-task, or mid-reply: the message is cut off
         self._dispatch()
+
+    def _read(self, worker: _Worker) -> bool:
+        """Read what has arrived on ``worker``'s pipe (it is ready, so this does not block);
+        whether the pipe is at its end."""
+        try:
+            data = os.read(worker.conn.fileno(), READ_CHUNK)
+        except OSError:
+            return True
+        worker.reply += data
+        return not data
+
+    def _deliver(self, worker: _Worker, message: bytes) -> None:
+        """Resolve ``worker``'s future with the reply ``message``; the worker is idle again."""
+        future, worker.future, worker.task = worker.future, None, ""
+        assert future is not None
+        try:
+            ok, value = pickle.loads(message)
+        except Exception as exc:  # e.g. an exception class that cannot be rebuilt here
+            ok, value = False, RuntimeError(f"the task's reply could not be read: {exc!r}")
+        if ok:
+            future.set_result(value)
+        else:
+            future.set_exception(value)
 
     def _bury(self, worker: _Worker) -> None:
         """``worker`` died: fail its task, forget it (a new worker takes its place)."""
