@@ -1,7 +1,7 @@
 """The answer first: the verdict at the top of the experiment page (:mod:`benchmark.page`).
 
 With at least two problems and three optimisers the verdict is the ranking across the
-problems (Friedman + Nemenyi, :meth:`Results.ranking <benchmark.results.Results.ranking>`,
+problems (Friedman, then pairwise Wilcoxon signed-rank tests with Holm's correction, :meth:`Results.ranking <benchmark.results.Results.ranking>`,
 with its critical-difference diagram); with two problems or more, the runtime ECDF of the
 whole experiment and the area under it (:meth:`Results.plot_ecdf`, :meth:`Results.auc`), the
 ECDF per group of problems where the suites' members are grouped (by suite, arm, family,
@@ -31,7 +31,8 @@ if TYPE_CHECKING:
 
 T = TypeVar("T")
 
-#: the significance level of every statement on the page (the summary's p_holm, Nemenyi)
+#: the significance level of every statement on the page (the summary's p_holm, the pairwise
+#: tests across problems)
 ALPHA = 0.05
 #: the ranking across problems needs at least this many problems and optimisers
 MIN_PROBLEMS, MIN_OPTIMISERS = 2, 3
@@ -172,13 +173,13 @@ def _ranking(results: Results, alpha: float) -> list[str]:
         )
     elif tied:
         tail = (
-            f" (Friedman p = {a['friedman_p']:.2g}); the Nemenyi test does not separate it from "
-            f"{html.escape(tied)} (critical difference {a['critical_difference']:.2f})."
+            f" (Friedman p = {a['friedman_p']:.2g}); {a['pairwise_test']} do not separate it "
+            f"from {html.escape(tied)}."
         )
     else:
         tail = (
             f" (Friedman p = {a['friedman_p']:.2g}), separated from every other optimiser by "
-            f"the Nemenyi test (critical difference {a['critical_difference']:.2f})."
+            f"{a['pairwise_test']}."
         )
     lead = (
         f'<p class="lead">Across {a["n_problems"]} problems, <strong>{html.escape(first)}'

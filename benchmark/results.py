@@ -626,10 +626,11 @@ class Results:
 
     def ranking(self, indicator: str = "hv", alpha: float = 0.05) -> pd.DataFrame:
         """The optimisers ranked across every problem of the experiment by ``indicator``
-        (Friedman over problems on the per-problem medians, Nemenyi post-hoc: :mod:`benchmark.
-        analysis.ranking`): one row per optimiser, best first, with ``mean_rank`` and the ones
-        ``not_separated_from`` it at ``alpha``; ``attrs`` hold Friedman's statistic and p, the
-        critical difference and the number of problems."""
+        (Friedman over problems on the per-problem medians, then pairwise Wilcoxon signed-rank
+        tests with Holm's correction: :mod:`benchmark.analysis.ranking`): one row per
+        optimiser, best first, with ``mean_rank`` and the ones ``not_separated_from`` it at
+        ``alpha``; ``attrs`` hold Friedman's statistic and p, the pairwise test's name, alpha
+        and the number of problems."""
         return self._ranking(indicator, alpha).table()
 
     def plot_cd(self, indicator: str = "hv", alpha: float = 0.05) -> Figure:
@@ -865,7 +866,8 @@ class Results:
             shown = ranking.assign(mean_rank=[f"{v:.2f}" for v in ranking.mean_rank])
             caption = (
                 f"Mean rank by median hv over {a['n_problems']} problems (Friedman p = "
-                f"{a['friedman_p']:.2g}; Nemenyi critical difference {a['critical_difference']:.2f})"
+                f"{a['friedman_p']:.2g}; not separated: by {a['pairwise_test']} at "
+                f"α = {a['alpha']:g})"
             )
             tables.append(("ranking", ranking, shown, caption))
         return st.write_tables(self.directory / "report" / "suite", tables)

@@ -11,7 +11,7 @@ wall time (read from each run's batch log at the pace-setter's median whole-run 
 evaluations it had done by then and its own seconds per run. With ``--suite`` it reads the
 runs across the instances instead, for all of them and per value of ``--by`` (a suite tag):
 mean Friedman rank of the per-instance medians ("*": not separated from the first by the
-Nemenyi test), instances won and the median over instances, at both equal evaluations and
+pairwise Wilcoxon-Holm tests), instances won and the median over instances, at both equal evaluations and
 equal time.
 """
 

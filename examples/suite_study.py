@@ -53,7 +53,7 @@ def main(argv: list[str] | None = None) -> None:
     a = ranking.attrs
     print(
         f"\nranking by median hv over {a['n_problems']} problems: Friedman p = "
-        f"{a['friedman_p']:.2g}, critical difference {a['critical_difference']:.3g}\n"
+        f"{a['friedman_p']:.2g}; not separated: by {a['pairwise_test']}\n"
     )
     print(plain_markdown(ranking))
     if args.figures is not None:

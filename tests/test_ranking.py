@@ -1,18 +1,18 @@
-"""Rankings across problems, checked against the textbook formulas (Demšar 2006): Friedman's
-χ² from the mean ranks, Nemenyi's p from the studentized range, the critical difference from
-Demšar's table."""
+"""Rankings across problems, checked against the textbook formulas: Friedman's χ² from the
+mean ranks (Demšar 2006), each pair's p from SciPy's Wilcoxon signed-rank test on the two
+optimisers' medians over the problems, Holm-corrected over the pairs (Benavoli et al. 2016)."""
 
 from __future__ import annotations
 
-import math
+import itertools
 
 import numpy as np
 import pandas as pd
 import pytest
 from scipy import stats
 
-from benchmark.analysis.ranking import critical_difference, plot_cd, rank_across_problems
-from benchmark.analysis.statistics import summary_table
+from benchmark.analysis.ranking import plot_cd, rank_across_problems
+from benchmark.analysis.statistics import holm, summary_table
 
 
 def _summary(n_problems: int = 12, seed: int = 0) -> pd.DataFrame:
@@ -40,24 +40,27 @@ def test_friedman_and_nemenyi_match_the_formulas():
     chi2 = 12 * n / (k * (k + 1)) * (float((ranks**2).sum()) - k * (k + 1) ** 2 / 4)
     assert r.statistic == pytest.approx(chi2, rel=1e-12)
     assert r.p_value == pytest.approx(stats.chi2.sf(chi2, k - 1), rel=1e-9)
-    scale = math.sqrt(k * (k + 1) / (6 * n))
-    for i in ranks.index:
-        for j in ranks.index:
-            if i != j:
-                q = abs(ranks[i] - ranks[j]) / scale * math.sqrt(2)
-                expected = stats.studentized_range.sf(q, k, np.inf)
-                assert r.pairwise.at[i, j] == pytest.approx(expected, rel=1e-3, abs=1e-6)
+    pairs = list(itertools.combinations(sorted(ranks.index), 2))
+    raw = [stats.wilcoxon(medians[i], medians[j]).pvalue for i, j in pairs]
+    for (i, j), p in zip(pairs, holm(raw), strict=True):
+        assert r.pairwise.at[i, j] == r.pairwise.at[j, i] == pytest.approx(p, rel=1e-12)
+    assert all(r.pairwise.at[i, i] == 1.0 for i in ranks.index)
     table = r.table()
     assert list(table.algorithm) == list(r.ranks.index)
     assert table.attrs["friedman_p"] == r.p_value and table.attrs["n_problems"] == n
 
 
-def test_critical_difference_equals_demsar_table():
-    # Demšar (2006), Table 5(a): q_0.05 = 2.343 (k = 3), 2.569 (4), 2.949 (7), 3.164 (10)
-    for k, q in ((3, 2.343), (4, 2.569), (7, 2.949), (10, 3.164)):
-        assert critical_difference(k, 20) == pytest.approx(
-            q * math.sqrt(k * (k + 1) / 120), rel=2e-3
-        )
+def test_a_pairs_decision_does_not_depend_on_the_rest_of_the_pool():
+    # the flaw of a post-hoc test on mean ranks: adding optimisers moves the mean ranks, and
+    # with them whether two others are separated; a pairwise test sees the two alone
+    summary = _summary(n_problems=15, seed=4)
+    three = rank_across_problems(summary[summary.algorithm != "d"], "hv", True)
+    four = rank_across_problems(summary, "hv", True)
+    medians = summary.pivot(index="problem", columns="algorithm", values="median")
+    p_ab = stats.wilcoxon(medians["a"], medians["b"]).pvalue
+    # Holm multiplies by at most the number of pairs: 3 of them, then 6
+    assert p_ab <= three.pairwise.at["a", "b"] <= 3 * p_ab
+    assert p_ab <= four.pairwise.at["a", "b"] <= 6 * p_ab
 
 
 def test_direction_and_bad_input():

@@ -473,11 +473,11 @@ def test_suite_tables_and_figures_are_written(results, monkeypatch) -> None:  # 
             "not_separated_from": ["random", "nsga2"],
         }
     )
-    ranked.attrs.update(n_problems=4, friedman_p=0.3, critical_difference=0.98)
+    ranked.attrs.update(n_problems=4, friedman_p=0.3, pairwise_test="some test", alpha=0.05)
     monkeypatch.setattr(type(results), "ranking", lambda self, *a, **k: ranked)
     assert "ranking.tex" in {p.name for p in results.write_suite_tables()}
     md = (results.directory / "report" / "suite" / "ranking.md").read_text()
-    assert "| nsga2 | 1.25 | random |" in md and "critical difference 0.98" in md
+    assert "| nsga2 | 1.25 | random |" in md and "by some test at α = 0.05" in md
     tex = (results.directory / "report" / "suite" / "auc.tex").read_text()
     assert "\\toprule" in tex and "\\bottomrule" in tex
     paths = results.save_suite_plots()

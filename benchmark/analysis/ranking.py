@@ -1,18 +1,25 @@
-"""Rankings across problems: Friedman's test over problems with the Nemenyi post-hoc test and
-the critical-difference diagram (Demšar, JMLR 7, 2006).
+"""Rankings across problems: Friedman's omnibus test over the problems, then pairwise
+Wilcoxon signed-rank tests with Holm's correction, and the critical-difference diagram drawn
+from those pairwise decisions.
 
 The blocks are the problems (suite instances, test problems), the treatments the optimisers,
 and each optimiser's score on a problem is its median of the indicator over the seeds (NaN,
 an undefined value, counts as the worst, as everywhere in :mod:`~.statistics`). Ranks are
-taken per problem with ties averaged, rank 1 = best. Friedman's χ² is SciPy's; the pairwise
-Nemenyi p-values (two-sided, from the studentized range) are scikit-posthocs'; the critical
-difference is CD = q_α · √(k(k+1)/(6n)), with q_α the studentized-range quantile over √2, and
-the diagram joins the optimisers that the Nemenyi test cannot separate at ``alpha``.
+taken per problem with ties averaged, rank 1 = best; Friedman's χ² is SciPy's.
+
+Why not the Nemenyi post-hoc test on the mean ranks (Demšar, JMLR 7, 2006): whether it
+separates optimisers A and B depends on the mean ranks, and so on which *other* optimisers are
+in the pool: adding or removing a third can reverse the A-B decision. Benavoli, Corani and
+Mangili (JMLR 17, 2016) recommend instead a Wilcoxon signed-rank test of each pair over the
+problems (``scipy.stats.wilcoxon`` with its defaults, on the two optimisers' medians, paired by
+problem), Holm-corrected over the k(k−1)/2 pairs; each decision then uses the two optimisers'
+own scores only. The diagram's bars join the optimisers those tests do not separate at
+``alpha`` (as autorank draws them); "not separated" is absence of evidence, not equivalence.
 """
 
 from __future__ import annotations
 
-import math
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,20 +27,25 @@ import pandas as pd
 from matplotlib.figure import Figure
 from scipy import stats
 
+from .statistics import holm, paired_p
+
+#: how the pairs are tested, for captions
+PAIRWISE_TEST = "pairwise Wilcoxon signed-rank tests over the problems, Holm-corrected"
+
 
 @dataclass(frozen=True)
 class Ranking:
-    """Friedman's test and the Nemenyi post-hoc of one indicator over ``n`` problems and ``k``
+    """Friedman's test and the pairwise tests of one indicator over ``n`` problems and ``k``
     optimisers: ``ranks`` (the mean rank per optimiser, best first), ``statistic`` and
-    ``p_value`` (Friedman's χ² and its p), ``pairwise`` (k×k Nemenyi p-values), ``cd`` (the
-    critical difference at ``alpha``) and ``scores`` (problems × optimisers, the medians)."""
+    ``p_value`` (Friedman's χ² and its p), ``pairwise`` (k×k Holm-adjusted Wilcoxon
+    signed-rank p-values, 1 on the diagonal, in the order of ``ranks``) and ``scores``
+    (problems × optimisers, the medians)."""
 
     indicator: str
     ranks: pd.Series
     statistic: float
     p_value: float
     pairwise: pd.DataFrame
-    cd: float
     alpha: float
     scores: pd.DataFrame
 
@@ -42,8 +54,8 @@ class Ranking:
         return len(self.scores)
 
     def table(self) -> pd.DataFrame:
-        """One row per optimiser, best first: mean rank, and the optimisers within the
-        critical difference of it (not separated by the Nemenyi test at ``alpha``)."""
+        """One row per optimiser, best first: mean rank, and the optimisers the pairwise
+        tests do not separate from it at ``alpha``."""
         rows = []
         for name, rank in self.ranks.items():
             tied = [
@@ -57,16 +69,25 @@ class Ranking:
             indicator=self.indicator,
             friedman_statistic=self.statistic,
             friedman_p=self.p_value,
-            critical_difference=self.cd,
+            pairwise_test=PAIRWISE_TEST,
+            alpha=self.alpha,
             n_problems=self.n_problems,
         )
         return out
 
 
-def critical_difference(k: int, n: int, alpha: float = 0.05) -> float:
-    """Nemenyi's critical difference of mean ranks for ``k`` treatments over ``n`` blocks."""
-    q = stats.studentized_range.ppf(1 - alpha, k, np.inf) / math.sqrt(2)
-    return float(q * math.sqrt(k * (k + 1) / (6 * n)))
+def pairwise_wilcoxon_holm(scores: pd.DataFrame) -> pd.DataFrame:
+    """Holm-adjusted two-sided Wilcoxon signed-rank p-values of every pair of columns of
+    ``scores`` (blocks × treatments, the pairs matched by row; ±inf allowed), as a symmetric
+    treatments × treatments frame with 1 on the diagonal."""
+    names = list(scores.columns)
+    pairs = list(itertools.combinations(range(len(names)), 2))
+    values = scores.to_numpy(dtype=float)
+    raw = [paired_p(values[:, i], values[:, j]) for i, j in pairs]
+    out = np.ones((len(names), len(names)))
+    for (i, j), p in zip(pairs, holm(raw), strict=True):
+        out[i, j] = out[j, i] = p
+    return pd.DataFrame(out, index=names, columns=names)
 
 
 def rank_across_problems(
@@ -96,10 +117,7 @@ def rank_across_problems(
     signed = -filled if higher_is_better else filled  # rank 1 = best
     ranks = signed.rank(axis=1, method="average")
     statistic, p_value = stats.friedmanchisquare(*(signed[c].to_numpy() for c in signed.columns))
-    import scikit_posthocs as sp
-
-    pairwise = sp.posthoc_nemenyi_friedman(signed.to_numpy())
-    pairwise.index = pairwise.columns = signed.columns
+    pairwise = pairwise_wilcoxon_holm(filled)
     mean = ranks.mean(axis=0).sort_values()
     return Ranking(
         indicator=indicator,
@@ -107,7 +125,6 @@ def rank_across_problems(
         statistic=float(statistic),
         p_value=float(p_value),
         pairwise=pairwise.loc[mean.index, mean.index],
-        cd=critical_difference(scores.shape[1], scores.shape[0], alpha),
         alpha=alpha,
         scores=scores,
     )
@@ -115,7 +132,7 @@ def rank_across_problems(
 
 def plot_cd(ranking: Ranking) -> Figure:
     """The critical-difference diagram of ``ranking``: mean ranks on an axis, bars joining
-    the optimisers the Nemenyi test cannot separate."""
+    the optimisers the pairwise Wilcoxon–Holm tests do not separate."""
     import scikit_posthocs as sp
 
     fig = Figure(figsize=(7.0, 0.5 + 0.35 * len(ranking.ranks)), layout="constrained")
@@ -123,8 +140,8 @@ def plot_cd(ranking: Ranking) -> Figure:
     sp.critical_difference_diagram(ranking.ranks, ranking.pairwise, alpha=ranking.alpha, ax=ax)
     ax.set_title(
         f"{ranking.indicator}: mean rank over {ranking.n_problems} problems (Friedman p = "
-        f"{ranking.p_value:.2g}; bars: not separated by Nemenyi at α = {ranking.alpha:g}; "
-        f"CD = {ranking.cd:.2f})",
+        f"{ranking.p_value:.2g}); bars: not separated by {PAIRWISE_TEST} at "
+        f"α = {ranking.alpha:g}",
         fontsize=8,
     )
     return fig

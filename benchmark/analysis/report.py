@@ -369,7 +369,7 @@ def summary_indicators(summary: pd.DataFrame) -> list[tuple[str, bool]]:
 
 def ranking_tables(summary: pd.DataFrame, alpha: float = 0.05) -> str:
     """Per indicator, the optimisers ranked across the problems (:mod:`.ranking`) in Markdown,
-    with Friedman's test and the critical difference; ``ValueError`` when the experiment has
+    with Friedman's test and the pairwise tests' name; ``ValueError`` when the experiment has
     fewer than 2 problems or 3 optimisers, or an optimiser missed a problem."""
     from .ranking import rank_across_problems
 
@@ -379,9 +379,8 @@ def ranking_tables(summary: pd.DataFrame, alpha: float = 0.05) -> str:
         a = table.attrs
         parts.append(
             f"**{name}** over {a['n_problems']} problems: Friedman χ² = "
-            f"{a['friedman_statistic']:.4g}, p = {a['friedman_p']:.2g}; Nemenyi critical "
-            f"difference {a['critical_difference']:.3g} at α = {alpha:g}\n\n"
-            + plain_markdown(table)
+            f"{a['friedman_statistic']:.4g}, p = {a['friedman_p']:.2g}; not separated: by "
+            f"{a['pairwise_test']} at α = {alpha:g}\n\n" + plain_markdown(table)
         )
     return "\n\n".join(parts)
 

@@ -152,7 +152,7 @@ def _configure_report(p: argparse.ArgumentParser) -> None:
         help="table (default), csv (the tidy table), markdown or latex (the summary), or "
         "paper-latex / paper-markdown: per indicator, problems × optimisers, median (IQR), "
         "best bold, second underlined, † where the difference to the best is significant; "
-        "ranking: Friedman + Nemenyi mean ranks across the problems",
+        "ranking: Friedman mean ranks across the problems, pairwise Wilcoxon-Holm",
     )
     _add_skip_damaged(p)
     add_reference_option(p)

@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pandas as pd
 
-from ..analysis.ranking import rank_across_problems
+from ..analysis.ranking import PAIRWISE_TEST, rank_across_problems
 from ..analysis.statistics import median_table, summary_table
 
 if TYPE_CHECKING:
@@ -173,15 +173,16 @@ def suite_comparison_table(
     * ``rank`` and ``time_rank``: the mean Friedman rank over the group's instances of the
       per-instance median hypervolume at equal evaluations and at equal time (the
       pace-setter's median whole-run seconds on each instance), 1 = best;
-    * ``tied`` and ``time_tied``: True when the Nemenyi test at ``alpha`` does not separate it
-      from the first-ranked optimiser (the critical-difference diagram's top group);
+    * ``tied`` and ``time_tied``: True when the pairwise Wilcoxon signed-rank test over the
+      instances (Holm-corrected) does not separate it from the first-ranked optimiser at
+      ``alpha``;
     * ``wins`` and ``time_wins``: the instances where its median is the best (ties share);
     * ``hv`` and ``time_hv``: the median over instances of the per-instance medians;
     * ``time_evaluations``: the median over instances of the evaluations done by the time;
     * ``run_seconds``: the median over instances of its median whole-run seconds;
     * ``instances``: how many instances the group has.
 
-    The table's ``attrs`` hold, per group, Friedman's p and the critical difference of both
+    The table's ``attrs`` hold, per group, Friedman's p of both
     rankings. A ``ValueError`` says what is missing when a group has fewer than 2 instances
     or an optimiser did not run on every instance."""
     summary = results.summary()
@@ -222,7 +223,6 @@ def suite_comparison_table(
             part[f"{side}wins"] = wins
             part[f"{side}hv"] = scores.median(axis=0)
             attrs[f"{name}: {side}friedman_p"] = ranking.p_value
-            attrs[f"{name}: {side}critical_difference"] = ranking.cd
         frame = pd.DataFrame(part)
         inside = done.index.get_level_values("problem").isin(members)
         frame["time_evaluations"] = done[inside].groupby(level="algorithm").median()
@@ -240,7 +240,7 @@ def suite_comparison_table(
 
 def suite_comparison_markdown(table: pd.DataFrame) -> str:
     """The table of :func:`suite_comparison_table` as one Markdown table per group: mean
-    rank (a "*" marks the top group the Nemenyi test cannot separate), instances won and the
+    rank (a "*" marks the optimisers the pairwise tests do not separate from the first), instances won and the
     median hypervolume, at equal evaluations and at equal time, then the evaluations done by
     the equal time and the seconds per run."""
 
@@ -253,8 +253,8 @@ def suite_comparison_markdown(table: pd.DataFrame) -> str:
         parts += [
             f"**{group}** ({int(block.instances.iloc[0])} instances; Friedman p = "
             f"{a.get(f'{group}: friedman_p', float('nan')):.2g} at equal evaluations, "
-            f"{a.get(f'{group}: time_friedman_p', float('nan')):.2g} at equal time; critical "
-            f"difference {a.get(f'{group}: critical_difference', float('nan')):.2f})",
+            f"{a.get(f'{group}: time_friedman_p', float('nan')):.2g} at equal time; * = not "
+            f"separated from the first by {PAIRWISE_TEST})",
             "",
             "| algorithm | mean rank, equal evaluations | instances won | median hv "
             "| mean rank, equal time | instances won | median hv | evaluations by then "
