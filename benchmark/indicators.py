@@ -15,8 +15,10 @@ The table, :data:`REGISTRY`, is a :class:`~algorithms.core.registry.Registry`, t
 also holds the problems and the optimisers (it lives in ``algorithms.core`` because
 ``problems/`` may not import this layer).
 
-The built-ins (on the normalised sets, hypervolume reference point 1.1 in every objective):
-``hv``, ``rel_hv`` (hv / hv of the reference set), ``gspread`` (Δ* of Zhou et al. 2006, Deb's Δ
+The built-ins (on the normalised sets: the reference set's ideal at 0 and nadir at 1,
+:data:`NORMALISATION`): ``hv`` (the hypervolume at the nadir, or minus the distance to the
+region dominating it when no point does, as COCO's bbob-biobj; −inf for an empty front),
+``rel_hv`` (hv / hv of the reference set), ``gspread`` (Δ* of Zhou et al. 2006, Deb's Δ
 for two objectives; not Pareto compliant) and ``igd_plus``. The underlying functions
 (:func:`hypervolume`, :func:`igd_plus`, :func:`spread`, :func:`generalized_spread`,
 :func:`spacing`, :func:`normalize`) take raw arrays and are re-exported here.
@@ -35,6 +37,7 @@ from algorithms.core.registry import BUILTIN, Registry, first_doc_line
 from .analysis.indicators import (
     generalized_spread,
     hypervolume,
+    hypervolume_or_distance,
     igd_plus,
     normalize,
     spacing,
@@ -42,12 +45,15 @@ from .analysis.indicators import (
 )
 
 __all__ = [
+    "NORMALISATION",
+    "NORMALISATION_TEXT",
     "REF_POINT",
     "REGISTRY",
     "IndicatorEntry",
     "describe",
     "generalized_spread",
     "hypervolume",
+    "hypervolume_or_distance",
     "igd_plus",
     "names",
     "normalised_hypervolume",
@@ -57,8 +63,16 @@ __all__ = [
     "spread",
 ]
 
-#: hypervolume reference point in every normalised objective
-REF_POINT = 1.1
+#: hypervolume reference point in every normalised objective: the reference set's nadir
+REF_POINT = 1.0
+
+#: how normalised numbers are made, recorded with every report (:data:`NORMALISATION_TEXT`)
+NORMALISATION = "coco-v2"
+#: what :data:`NORMALISATION` means
+NORMALISATION_TEXT = (
+    "the reference set's ideal → 0 and nadir → 1 in every objective; hv at the nadir (1, …, 1), "
+    "or minus the distance to the region dominating the nadir when no point dominates it"
+)
 IndicatorFunction = Callable[[np.ndarray, np.ndarray], float]
 
 
@@ -132,9 +146,14 @@ def describe(name: str) -> IndicatorEntry:
 
 
 def normalised_hypervolume(front: np.ndarray) -> float:
-    """Hypervolume of a normalised front (n, m) at (REF_POINT, …); 0 for an empty one."""
+    """The ``hv`` of a normalised front (n, m): its hypervolume at (REF_POINT, …) when a
+    point dominates the nadir, else minus its distance to the region that does
+    (:func:`hypervolume_or_distance`, COCO's bbob-biobj indicator); −inf for an empty front
+    (no feasible point: the worst value)."""
     front = np.asarray(front, dtype=float)
-    return hypervolume(front, np.full(front.shape[1], REF_POINT)) if len(front) else 0.0
+    if not len(front):
+        return -math.inf
+    return hypervolume_or_distance(front, np.full(front.shape[1], REF_POINT))
 
 
 def _hv(front: np.ndarray, reference: np.ndarray) -> float:
@@ -160,15 +179,14 @@ register(
     _hv,
     higher_is_better=True,
     pareto_compliant=True,
-    empty_value=0.0,
-    description=f"hypervolume of the normalised front, reference point {REF_POINT}",
+    description="hypervolume of the normalised front at the nadir (1, …, 1); minus the "
+    "distance to the region dominating the nadir when no point dominates it",
 )
 register(
     "rel_hv",
     _rel_hv,
     higher_is_better=True,
     pareto_compliant=True,
-    empty_value=0.0,
     description="hv / hv of the reference set",
 )
 register(

@@ -38,6 +38,7 @@ from .analysis.report import summary_indicators
 from .analysis.statistics import test_label
 from .figures import PlotOptions, draw_problem
 from .figures.output import slug
+from .indicators import NORMALISATION
 from .page_html import cell, figure_html, note, scroll, table
 from .page_verdict import ALPHA, problem_sentence, verdict
 from .results import Results
@@ -224,8 +225,9 @@ def _problem_section(
 
 def normalisation(ref: Any) -> str:
     """How a reference set normalises, as the tables name it: its ``name`` (``"fixed: <set>"``,
-    ``"analytic"``, ``"experiment union"``) where the reference set has one, else its kind."""
-    return str(getattr(ref, "name", "") or ref.kind)
+    ``"analytic"``, ``"experiment union"``) where the reference set has one, else its kind,
+    then the normalisation's version, e.g. ``"fixed: robot-v1, coco-v2"``."""
+    return f"{getattr(ref, 'name', '') or ref.kind}, {NORMALISATION}"
 
 
 def reference_row(label: str, ref: Any) -> dict[str, Any]:

@@ -38,6 +38,7 @@ from .analysis.runtimes import (
     TraceJob,
     gap_trace,
     prepared_traces,
+    run_length,
     runtimes_table,
 )
 from .analysis.statistics import median_table
@@ -412,8 +413,12 @@ class Results:
         return aggregates.auc_table(self._runtimes, self._groups, by, n_boot=n_boot, seed=seed)
 
     def budget(self) -> int:
-        """The largest configured budget of the runs (the end of every runtime axis)."""
-        return max(int(r.config.budget) for r in self.runs)
+        """The largest configured budget of the runs (the end of every runtime axis); for a
+        run with a time budget, the evaluations it made (its budget is only a cap)."""
+        return max(
+            run_length(r) if r.config.time_budget is not None else int(r.config.budget)
+            for r in self.runs
+        )
 
     def default_budgets(self) -> list[int]:
         """The budgets of :meth:`fixed_budget` by default: the budget and its tenth,

@@ -100,3 +100,41 @@ def test_spread_of_two_points_is_defined() -> None:
     # d_f = |(0.5, 0.5) − (0, 1)| = sqrt(0.5), d_l = 0, one gap sqrt(0.5), no deviation
     # -> sqrt(0.5) / (sqrt(0.5) + sqrt(0.5)) = 0.5
     assert spread(np.array([[0.5, 0.5], [1.0, 0.0]]), REF) == pytest.approx(0.5)
+
+
+# --- COCO's normalisation: the hypervolume at the nadir, or minus the distance to it --------
+
+
+def test_quality_is_the_volume_inside_and_minus_the_distance_outside() -> None:
+    from benchmark.analysis.indicators import hypervolume_or_distance
+    from benchmark.indicators import normalised_hypervolume
+
+    one = np.ones(2)
+    assert hypervolume_or_distance(np.array([[0.5, 0.5]]), one) == 0.25
+    assert hypervolume_or_distance(np.array([[1.5, 0.5]]), one) == -0.5
+    assert hypervolume_or_distance(np.array([[1.5, 1.5]]), one) == pytest.approx(-(0.5**0.5))
+    # the closest point counts, however far the others are
+    far = np.array([[4.0, 0.0], [1.0, 1.3], [0.2, 3.0]])
+    assert hypervolume_or_distance(far, one) == pytest.approx(-0.3, abs=1e-15)
+    # one point inside: the volume of the points inside only, the others add nothing
+    mixed = np.array([[0.5, 0.5], [1.5, 0.0], [0.0, 2.0]])
+    assert hypervolume_or_distance(mixed, one) == 0.25
+    # on the boundary: distance 0 and volume 0, so the value is continuous there
+    assert hypervolume_or_distance(np.array([[1.0, 0.5]]), one) == 0.0
+    # a point better than the ideal in one objective is not pushed away by it
+    assert hypervolume_or_distance(np.array([[-0.5, 1.2]]), one) == pytest.approx(-0.2)
+    assert normalised_hypervolume(np.empty((0, 2))) == -np.inf  # no feasible point: the worst
+    with pytest.raises(ValueError, match="empty set"):
+        hypervolume_or_distance(np.empty((0, 2)), one)
+
+
+def test_quality_never_decreases_as_points_are_added() -> None:
+    from benchmark.analysis.indicators import hypervolume_or_distance
+
+    rng = np.random.default_rng(11)
+    for m in (2, 3):
+        points = rng.uniform(0.0, 3.0, size=(200, m)) ** 2 / 3
+        points[0] = 2.0  # the first point outside
+        values = [hypervolume_or_distance(points[: k + 1], np.ones(m)) for k in range(200)]
+        assert np.all(np.diff(values) >= -1e-15)
+        assert values[0] < 0 < values[-1] <= 1.0

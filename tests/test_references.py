@@ -162,7 +162,7 @@ def test_adding_an_algorithm_leaves_the_others_unchanged_with_a_fixed_reference(
     assert {r.config.algorithm.name for r in after.runs} == {"random", "moead"}
     pd.testing.assert_frame_equal(_values(before.tidy(), "random"), _values(after.tidy(), "random"))
     s0, s1 = before.summary(), after.summary()
-    rows = [s[(s.algorithm == "random")].drop(columns=["best", "p_holm", "a12", "friedman_rank"])
+    rows = [s[(s.algorithm == "random")].drop(columns=["best", "p_holm", "test", "a12", "friedman_rank"])
             for s in (s0, s1)]  # fmt: skip
     pd.testing.assert_frame_equal(rows[0].reset_index(drop=True), rows[1].reset_index(drop=True))
     # the control: against the experiment union, the same runs' numbers move
@@ -373,3 +373,27 @@ def test_the_package_index_names_every_problem_of_each_collection() -> None:
     for name in references.PACKAGE_FILES:
         held = {e.identity["name"] for e in references.load_package(name).entries.values()}
         assert held == set(references.PACKAGE_PROBLEMS[name]), name
+
+
+def test_every_shipped_reference_has_a_hypervolume_of_at_most_one_under_cocos_normalisation() -> (
+    None
+):
+    from benchmark import indicators
+
+    for name in references.PACKAGE_FILES:
+        coll = references.load_package(name)
+        assert not references.check_collection(coll), name  # recorded hv: its own normalisation
+        for e in coll.entries.values():
+            hv = references.reference_hv(e.points, e.ideal, e.nadir)
+            assert 0.0 < hv <= 1.0, (name, e.problem, hv)
+            if e.normalisation == references.LEGACY_NORMALISATION:  # made at 1.1: larger
+                assert e.hv > hv
+            else:
+                assert e.normalisation == indicators.NORMALISATION and e.hv == hv
+    # published values at the nadir (1, 1): ZDT1's front 2/3, ZDT2's 1/3 (sampled: a little less)
+    analytic = {e.problem: e for e in references.load_package("analytic-v1").entries.values()}
+    for problem, exact in (("zdt1", 2 / 3), ("zdt2", 1 / 3)):
+        e = analytic[problem]
+        assert references.reference_hv(e.points, e.ideal, e.nadir) == pytest.approx(exact, abs=1e-3)
+    with pytest.raises(ValueError, match="normalisation='v9' is not known"):
+        references.reference_hv(np.ones((1, 2)), np.zeros(2), np.ones(2), "v9")

@@ -143,6 +143,27 @@ def test_gap_at_every_evaluation_equals_brute_force(synthetic) -> None:  # type:
     assert brute.min() < 0, "the synthetic run should beat the reference (negative gaps)"
 
 
+def test_progress_before_the_first_point_inside_the_box_is_measured() -> None:
+    """A run that starts far from the front: until a point dominates the nadir its gap is
+    hv(reference) plus its distance to the box, shrinking as it approaches, and the easy
+    targets are reached before the first point inside."""
+    f, feasible = _sequence()
+    f = f + np.linspace(2.0, 0.0, len(f))[:, None] ** 2  # arrives from far outside
+    _, scale = _reference()
+    brute = _brute_gaps(f, feasible, scale)
+    trace = gap_trace(_run(f, feasible), scale)
+    np.testing.assert_allclose(trace.gap(np.arange(1, len(f) + 1)), brute, rtol=0, atol=1e-12)
+    inside = (indicators.normalize(f, scale.ideal, scale.nadir) < 1).all(axis=1) & feasible
+    first_inside = int(np.argmax(inside)) + 1
+    early = brute[int(trace.first_feasible) - 1 : first_inside - 1]
+    assert len(early) > 10 and (early > scale.hv).all()  # outside: above hv(reference)
+    assert np.all(np.diff(early) <= 0) and early[-1] < early[0]  # and shrinking
+    hits = trace.first_reaching(TARGETS)
+    before = TARGETS[hits < first_inside]
+    assert len(before) and (before > scale.hv).all()  # reached outside: easier than hv(ref)
+    assert scale.hv <= 1.0
+
+
 def test_runtimes_equal_brute_force_first_hits(synthetic) -> None:  # type: ignore[no-untyped-def]
     run, feasible, brute, scale = synthetic
     first_feasible = int(np.argmax(feasible)) + 1
@@ -625,7 +646,8 @@ def test_fixed_time_is_the_gap_after_the_batches_finished_by_then(results) -> No
     # a time before anything finished leaves every run at the empty archive's gap
     zero = results.fixed_time([0.0])
     assert (zero.evaluations == 0).all()
-    assert (zero["median"] == results.fixed_budget([1])["median"].max()).any()
+    empty = {run.config.problem.label: results.trace(run.key).reference_hv for run in results.runs}
+    assert (zero["median"] == zero["problem"].map(empty)).all()
     # every time past the end gives the final archive: the fixed budget's gap at the budget
     late = results.fixed_time([1e9]).set_index(["problem", "algorithm"])["median"]
     full = results.fixed_budget([400]).set_index(["problem", "algorithm"])["median"]

@@ -6,6 +6,9 @@ normalises: call :func:`normalize` first (the report does, with the reference se
 nadir points).
 
 * :func:`hypervolume` — exact, by moocore; larger is better; Pareto compliant.
+* :func:`hypervolume_or_distance` — COCO's bbob-biobj quality: the hypervolume at the
+  reference point when some point dominates it, else minus the distance to the region that
+  dominates it; larger is better; Pareto compliant.
 * :func:`igd_plus` — inverted generational distance plus (Ishibuchi et al. 2015), by moocore;
   smaller is better; weakly Pareto compliant.
 * :func:`spread` — Deb's Δ (Deb et al. 2002), two objectives only; smaller is better.
@@ -23,7 +26,16 @@ from __future__ import annotations
 import moocore
 import numpy as np
 
-__all__ = ["generalized_spread", "hypervolume", "igd_plus", "normalize", "spacing", "spread"]
+__all__ = [
+    "distance_to_dominating",
+    "generalized_spread",
+    "hypervolume",
+    "hypervolume_or_distance",
+    "igd_plus",
+    "normalize",
+    "spacing",
+    "spread",
+]
 
 
 def _as_set(f: np.ndarray, name: str = "F") -> np.ndarray:
@@ -57,6 +69,37 @@ def hypervolume(F: np.ndarray, ref_point: np.ndarray) -> float:
     if len(f) == 0:
         return 0.0
     return float(moocore.hypervolume(f, ref=ref))
+
+
+def distance_to_dominating(F: np.ndarray, ref_point: np.ndarray) -> np.ndarray:
+    """Per point of ``F`` (n, m), its Euclidean distance to the region of points that weakly
+    dominate ``ref_point`` (m,), ‖max(f − ref, 0)‖: 0 for a point inside, (n,)."""
+    ref = np.asarray(ref_point, dtype=float).ravel()
+    f = np.asarray(F, dtype=float).reshape(-1, len(ref))
+    return np.sqrt((np.maximum(f - ref, 0.0) ** 2).sum(axis=1))
+
+
+def hypervolume_or_distance(F: np.ndarray, ref_point: np.ndarray) -> float:
+    """COCO's bbob-biobj quality of ``F`` (n, m, normalised, n ≥ 1) against ``ref_point``
+    (m,): the hypervolume bounded by ``ref_point`` when a point strictly dominates it, else
+    minus the smallest :func:`distance_to_dominating` of a point (≤ 0).
+
+    The value is continuous (a point reaching the region has distance 0 and volume 0) and
+    never decreases as points are added, so progress before the first point inside the box
+    counts too (Brockhoff, Tušar, Auger and Hansen, "Using well-understood single-objective
+    functions in multiobjective black-box optimization test suites", 2016/2022, bbob-biobj's
+    indicator). COCO measures the distance to the box [ideal, nadir]; here it is to the region
+    that dominates the nadir, so a point better than a finite reference's ideal in one
+    objective is not pushed away by it.
+    """
+    ref = np.asarray(ref_point, dtype=float).ravel()
+    f = np.asarray(F, dtype=float).reshape(-1, len(ref))
+    if len(f) == 0:
+        raise ValueError("the quality of an empty set is undefined (it has no point)")
+    inside = f[(f < ref).all(axis=1)]
+    if len(inside):
+        return float(moocore.hypervolume(inside, ref=ref))
+    return -float(distance_to_dominating(f, ref).min())
 
 
 def igd_plus(F: np.ndarray, reference: np.ndarray) -> float:

@@ -17,8 +17,14 @@ one entry per problem identity:
   of a reference campaign's feasible fronts);
 * ``points``: ``{"f0": [...], "f1": [...], ...}`` (minimised objectives, raw units), with
   ``n_points``, ``ideal`` and ``nadir`` (their per-objective minimum and maximum), ``hv`` (the
-  normalised hypervolume of the points, reference point
-  :data:`~benchmark.indicators.REF_POINT`) and ``sha256`` (:func:`points_sha256`).
+  normalised hypervolume of the points under ``normalisation``), ``normalisation`` (the
+  :data:`~benchmark.indicators.NORMALISATION` it was recorded under; absent in the files made
+  before it existed, whose ``hv`` is :data:`LEGACY_NORMALISATION`'s, at 1.1) and ``sha256``
+  (:func:`points_sha256`).
+
+The recorded ``hv`` is checked, never used: every score is computed under the current
+normalisation from the points, ideal and nadir (which every normalisation shares), so a file
+made under an earlier one still serves, its bytes and pinned checksum unchanged.
 
 The header's ``entries_sha256`` hashes every entry but its points (which their own
 ``sha256`` covers), so an edited entry of any file is refused; a package file must also have
@@ -44,6 +50,12 @@ from moocore import is_nondominated
 
 from .. import indicators
 from ..store import ComponentConfig, StoreError, config_key
+
+#: the normalisation of an entry that records none: the hypervolume at 1.1 in every
+#: normalised objective, 0 for a set with no point inside (the files made before coco-v2)
+LEGACY_NORMALISATION = "v1"
+#: the hypervolume reference point of :data:`LEGACY_NORMALISATION`
+LEGACY_REF_POINT = 1.1
 
 #: the package's collections: name → (file in benchmark/references/, its pinned SHA-256)
 PACKAGE_FILES: dict[str, tuple[str, str]] = {
@@ -91,8 +103,8 @@ class ReferenceFileError(StoreError):
 @dataclass(frozen=True)
 class FixedReference:
     """One entry of a collection: ``points`` (n, m) raw minimised objectives, ``ideal`` and
-    ``nadir`` (m,), ``hv`` the normalised hypervolume of the points, ``sha256`` of the points
-    (:func:`points_sha256`)."""
+    ``nadir`` (m,), ``hv`` the normalised hypervolume of the points as recorded under
+    ``normalisation``, ``sha256`` of the points (:func:`points_sha256`)."""
 
     collection: str
     version: int
@@ -105,6 +117,7 @@ class FixedReference:
     nadir: np.ndarray
     hv: float
     sha256: str
+    normalisation: str = LEGACY_NORMALISATION
 
 
 @dataclass(frozen=True)
@@ -133,12 +146,27 @@ def points_sha256(points: np.ndarray) -> str:
     return hashlib.sha256(f"{p.shape[0]},{p.shape[1]};".encode() + p.tobytes()).hexdigest()
 
 
-def reference_hv(points: np.ndarray, ideal: np.ndarray, nadir: np.ndarray) -> float:
-    """The normalised hypervolume of a reference set itself (reference point
-    :data:`~benchmark.indicators.REF_POINT`); 0 for an empty one."""
+def reference_hv(
+    points: np.ndarray,
+    ideal: np.ndarray,
+    nadir: np.ndarray,
+    normalisation: str = indicators.NORMALISATION,
+) -> float:
+    """The normalised hypervolume of a reference set itself under ``normalisation`` (the
+    current one, :data:`~benchmark.indicators.NORMALISATION`, or
+    :data:`LEGACY_NORMALISATION`); 0 for an empty one."""
     if not len(points):
         return 0.0
-    return float(indicators.normalised_hypervolume(indicators.normalize(points, ideal, nadir)))
+    normalised = indicators.normalize(points, ideal, nadir)
+    if normalisation == LEGACY_NORMALISATION:
+        ref = np.full(normalised.shape[1], LEGACY_REF_POINT)
+        return float(indicators.hypervolume(normalised, ref))
+    if normalisation != indicators.NORMALISATION:
+        raise ValueError(
+            f"normalisation={normalisation!r} is not known; it is "
+            f"{indicators.NORMALISATION!r} or {LEGACY_NORMALISATION!r}"
+        )
+    return float(indicators.normalised_hypervolume(normalised))
 
 
 def nondominated_union(parts: Iterable[np.ndarray]) -> np.ndarray:
@@ -172,6 +200,7 @@ def make_entry(
         "ideal": ideal.tolist(),
         "nadir": nadir.tolist(),
         "hv": reference_hv(p, ideal, nadir),
+        "normalisation": indicators.NORMALISATION,
         "sha256": points_sha256(p),
     }
 
@@ -260,6 +289,7 @@ def _entry(row: Mapping[str, Any], name: str, version: int, where: str) -> Fixed
             nadir=np.asarray(row["nadir"], dtype=float),
             hv=float(row["hv"]),
             sha256=str(row["sha256"]),
+            normalisation=str(row.get("normalisation", LEGACY_NORMALISATION)),
         )
     except (ValueError, KeyError, TypeError):
         entry = None
@@ -353,7 +383,8 @@ def find(problem: ComponentConfig, references: Sequence[Path | str] = ()) -> Fix
 def check_collection(coll: Collection) -> list[str]:
     """What is wrong with a loaded collection beyond its checksums (empty when nothing): per
     entry, ideal and nadir must be the points' minimum and maximum, ``hv`` their normalised
-    hypervolume, and a union entry's points mutually non-dominated."""
+    hypervolume under the entry's normalisation, and a union entry's points mutually
+    non-dominated."""
     problems = []
     for e in coll.entries.values():
         where = f"{coll.name}: {e.problem}"
@@ -362,7 +393,11 @@ def check_collection(coll: Collection) -> list[str]:
             and np.array_equal(e.nadir, e.points.max(axis=0))
         ):
             problems.append(f"{where}: ideal/nadir are not the points' minimum/maximum")
-        hv = reference_hv(e.points, e.ideal, e.nadir)
+        try:
+            hv = reference_hv(e.points, e.ideal, e.nadir, e.normalisation)
+        except ValueError as exc:
+            problems.append(f"{where}: {exc}")
+            continue
         if not np.isclose(hv, e.hv, rtol=1e-12, atol=0.0):
             problems.append(f"{where}: hv {e.hv!r} recorded, {hv!r} computed")
         if e.kind == "union" and not is_nondominated(e.points).all():

@@ -52,8 +52,8 @@ class ReferenceSet:
     ``"fixed"`` (a checksummed collection entry; ``source`` names the collection),
     ``"analytic"`` (the problem's own front) or ``"union"`` (the experiment's runs;
     ``source`` is ``"experiment union"``); ``sha256`` is the points'
-    (:func:`.references.points_sha256`) and ``hv`` their normalised hypervolume (reference
-    point :data:`~benchmark.indicators.REF_POINT`); both are computed when not given."""
+    (:func:`.references.points_sha256`) and ``hv`` their normalised hypervolume
+    (:data:`~benchmark.indicators.NORMALISATION`); both are computed when not given."""
 
     problem: str
     kind: str  # "fixed", "analytic" or "union"
@@ -160,8 +160,7 @@ def _fixed_reference(
         found.nadir,
         source=found.collection,
         sha256=found.sha256,
-        hv=found.hv,
-    )
+    )  # its hv is computed under the current normalisation, not read from the file
 
 
 def run_indicators(
@@ -344,6 +343,7 @@ def write_report(
             "ideal": ref.ideal.tolist(),
             "nadir": ref.nadir.tolist(),
             "hv_reference_point": indicators.REF_POINT,
+            "normalisation": indicators.NORMALISATION,
         }
     if skipped_damaged:
         meta["skipped_damaged_runs"] = {

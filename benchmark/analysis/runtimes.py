@@ -7,7 +7,9 @@ change. :class:`GapTrace` evaluates it lazily: the hypervolume of the archive af
 is computed only when asked and kept.
 
 Because the archive after ``e + 1`` evaluations weakly dominates the one after ``e``, the
-hypervolume never decreases and the gap never increases. The first event reaching each of
+archive's score (its hypervolume at the nadir, or minus its distance to the region
+dominating the nadir while no point is inside: :func:`~benchmark.indicators.
+normalised_hypervolume`) never decreases and the gap never increases. The first event reaching each of
 many targets is therefore found by bisection over the events, shared between the targets:
 :meth:`GapTrace.first_reaching` evaluates the middle event of a range only while some target
 still crosses inside it, so a run costs about (distinct crossing events) × log2(events)
@@ -21,6 +23,7 @@ seconds are unknown (NaN).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -34,6 +37,7 @@ import pandas as pd
 from .. import indicators
 from ..indicators import REF_POINT
 from ..store import ALIVE, StoredRun
+from .indicators import distance_to_dominating
 from .targets import TARGETS, reference_hypervolume
 
 __all__ = [
@@ -47,7 +51,7 @@ __all__ = [
 
 def _hypervolume(pts: np.ndarray) -> float:
     """Normalised hypervolume of ``pts`` (n, m) at ``REF_POINT``: moocore's exact one on the
-    points inside the box (the log's archives are filtered to those already)."""
+    points inside the box (0 when none is; :class:`_Outside` scores those archives)."""
     inside = pts[(pts < REF_POINT).all(axis=1)]
     if not len(inside):
         return 0.0
@@ -243,8 +247,10 @@ def _log_trace(
     entered, dominated, raw = arrays
     f = indicators.normalize(raw, scale.ideal, scale.nadir)
     # a point outside the hypervolume's box never adds volume: leave it out of every archive
-    # (which points it dominated is already recorded in the log)
-    inside = (f < REF_POINT).all(axis=1)
+    # (which points it dominated is already recorded in the log); until a point is inside,
+    # the archive scores minus its distance to the box (_Outside)
+    inside: np.ndarray = np.asarray((f < REF_POINT).all(axis=1))
+    outside = _Outside(entered, inside, distance_to_dominating(f, np.full(f.shape[1], REF_POINT)))
     # where the archive changes: a point enters (or, in a log written otherwise, leaves)
     events = np.unique(np.r_[entered, dominated[dominated >= 0]])
     entered, f = entered[inside], f[inside]
@@ -257,7 +263,7 @@ def _log_trace(
         volume = _LogVolume(events, entered, dominated, f)
     return GapTrace(
         events,
-        volume,
+        outside.around(events, volume),
         reference_hv=scale.hv,
         length=run_length(run),
         resolution="log",
@@ -270,6 +276,32 @@ def _seconds_of(run: Any) -> Callable[[np.ndarray], np.ndarray] | None:
         times = run.batch_times()
         return None if times is None or not len(times[0]) else _BatchSeconds(*times)
     return _batch_seconds(getattr(run, "batches", None))
+
+
+class _Outside:
+    """COCO's score of an archive with no point inside the box: minus the smallest distance
+    of its points to the region dominating the nadir.
+
+    The log's rows are in the order they entered. A point that leaves the archive was
+    dominated by one that entered, which is at least as close to the region and inside if it
+    was; so the archive after evaluation ``e`` has a point inside iff a row entered by ``e``
+    is, and its smallest distance is the running minimum over the rows entered by then.
+    """
+
+    def __init__(self, entered: np.ndarray, inside: np.ndarray, distance: np.ndarray) -> None:
+        self.entered = entered
+        self.any_inside = np.cumsum(inside) > 0
+        self.closest = np.minimum.accumulate(distance) if len(distance) else distance
+
+    def around(self, events: np.ndarray, volume: Callable[[int], float]) -> Callable[[int], float]:
+        """The volume function of the archive after ``events[i]``, outside archives included."""
+        return functools.partial(self._score, events, volume)
+
+    def _score(self, events: np.ndarray, volume: Callable[[int], float], i: int) -> float:
+        n = int(np.searchsorted(self.entered, events[i], side="right"))
+        if n and self.any_inside[n - 1]:
+            return volume(i)
+        return -float(self.closest[n - 1]) if n else -math.inf
 
 
 class _LogVolume:
@@ -317,7 +349,7 @@ class _ArchivesVolume:
         self.archives = archives
 
     def __call__(self, i: int) -> float:
-        return _hypervolume(self.archives[i])
+        return indicators.normalised_hypervolume(self.archives[i])
 
 
 def _batch_seconds(batches: pd.DataFrame | None) -> Callable[[np.ndarray], np.ndarray] | None:

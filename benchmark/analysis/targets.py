@@ -5,10 +5,14 @@ problem's reference set::
 
     gap(e) = hv(reference) − hv(archive after e evaluations)
 
-both hypervolumes of the sets normalised by the reference set's ideal and nadir points
-(:func:`benchmark.indicators.normalize`), at the reference point ``REF_POINT`` = 1.1 in every
-normalised objective (:func:`benchmark.indicators.normalised_hypervolume`), so a gap is a
-volume in normalised units and one target means the same on every problem.
+with COCO's bbob-biobj normalisation (:data:`benchmark.indicators.NORMALISATION`): every
+objective is mapped so that the reference set's ideal is 0 and its nadir is 1, the
+hypervolume is taken with the nadir (1, …, 1) as the reference point, so hv(reference) ≤ 1,
+and an archive none of whose points dominates the nadir scores minus its smallest distance to
+the region that does (:func:`benchmark.indicators.normalised_hypervolume`). A gap is then a
+volume in units of the ideal–nadir box, one target means the same on every problem, and
+progress before the first point inside the box is measured: a gap above hv(reference) is an
+archive still outside, its distance added.
 
 :data:`TARGETS` are the 58 target precisions of COCO's ``bbob-biobj`` performance assessment
 (Brockhoff, Tušar, Auger, Hansen: "Biobjective performance assessment with the COCO
@@ -20,9 +24,8 @@ A negative gap means the archive dominates part of the space the reference set d
 the reference is a finite approximation (a sampled analytic front or the union of a
 reference campaign), which a run can beat. Negative targets are then reached like any other;
 nothing is clipped. An archive that is still empty (no feasible point yet) reaches no target
-at all, whatever its gap (``hv(reference)``, the gap of an empty set) — so the targets at or
-above ``hv(reference)`` are reached by the first feasible point, as COCO's easiest targets
-are by any first solution.
+at all; the first feasible point reaches the targets at or above its own gap, which is
+hv(reference) plus its distance when it lies outside the box.
 """
 
 from __future__ import annotations

@@ -211,8 +211,11 @@ def _show(args: argparse.Namespace) -> int:
             f"# {coll.name} (version {coll.version}, {len(coll.entries)} sets, "
             f"{coll.path}, SHA-256 {coll.file_sha256[:16]}…)"
         )
+        from ..analysis.references import reference_hv
+
         for e in coll.entries.values():
-            print(_line(e.problem, e.kind, len(e.points), e.hv, e.sha256))
+            hv = reference_hv(e.points, e.ideal, e.nadir)  # under the current normalisation
+            print(_line(e.problem, e.kind, len(e.points), hv, e.sha256))
     return EXIT_OK
 
 

@@ -97,6 +97,7 @@ def resolve_cell(exp: Experiment, problem: Component, algorithm: Component, seed
         budget=exp.resolved_budget,
         checkpoints=tuple(checkpoint_schedule(pop, exp.resolved_budget, exp.checkpoints).tolist()),
         execution=jsonable(execution),
+        time_budget=exp.time_budget,
     )
 
 

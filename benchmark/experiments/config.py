@@ -51,6 +51,7 @@ from .options import (
     DEFAULT_SEEDS,
     PRESETS,
     TOML_KEYS,
+    UNCAPPED_BUDGET,
     ConfigError,
     ExperimentOptions,
 )
@@ -158,7 +159,11 @@ class Experiment(ExperimentOptions):
         else:
             put("seeds", len(indices))
         put("master_seed", _checked("master_seed", self.master_seed))
-        budget = self.budget if self.budget is not None else pre.get("budget", DEFAULT_BUDGET)
+        time_budget = _checked("time_budget", self.time_budget)
+        put("time_budget", None if time_budget is None else float(time_budget))
+        # a time-budgeted run is capped only by a budget that was asked for
+        default = UNCAPPED_BUDGET if time_budget is not None else DEFAULT_BUDGET
+        budget = self.budget if self.budget is not None else pre.get("budget", default)
         put("budget", _checked("budget", budget))
         put("pop", _optional_pop(self.pop if self.pop is not None else pre.get("pop")))
         put("checkpoints", _checked("checkpoints", self.checkpoints))

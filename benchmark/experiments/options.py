@@ -35,6 +35,9 @@ PRESETS: dict[str, dict[str, Any]] = {
 #: what ``budget`` and ``seeds`` are when neither the file, the flags nor the preset say
 DEFAULT_BUDGET, DEFAULT_SEEDS = 20_000, 10
 
+#: the evaluation cap of a time-budgeted run when no budget is given: none in practice
+UNCAPPED_BUDGET = 10**9
+
 _NAMES = "name, module:callable, repeatable or a comma list"
 
 
@@ -69,6 +72,19 @@ class ExperimentOptions:
             "none": True,
             "default_text": f"{DEFAULT_BUDGET}, or the preset's",
             "metavar": "EVALS",
+        },
+    )
+    time_budget: float | None = field(
+        default=None,
+        metadata={
+            "help": "seconds of each run's own clock (optimiser and evaluations; set-up "
+            "excluded): a run stops at its first generation boundary past it, and the "
+            "evaluation budget only caps it",
+            "above": 0,
+            "number": (None, 10**7),
+            "none": True,
+            "default_text": "none: the evaluation budget ends each run",
+            "metavar": "SECONDS",
         },
     )
     pop: int | None = field(

@@ -21,6 +21,7 @@ from pymoo.core.algorithm import Algorithm
 from pymoo.core.problem import Problem, default_shape
 from pymoo.core.result import Result
 from pymoo.optimize import minimize
+from pymoo.termination.max_eval import MaximumFunctionCallTermination
 from threadpoolctl import threadpool_limits
 
 import algorithms
@@ -78,6 +79,10 @@ class ArchivingProblem(Problem):
         self._inside = 0.0  # seconds of the last _evaluate, so evaluate can add its own
         #: ``time.perf_counter`` when the optimiser started (set by :func:`run_algorithm`)
         self.started: float | None = None
+        #: which limit ended the run and the run's own clock then (set by :func:`run_algorithm`)
+        self.stopped_by: str | None = None
+        self.clock_seconds: float | None = None
+        self.limits: Any = None
         # a NaN breaks the transitivity that lets batches be merged together
         self._has_nan = False
 
@@ -270,6 +275,50 @@ class ArchivingProblem(Problem):
 _PENDING_ROWS = 2048
 
 
+class RunLimits(MaximumFunctionCallTermination):
+    """pymoo's termination of a run: ``budget`` evaluations, and with ``seconds`` also the
+    run's own clock, checked where pymoo checks termination (after each generation), so a
+    run stops at its first generation boundary past ``seconds``.
+
+    The clock is the seconds since the optimiser started minus the harness's (the archive
+    and its snapshots: trajbench's bookkeeping, not the optimiser's work): what the
+    optimiser itself and its evaluations took. A subclass of pymoo's evaluation termination,
+    so the optimisers that plan with the budget (exact last batches, mopso's inertia over
+    its flights) see it as the cap.
+    """
+
+    def __init__(self, budget: int, seconds: float | None, wrapped: ArchivingProblem) -> None:
+        super().__init__(budget)
+        self.seconds = seconds
+        self.wrapped = wrapped
+        #: the clock when it first passed ``seconds`` (None while it has not)
+        self.timed_out_at: float | None = None
+
+    def clock(self) -> float:
+        """The run's own seconds so far (0 before it starts)."""
+        start = self.wrapped.started
+        if start is None:
+            return 0.0
+        return time.perf_counter() - start - self.wrapped.harness_seconds
+
+    def _update(self, algorithm: Any) -> float:
+        by_evaluations = float(super()._update(algorithm))
+        if self.seconds is None:
+            return by_evaluations
+        clock = self.clock()
+        if clock >= self.seconds and self.timed_out_at is None:
+            self.timed_out_at = clock
+        return max(by_evaluations, clock / self.seconds)
+
+    def stopped_by(self, n_eval: int) -> str:
+        """Which limit ended the run: ``"evaluations"`` (the budget was spent), ``"time"``
+        (the clock passed ``seconds`` at a generation boundary) or ``"optimiser"`` (it
+        ended on its own)."""
+        if n_eval >= int(self.n_max_evals):
+            return "evaluations"
+        return "time" if self.timed_out_at is not None else "optimiser"
+
+
 def checkpoint_schedule(pop: int, budget: int, count: int) -> np.ndarray:
     """Evaluation counts at which the archive is snapshot: geometric from one population to
     the budget (the last is always the budget), (≤ count,) increasing integers; after every
@@ -321,21 +370,83 @@ def prepare_algorithm(algorithm: Algorithm, problem: Problem) -> None:
         prepare(problem)
 
 
+#: (algorithm name, objectives, constraints) already run once in this process (:func:`warm_up`)
+_WARM: set[tuple[str, int, int]] = set()
+
+
+class _StandIn(Problem):
+    """A cheap problem of the shape of another (its variables, bounds, objectives and
+    constraints): what :func:`warm_up` runs an optimiser on."""
+
+    def __init__(self, like: Problem) -> None:
+        super().__init__(
+            n_var=like.n_var, n_obj=like.n_obj, n_ieq_constr=like.n_ieq_constr,
+            xl=like.xl, xu=like.xu,
+        )  # fmt: skip
+
+    def _evaluate(self, x: np.ndarray, out: dict[str, Any], *args: Any, **kwargs: Any) -> None:
+        span = np.where(self.xu > self.xl, self.xu - self.xl, 1.0)
+        u = (x - self.xl) / span
+        out["F"] = np.column_stack(
+            [u[:, k % u.shape[1]] + (u**2).sum(axis=1) / (k + 1) for k in range(self.n_obj)]
+        )
+        if self.n_ieq_constr:
+            out["G"] = np.tile(u[:, :1] - 2.0, (1, self.n_ieq_constr))
+
+
+def warm_up(config: RunConfig, problem: Problem) -> None:
+    """Pay the one-time costs of a process before the run is timed: build (and compile)
+    ``problem``'s evaluator, and run the optimiser of ``config`` once, for two generations on
+    a stand-in of the problem's shape, so that what it compiles on first use (AGE-MOEA's
+    numba functions) or imports lazily is ready. Once per optimiser and shape per process;
+    an optimiser that cannot run on the stand-in (``ipopt-ms`` needs the problem's graph, and
+    compiles it in :func:`prepare_algorithm`) is skipped. The stand-in run has its own seed
+    and nothing of it reaches the run."""
+    if hasattr(type(problem), "evaluator"):
+        _ = problem.evaluator  # built on first use otherwise: inside the run's clock
+    shape = (config.algorithm.name, int(problem.n_obj), int(problem.n_ieq_constr))
+    if shape in _WARM:
+        return
+    _WARM.add(shape)
+    try:
+        algorithm = build_algorithm(config)
+        pop = int(getattr(algorithm, "pop_size", None) or 20)
+        with threadpool_limits(limits=1, user_api="blas"):
+            minimize(_StandIn(problem), algorithm, ("n_eval", 2 * pop), seed=1)
+    except Exception:  # not runnable away from its problem: its set-up covers it
+        return
+
+
 def run_algorithm(
-    problem: Problem, algorithm: Algorithm, budget: int, seed: int, checkpoints: Any
+    problem: Problem,
+    algorithm: Algorithm,
+    budget: int,
+    seed: int,
+    checkpoints: Any,
+    time_budget: float | None = None,
 ) -> tuple[ArchivingProblem, Result]:
-    """Run a built ``algorithm`` on a built ``problem`` for ``budget`` evaluations with pymoo
-    seed ``seed``, archiving through :class:`ArchivingProblem` with snapshots at the
-    evaluation counts ``checkpoints``; the wrapped problem (the run's archive and timings)
-    and pymoo's result. This is all a campaign's run does between set-up and storage."""
+    """Run a built ``algorithm`` on a built ``problem`` for ``budget`` evaluations (and with
+    ``time_budget`` until the first generation boundary past that many seconds of its own
+    clock, :class:`RunLimits`) with pymoo seed ``seed``, archiving through
+    :class:`ArchivingProblem` with snapshots at the evaluation counts ``checkpoints``; the
+    wrapped problem (the run's archive and timings, ``limits`` among them) and pymoo's
+    result. This is all a campaign's run does between set-up and storage."""
     wrapped = ArchivingProblem(problem, np.asarray(checkpoints, dtype=np.int64))
+    limits = RunLimits(budget, time_budget, wrapped)
+    wrapped.limits = limits
     # BLAS single-threaded for the whole run: OpenBLAS's idle threads spin after every
     # call and take the cores from the threaded evaluator (measured: 11,200 -> 7,200
     # rollouts/s right after one matrix product); limiting only during an evaluation is
     # too late. It also keeps the run independent of the machine's core count.
     with threadpool_limits(limits=1, user_api="blas"):
         wrapped.started = time.perf_counter()
-        res = minimize(wrapped, algorithm, ("n_eval", budget), seed=seed)
+        # not copied: it reads this run's clock, and tells afterwards which limit ended it
+        res = minimize(wrapped, algorithm, limits, seed=seed, copy_termination=False)
+        wrapped.stopped_by = limits.stopped_by(wrapped.n_eval)
+        # the clock where the run stopped (past it, the archive's last merges: harness time)
+        wrapped.clock_seconds = (
+            limits.timed_out_at if limits.timed_out_at is not None else limits.clock()
+        )
     return wrapped, res
 
 
@@ -393,6 +504,11 @@ def run_result(
             "builds": dict(builds) if builds else None,
             # "exact", or why the run has no archive log (then its runtimes are coarser)
             "archive_log": log.broken or "exact",
+            # which limit ended the run: "evaluations", "time" or "optimiser" (its own end)
+            "stopped_by": wrapped.stopped_by,
+            "time_budget": config.time_budget,
+            # the run's own clock when it stopped: optimiser and evaluations, no harness
+            "clock_seconds": wrapped.clock_seconds,
         },
         timings={
             "wall_seconds": setup_seconds + run_seconds,
@@ -440,8 +556,11 @@ def execute(
         inner = build_problem(config, threads)
         alg = build_algorithm(config)
         prepare_algorithm(alg, inner)
+        warm_up(config, inner)
         built = time.perf_counter()
-        wrapped, res = run_algorithm(inner, alg, config.budget, config.run_seed, config.checkpoints)
+        wrapped, res = run_algorithm(
+            inner, alg, config.budget, config.run_seed, config.checkpoints, config.time_budget
+        )
         return run_result(
             key,
             config,

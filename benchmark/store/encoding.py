@@ -123,7 +123,10 @@ class RunConfig:
 
     ``seed_master``/``seed_index``/``run_seed``: the experiment's master seed, the seed index
     and the integer seed pymoo gets; ``checkpoints``: evaluation counts of the archive
-    snapshots; ``execution``: options that change how, not what, is computed (not hashed).
+    snapshots; ``execution``: options that change how, not what, is computed (not hashed);
+    ``time_budget``: seconds of the run's own clock after which it stops at its next
+    generation boundary (``budget`` then caps its evaluations), ``None`` for a run that the
+    evaluation budget ends (hashed only when set, so such runs keep their keys).
     """
 
     problem: ComponentConfig
@@ -134,18 +137,21 @@ class RunConfig:
     budget: int
     checkpoints: tuple[int, ...]
     execution: Mapping[str, Any] = field(default_factory=dict)
+    time_budget: float | None = None
 
     def key(self) -> str:
-        """Hash of the run's identity: components, seed, budget, checkpoints."""
-        return config_key(
-            {
-                "problem": self.problem.identity(),
-                "algorithm": self.algorithm.identity(),
-                "seed": self._seed(),
-                "budget": self.budget,
-                "checkpoints": list(self.checkpoints),
-            }
-        )
+        """Hash of the run's identity: components, seed, budget, checkpoints (and the time
+        budget, when there is one)."""
+        identity: dict[str, Any] = {
+            "problem": self.problem.identity(),
+            "algorithm": self.algorithm.identity(),
+            "seed": self._seed(),
+            "budget": self.budget,
+            "checkpoints": list(self.checkpoints),
+        }
+        if self.time_budget is not None:
+            identity["time_budget"] = self.time_budget
+        return config_key(identity)
 
     def _seed(self) -> dict[str, int]:
         return {"master": self.seed_master, "index": self.seed_index, "run_seed": self.run_seed}
@@ -158,7 +164,7 @@ class RunConfig:
             "budget": self.budget,
             "checkpoints": list(self.checkpoints),
             "execution": dict(self.execution),
-        }
+        } | ({} if self.time_budget is None else {"time_budget": self.time_budget})
 
     @classmethod
     def from_json(cls, data: Mapping[str, Any]) -> RunConfig:
@@ -172,6 +178,7 @@ class RunConfig:
             budget=int(data["budget"]),
             checkpoints=tuple(int(c) for c in data["checkpoints"]),
             execution=dict(data.get("execution", {})),
+            time_budget=None if data.get("time_budget") is None else float(data["time_budget"]),
         )
 
 

@@ -1,0 +1,84 @@
+"""What COCO's normalisation changes, per instance of a suite (docs/runtimes.md).
+
+    python examples/normalisation.py [--suite trajectory-v1] [--out DIR] [--jobs 2]
+
+Runs random search for one generation (``--pop`` evaluations, seed 0) on every member of the
+suite, into ``<out>/normalisation-<suite>``, and prints per instance, in Markdown: the
+reference set (the one every report uses), its hypervolume under the earlier normalisation
+(the reference set's ideal and nadir at 0 and 1, hypervolume at 1.1) and under COCO's
+(hypervolume at the nadir, minus the distance outside), and how many of COCO's 58 targets the
+run's first feasible point reaches under each. A count of 0 under COCO's normalisation
+means that there are targets below the first feasible point, so early progress counts.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+import problems
+from benchmark import Experiment, indicators, open_results, run_experiment
+from benchmark.analysis.references import LEGACY_REF_POINT
+from benchmark.analysis.targets import TARGETS
+from benchmark.paths import results_dir
+
+
+def legacy_hv(normalised: np.ndarray) -> float:
+    """The earlier normalisation's hv: at 1.1, 0 for a set with no point inside."""
+    return indicators.hypervolume(normalised, np.full(normalised.shape[1], LEGACY_REF_POINT))
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--suite", default="trajectory-v1")
+    parser.add_argument("--out", type=Path, default=None, help="results folder")
+    parser.add_argument("--pop", type=int, default=100, help="the evaluations of the run")
+    parser.add_argument("--jobs", type=int, default=1)
+    args = parser.parse_args(argv)
+    out = args.out or results_dir()
+    name = f"normalisation-{args.suite}"
+    exp = Experiment(
+        name=name, out=out, suites=[args.suite], algorithms=["random"], seeds=1,
+        budget=args.pop, pop=args.pop,
+    )  # fmt: skip
+    run_experiment(exp, jobs=args.jobs)
+    results = open_results(out, name)
+    refs = results.reference_sets()
+    order = {m.label: i for i, m in enumerate(problems.suite_members(args.suite))}
+    rows = []
+    for run in sorted(results.runs, key=lambda r: order.get(r.config.problem.label, -1)):
+        label = run.config.problem.label
+        ref = refs[label]
+        pts = indicators.normalize(ref.points, ref.ideal, ref.nadir)
+        old_ref, new_ref = legacy_hv(pts), indicators.normalised_hypervolume(pts)
+        entered, _, f = run.archive_arrays()
+        if not len(entered):
+            rows.append((label, ref.name, old_ref, new_ref, "no feasible point", ""))
+            continue
+        first = indicators.normalize(f[entered == entered[0]], ref.ideal, ref.nadir)
+        old_gap = old_ref - legacy_hv(first)
+        new_gap = new_ref - indicators.normalised_hypervolume(first)
+        rows.append(
+            (label, ref.name, old_ref, new_ref, int((TARGETS >= old_gap).sum()),
+             int((TARGETS >= new_gap).sum()))
+        )  # fmt: skip
+    print("| instance | reference | hv (1.1) | hv (COCO) | targets of the first point (1.1) "
+          "| (COCO) |")  # fmt: skip
+    print("|---|---|--:|--:|--:|--:|")
+    for label, source, old_ref, new_ref, before, after in rows:
+        print(f"| {label} | {source} | {old_ref:.4f} | {new_ref:.4f} | {before} | {after} |")
+    old = np.array([r[4] for r in rows if isinstance(r[4], int)])
+    new = np.array([r[5] for r in rows if isinstance(r[5], int)])
+    hv = np.array([r[3] for r in rows])
+    print(
+        f"\n{len(rows)} instances; reference hv (COCO) {hv.min():.4f}–{hv.max():.4f}; the first "
+        f"feasible point reaches some target on {int((old > 0).sum())} instances at 1.1 and "
+        f"{int((new > 0).sum())} under COCO's normalisation (median {np.median(old):g} and "
+        f"{np.median(new):g} of the 58 targets)"
+    )
+
+
+if __name__ == "__main__":
+    main()
