@@ -203,7 +203,8 @@ def _problem_section(
     n_seeds = int(summary[summary.problem == label]["n"].max())
     ref = results.reference_sets().get(label)
     normalised = f", normalisation {normalisation(ref)}" if ref is not None else ""
-    legend = tables.legend(ALPHA, test_label(summary.loc[summary.problem == label, "test"]))
+    tests = summary.loc[summary.problem == label, "test"] if "test" in summary else []
+    legend = tables.legend(ALPHA, test_label(tests))
     caption = f"{label}, {n_seeds} seeds{normalised}. {legend[0].upper()}{legend[1:]}."
     cmp = tables.html_cells(cells, "optimiser", caption, table_id=f"cmp-{ident}")
     items = [f'<div class="cell">{scroll(cmp)}</div>']

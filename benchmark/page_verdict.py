@@ -99,7 +99,8 @@ def problem_sentence(summary: pd.DataFrame, label: str, alpha: float = ALPHA) ->
     best = f"<strong>{html.escape(found['best'])}</strong>"
     where = html.escape(label)
     sep, tied = found["separated"], found["not_separated"]
-    test = f"{test_label(summary.loc[summary.problem == label, 'test'])} at α = {alpha:g}"
+    tests = summary.loc[summary.problem == label, "test"] if "test" in summary else []
+    test = f"{test_label(tests)} at α = {alpha:g}"
     if found["shared"]:
         names = [best, *(f"<strong>{html.escape(a)}</strong>" for a in found["shared"])]
         head = (

@@ -86,7 +86,9 @@ def _campaign_under_way(out: Path, *extra: str) -> tuple[subprocess.Popen, Path,
     deadline = time.monotonic() + 120
     while not stored(root) and time.monotonic() < deadline:
         time.sleep(0.05)  # wait for the first stored run: the campaign is under way
-    assert proc.poll() is None, "the campaign finished before it could be disturbed"
+    if proc.poll() is not None:  # ended already: say how, with what it printed
+        _, err = proc.communicate(timeout=60)
+        pytest.fail(f"the campaign ended ({proc.returncode}) before it could be disturbed: {err}")
     return proc, root, _workers_of(proc.pid)
 
 

@@ -655,7 +655,7 @@ def test_bench_list_verbose_prints_each_entrys_own_facts(
             current.append(line.strip())
     assert "constraints: constrained domination in survival and tournaments" in blocks["nsga2"]
     assert "pop_size = 100" in blocks["nsga2"]
-    assert blocks["hv"] == ["higher_is_better: True", "pareto_compliant: True", "empty_value: 0.0"]
+    assert blocks["hv"] == ["higher_is_better: True", "pareto_compliant: True", "empty_value: -inf"]
     assert "empty_value: nan" in blocks["gspread"]
     assert {"analytic_front: True", "n_var = 30"} <= set(blocks["zdt1"])
     assert {"tags: graph, robot", "backend = 'auto'  (execution only)"} <= set(blocks["paper"])

@@ -95,7 +95,7 @@ def holm(pvalues: Sequence[float] | np.ndarray) -> list[float]:
 def test_label(tests: Iterable[str]) -> str:
     """How the p-values with these ``test`` column values were obtained, for a caption:
     e.g. ``"Holm-corrected Wilcoxon signed-rank test over the seed pairs"``."""
-    used = {t for t in tests if t}
+    used = {t for t in tests if isinstance(t, str) and t}  # the best's own row has none
     paired = "Wilcoxon signed-rank test over the seed pairs"
     if used == {UNPAIRED}:
         return "Holm-corrected Mann–Whitney test"
@@ -211,8 +211,8 @@ def summary_table(tidy: pd.DataFrame, higher_is_better: Mapping[str, bool]) -> p
     ``test`` (:data:`PAIRED`, Wilcoxon's signed-rank test over the seed pairs, when the
     algorithm and the best ran the same seeds, else :data:`UNPAIRED`, Mann–Whitney), ``a12``
     (Vargha–Delaney against the best) and ``friedman_rank`` (average rank over the seeds all
-    algorithms share, rank 1 = best; NaN with a single algorithm). ``p_holm`` and ``a12`` are NaN
-    in the best algorithm's own row.
+    algorithms share, rank 1 = best; NaN with a single algorithm). ``p_holm``, ``test`` and
+    ``a12`` are NaN in the best algorithm's own row.
     """
     rows = []
     for (problem, indicator), block in tidy.groupby(["problem", "indicator"], sort=True):
@@ -251,7 +251,7 @@ def summary_table(tidy: pd.DataFrame, higher_is_better: Mapping[str, bool]) -> p
                     "std": std,
                     "best": best,
                     "p_holm": p_adj.get(a, float("nan")),
-                    "test": tests[a][0] if a in tests else "",
+                    "test": tests[a][0] if a in tests else float("nan"),
                     "a12": float("nan") if a == best else a12(v, vals[best], higher),
                     "friedman_rank": ranks.get(a, float("nan")),
                 }
