@@ -351,7 +351,9 @@ class Results:
         at the end of that evaluation's batch; ``inf``: never; NaN: not recorded, older
         runs), ``length`` (evaluations the run made) and ``resolution`` ("log": exact from
         the archive log; "checkpoints": older runs, the first checkpoint reaching it;
-        "failed": a run that raised, reaching nothing)."""
+        "failed": a run that raised, reaching nothing) and ``first_generation`` (the
+        evaluations of its first generation, its optimiser's population: where the area
+        under the ECDF starts)."""
         if targets is None:
             return self._runtimes.copy()
         return self._runtime_rows(np.asarray(targets, dtype=float))
@@ -375,10 +377,19 @@ class Results:
                 "seconds": np.inf,
                 "length": int(cfg.budget),
                 "resolution": "failed",
+                "first_generation": _first_generation(cfg.algorithm.resolved, None),
             }
             for cfg in self._failed_here()
             for t in targets
         ]
+        first = {
+            r.key: _first_generation(
+                r.config.algorithm.resolved,
+                (r.record.get("details") or {}).get("effective_pop_size"),
+            )
+            for r in self.runs
+        }
+        table["first_generation"] = table["key"].map(first).astype(float)
         if failed:
             table = pd.concat([table, pd.DataFrame(failed)], ignore_index=True)
         return table
@@ -952,3 +963,13 @@ class Results:
             if item.figure is not None:
                 paths += output.save_figure(item.figure, folder, item.stem)
         return paths
+
+
+def _first_generation(resolved: Any, effective: Any) -> float:
+    """The evaluations of a run's first generation: the population its optimiser used (its
+    record's ``effective_pop_size``), else its configured ``pop_size``, else 1 (an optimiser
+    without generations: every evaluation is its own)."""
+    for value in (effective, (resolved or {}).get("pop_size")):
+        if isinstance(value, int | float) and not isinstance(value, bool) and value >= 1:
+            return float(value)
+    return 1.0

@@ -343,6 +343,25 @@ def test_auc_equals_a_numerical_integral_of_the_ecdf() -> None:
         assert 0 <= row.low <= row.auc <= row.high <= 1 and row.budget == budget
 
 
+def test_the_auc_starts_at_the_first_generation() -> None:
+    """The area is over log10 evaluations from the smallest first generation of the group's
+    runs to the budget; a target reached inside the first generation counts at its end."""
+    frame = _random_runtimes()
+    pops = {a: p for a, p in zip(sorted(frame.algorithm.unique()), (20, 50, 100), strict=False)}
+    frame = frame.assign(first_generation=frame.algorithm.map(pops).fillna(20).astype(float))
+    table = aggregates.auc_table(frame, n_boot=50)
+    budget, start = 1500, float(frame.first_generation.min())
+    lo, hi = math.log10(start), math.log10(budget)
+    u = lo + (np.arange(400_000) + 0.5) / 400_000 * (hi - lo)
+    for alg, block in frame.groupby("algorithm"):
+        r = np.sort(block.evaluations.to_numpy())
+        ecdf = np.searchsorted(r, 10**u, side="right") / len(r)
+        row = table[table.algorithm == alg].iloc[0]
+        assert row.start == start and row.auc == pytest.approx(ecdf.mean(), abs=1e-5)
+    plain = aggregates.auc_table(frame.drop(columns="first_generation"), n_boot=50)
+    assert (plain.start == 1.0).all() and not np.allclose(plain.auc, table.auc)
+
+
 def test_auc_bootstrap_is_reproducible_with_its_seed() -> None:
     frame = _random_runtimes()
     a = aggregates.auc_table(frame, n_boot=300, seed=11)
@@ -452,7 +471,7 @@ def test_results_tables_have_their_documented_columns(results) -> None:  # type:
         results.trace("nope")
     assert list(rt.columns) == [
         "problem", "algorithm", "seed", "key", "budget", "target", "evaluations", "seconds",
-        "length", "resolution",
+        "length", "resolution", "first_generation",
     ]  # fmt: skip
     assert len(rt) == 8 * 58 and set(rt.problem) == {"zdt1", "dtlz2"}
     assert list(results.ecdf().columns) == ["algorithm", "x", "fraction", "triples"]

@@ -5,7 +5,9 @@ Every function takes long tables (one row per run and target, or per run) and re
 
 * the **runtimes** table of :func:`benchmark.analysis.runtimes.runtimes_table`: ``problem``,
   ``algorithm``, ``seed``, ``target``, ``evaluations`` (``inf``: not reached), ``seconds``,
-  ``length`` (evaluations the run made), ``budget`` (its configured budget), ``resolution``;
+  ``length`` (evaluations the run made), ``budget`` (its configured budget), ``resolution``,
+  and optionally ``first_generation`` (the evaluations of the run's first generation: its
+  optimiser's population size), where the area under the ECDF starts;
 * a **groups** table (``Results.problem_groups()``): one row per ``problem`` with the columns
   an aggregate can be split ``by`` (``suite``, ``arm``, ``family``, ``tier``...).
 
@@ -149,11 +151,14 @@ def simulated_runtimes(
     return spent + success
 
 
-def _auc_values(values: np.ndarray, budget: float) -> np.ndarray:
-    """Per triple its share of the normalised area: 1 − log10(r)/log10(budget) for a
-    runtime r ≤ budget, else 0."""
+def _auc_values(values: np.ndarray, budget: float, start: float = 1.0) -> np.ndarray:
+    """Per triple its share of the normalised area over log10 evaluations from ``start`` to
+    ``budget``: 1 − (log10 max(r, start) − log10 start)/(log10 budget − log10 start) for a
+    runtime r ≤ budget, else 0 (a target reached within the first generation counts as
+    reached at its end: a generation's evaluations finish together)."""
     with np.errstate(divide="ignore", invalid="ignore"):
-        share = 1.0 - np.log10(np.maximum(values, 1.0)) / math.log10(budget)
+        width = math.log10(budget) - math.log10(start)
+        share = 1.0 - (np.log10(np.maximum(values, start)) - math.log10(start)) / width
     return np.where(np.isfinite(values) & (values <= budget), share, 0.0)
 
 
@@ -167,23 +172,35 @@ def auc_table(
     confidence: float = CONFIDENCE,
 ) -> pd.DataFrame:
     """The normalised area under each evaluations-ECDF of :func:`ecdf_table`, over log10
-    evaluations from 1 to the group's budget ``B`` (the largest configured budget of its
-    runs): ``auc = (1/log10 B) ∫_0^{log10 B} ECDF(10^u) du`` in [0, 1] (1: every target at
-    the first evaluation; 0: none within the budget), and its bootstrap percentile interval
+    evaluations from the group's first generation ``P`` (the smallest ``first_generation`` of
+    its runs, 1 for a table without that column) to its budget ``B`` (the largest configured
+    budget of its runs): ``auc = ∫_{log10 P}^{log10 B} ECDF(10^u) du / (log10 B − log10 P)``
+    in [0, 1] (1: every target by the end of the first generation; 0: none within the
+    budget). Starting at 1 evaluation instead would give the part of the axis no generational
+    optimiser can use (half of it for P = 100, B = 10,000) to whoever reaches the easiest
+    targets first. With it, its bootstrap percentile interval
     over instances: ``n_boot`` resamples of the group's problems with replacement, drawn by
     ``numpy.random.default_rng(seed)`` — the same draws for every algorithm of a group
     (paired). Columns: [``by``], ``algorithm``, ``auc``, ``low``, ``high``, ``instances``,
-    ``triples``, ``budget``, ``n_boot``, ``seed``, ``confidence``."""
+    ``triples``, ``budget``, ``start`` (P), ``n_boot``, ``seed``, ``confidence``."""
     if not 0 < confidence < 1:
         raise ValueError(f"confidence={confidence!r}; give a level in (0, 1), e.g. 0.95")
     if n_boot < 1:
         raise ValueError(f"n_boot={n_boot!r}; give at least one bootstrap draw (default 1000)")
     frame = grouped(runtimes, groups, by)
+    # one axis for every algorithm of a group: from the group's smallest first generation
+    if "first_generation" in frame:
+        starts = frame.groupby(by)["first_generation"] if by else frame["first_generation"]
+        frame = frame.assign(_start=starts.transform("min") if by else starts.min())
+    else:
+        frame = frame.assign(_start=1.0)
     rows = []
     for key, block in frame.groupby(_keys(by), sort=True):
         key = key if isinstance(key, tuple) else (key,)
         budget = float(block["budget"].max())
-        if not budget > 1:
+        start = float(block["_start"].iloc[0])
+        start = max(start, 1.0) if math.isfinite(start) else 1.0
+        if not budget > start:
             rows.append(
                 (
                     *key,
@@ -193,13 +210,14 @@ def auc_table(
                     0,
                     len(block),
                     budget,
+                    start,
                     n_boot,
                     seed,
                     confidence,
                 )
             )
             continue
-        share = _auc_values(block["evaluations"].to_numpy(dtype=float), budget)
+        share = _auc_values(block["evaluations"].to_numpy(dtype=float), budget, start)
         per = pd.DataFrame({"problem": block["problem"].to_numpy(), "share": share})
         sums = per.groupby("problem", sort=True)["share"].agg(["sum", "size"])
         s, c = sums["sum"].to_numpy(), sums["size"].to_numpy(dtype=float)
@@ -210,9 +228,9 @@ def auc_table(
         low, high = np.quantile(boot, [tail, 1 - tail])
         rows.append(
             (*key, float(s.sum() / c.sum()), float(low), float(high), len(s), len(block),
-             budget, n_boot, seed, confidence)
+             budget, start, n_boot, seed, confidence)
         )  # fmt: skip
-    columns = [*_keys(by), "auc", "low", "high", "instances", "triples", "budget"]
+    columns = [*_keys(by), "auc", "low", "high", "instances", "triples", "budget", "start"]
     return pd.DataFrame(rows, columns=[*columns, "n_boot", "seed", "confidence"])
 
 
