@@ -7,8 +7,11 @@ suite, into ``<out>/normalisation-<suite>``, and prints per instance, in Markdow
 reference set (the one every report uses), its hypervolume under the earlier normalisation
 (the reference set's ideal and nadir at 0 and 1, hypervolume at 1.1) and under COCO's
 (hypervolume at the nadir, minus the distance outside), and how many of COCO's 58 targets the
-run's first feasible point reaches under each. A count of 0 under COCO's normalisation
-means that there are targets below the first feasible point, so early progress counts.
+run's first feasible point reaches under each; then the ranges, and on how many instances
+any feasible point, however far from the front, reaches a target (at 1.1 a point outside the
+box scores 0, so its gap is hv(reference), which reaches the target 1 wherever hv(reference)
+≤ 1; under COCO's normalisation it scores minus its distance, so no instance has such a
+target).
 """
 
 from __future__ import annotations
@@ -72,9 +75,15 @@ def main(argv: list[str] | None = None) -> None:
     old = np.array([r[4] for r in rows if isinstance(r[4], int)])
     new = np.array([r[5] for r in rows if isinstance(r[5], int)])
     hv = np.array([r[3] for r in rows])
+    old_hv = np.array([r[2] for r in rows])
+    # at 1.1 a point outside the box scores 0 however far it is: its gap is hv(reference)
+    anywhere = int((old_hv <= TARGETS.max()).sum())
     print(
-        f"\n{len(rows)} instances; reference hv (COCO) {hv.min():.4f}–{hv.max():.4f}; the first "
-        f"feasible point reaches some target on {int((old > 0).sum())} instances at 1.1 and "
+        f"\n{len(rows)} instances; reference hv at 1.1 {old_hv.min():.4f}–{old_hv.max():.4f}, "
+        f"under COCO's normalisation {hv.min():.4f}–{hv.max():.4f}; any feasible point, however "
+        f"far, reaches a target on {anywhere} instances at 1.1 and on none under COCO's; the "
+        "first feasible point of this run reaches some target on "
+        f"{int((old > 0).sum())} instances at 1.1 and "
         f"{int((new > 0).sum())} under COCO's normalisation (median {np.median(old):g} and "
         f"{np.median(new):g} of the 58 targets)"
     )
