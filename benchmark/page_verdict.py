@@ -5,7 +5,9 @@ problems (Friedman, then pairwise Wilcoxon signed-rank tests with Holm's correct
 with its critical-difference diagram); with two problems or more, the runtime ECDF of the
 whole experiment and the area under it (:meth:`Results.plot_ecdf`, :meth:`Results.auc`), the
 ECDF per group of problems where the suites' members are grouped (by suite, arm, family,
-tier: ``Results.problem_groups()``; folded), and a line per problem: which optimiser has the
+tier: ``Results.problem_groups()``; folded), a paragraph when the area and the final
+hypervolume put different optimisers first (saying whose gap leads at the smallest and the
+largest default budget), and a line per problem: which optimiser has the
 best median hypervolume and whether the difference to each other one is significant (the
 summary's ``p_holm``, Holm-corrected Wilcoxon signed-rank over the seed pairs, or Mann–Whitney
 where the seeds differ). With one problem, that line is the verdict.
@@ -277,6 +279,60 @@ def _areas(auc: pd.DataFrame) -> str:
     return f'<div class="cell"><p>{text}</p>{table(shown, "auc", digits="short")}</div>'
 
 
+def _final_leader(results: Any, summary: pd.DataFrame, labels: list[str], alpha: float) -> str:
+    """The optimiser the final hypervolume puts first: the ranking's first when there is a
+    ranking, else the one best (by median hv) on the most problems (ties: by name)."""
+    ranking, _ = optional("ranking", lambda: results.ranking(alpha=alpha))
+    if ranking is not None and len(ranking):
+        return str(ranking.algorithm.iloc[0])
+    wins: dict[str, int] = {}
+    for label in labels:
+        found = best_on(summary, label, alpha)
+        if found is not None:
+            wins[found["best"]] = wins.get(found["best"], 0) + 1
+    return min(wins, key=lambda a: (-wins[a], a)) if wins else ""
+
+
+def _agreement(results: Any, summary: pd.DataFrame, labels: list[str], alpha: float) -> list[str]:
+    """When the area under the ECDF and the final hypervolume put different optimisers
+    first, one paragraph that says so and why, from the gaps at the smallest and the
+    largest default budget (the median over the problems of each optimiser's median gap);
+    nothing when they agree or either cannot be computed."""
+    auc, _ = optional("area under the ECDF", lambda: results.auc())
+    if auc is None or "auc" not in auc or not len(auc):
+        return []
+    by_area = str(auc.sort_values("auc", ascending=False, kind="stable").algorithm.iloc[0])
+    final = _final_leader(results, summary, labels, alpha)
+    if not final or final == by_area:
+        return []
+    budgets, _ = optional("budgets", lambda: results.default_budgets())
+    gaps = None
+    if budgets:
+        ends = [budgets[0], budgets[-1]]
+        gaps, _ = optional("fixed budgets", lambda: results.fixed_budget(ends))
+    why = ""
+    if budgets and gaps is not None and len(gaps):
+        typical = gaps.groupby(["budget", "algorithm"])["median"].median()
+        early, late = typical.loc[budgets[0]], typical.loc[budgets[-1]]
+        first, last = str(early.idxmin()), str(late.idxmin())
+        why = (
+            f" The median over the problems of each optimiser's median gap is smallest for "
+            f"<strong>{html.escape(first)}</strong> at {budgets[0]:,} evaluations and for "
+            f"<strong>{html.escape(last)}</strong> at {budgets[-1]:,}"
+            + (
+                f": {html.escape(by_area)} leads at small budgets, {html.escape(final)} at the end."
+                if (first, last) == (by_area, final)
+                else "."
+            )
+        )
+    return [
+        '<p class="lead">The two verdicts differ: <strong>'
+        f"{html.escape(by_area)}</strong> has the largest area under the runtime ECDF, which "
+        "counts every target from the first generation to the budget, while <strong>"
+        f"{html.escape(final)}</strong> comes first by the final hypervolume.{why}</p>"
+    ]
+
+
 def verdict(
     results: Results,
     summary: pd.DataFrame,
@@ -302,6 +358,7 @@ def verdict(
                 )
             )
         parts += _runtimes(results)
+        parts += _agreement(results, summary, labels, alpha)
         parts.append(_winners(summary, labels, anchors))
     parts.append("</section>")
     return "".join(parts)

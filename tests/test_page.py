@@ -524,3 +524,40 @@ def test_with_one_problem_the_verdict_is_its_line_and_many_problems_fold(
         section = _section(many, ident)
         assert f'<details id="d-{ident}"><summary>' in section, ident
         assert section.index('<p class="lead">') < section.index("<details")
+
+
+def test_the_verdict_says_why_the_area_and_the_final_hypervolume_disagree() -> None:
+    import types
+
+    from benchmark.analysis.statistics import summary_table
+    from benchmark.page_verdict import _agreement
+
+    rows = [
+        (p, a, s, "hv", v + 0.01 * s)
+        for p in ("p1", "p2")
+        for a, v in (("a", 0.5), ("b", 0.9))
+        for s in range(5)
+    ]
+    tidy = pd.DataFrame(rows, columns=["problem", "algorithm", "seed", "indicator", "value"])
+    summary = summary_table(tidy, {"hv": True})  # b best on both problems at the end
+
+    def ranking(**_: object) -> pd.DataFrame:
+        raise ValueError("two optimisers only")
+
+    gaps = pd.DataFrame(
+        [(p, a, b, g) for p in ("p1", "p2")
+         for a, b, g in (("a", 10, 0.3), ("b", 10, 0.5), ("a", 1000, 0.2), ("b", 1000, 0.05))],
+        columns=["problem", "algorithm", "budget", "median"],
+    )  # fmt: skip
+    fake = types.SimpleNamespace(
+        auc=lambda: pd.DataFrame({"algorithm": ["a", "b"], "auc": [0.6, 0.4]}),
+        ranking=ranking,
+        default_budgets=lambda: [10, 100, 1000],
+        fixed_budget=lambda budgets: gaps[gaps.budget.isin(budgets)],
+    )
+    (text,) = _agreement(fake, summary, ["p1", "p2"], 0.05)
+    assert "<strong>a</strong> has the largest area" in text
+    assert "<strong>b</strong> comes first by the final hypervolume" in text
+    assert "a leads at small budgets, b at the end" in text
+    fake.auc = lambda: pd.DataFrame({"algorithm": ["a", "b"], "auc": [0.3, 0.4]})
+    assert _agreement(fake, summary, ["p1", "p2"], 0.05) == []  # they agree: nothing to say
