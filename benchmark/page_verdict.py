@@ -1,16 +1,17 @@
 """The answer first: the verdict at the top of the experiment page (:mod:`benchmark.page`).
 
 With at least two problems and three optimisers the verdict is the ranking across the
-problems (Friedman, then pairwise Wilcoxon signed-rank tests with Holm's correction, :meth:`Results.ranking <benchmark.results.Results.ranking>`,
-with its critical-difference diagram); with two problems or more, the runtime ECDF of the
-whole experiment and the area under it (:meth:`Results.plot_ecdf`, :meth:`Results.auc`), the
-ECDF per group of problems where the suites' members are grouped (by suite, arm, family,
-tier: ``Results.problem_groups()``; folded), a paragraph when the area and the final
-hypervolume put different optimisers first (saying whose gap leads at the smallest and the
-largest default budget), and a line per problem: which optimiser has the
-best median hypervolume and whether the difference to each other one is significant (the
-summary's ``p_holm``, Holm-corrected Wilcoxon signed-rank over the seed pairs, or Mann–Whitney
-where the seeds differ). With one problem, that line is the verdict.
+problems (Friedman, then pairwise Wilcoxon signed-rank tests with Holm's correction,
+:meth:`Results.ranking <benchmark.results.Results.ranking>`, with its critical-difference
+diagram); with two problems or more, the runtime ECDF of the whole experiment and the area
+under it (:meth:`Results.plot_ecdf`, :meth:`Results.auc`), the ECDF per group of problems
+where the suites' members are grouped (by suite, arm, family, tier:
+``Results.problem_groups()``; folded), a paragraph when the area and the final hypervolume
+put different optimisers first (saying whose gap leads at the smallest and the largest
+default budget), and a line per problem: which optimiser has the best median hypervolume and
+whether the difference to each other one is significant (the summary's ``p_holm``,
+Holm-corrected Wilcoxon signed-rank over the seed pairs, or Mann–Whitney where the seeds
+differ). With one problem, that line is the verdict.
 
 A part that cannot be computed (an experiment a method refuses, or a trajbench without the
 method) leaves a one-line note saying why in its place: the page never fails for it.
