@@ -423,6 +423,23 @@ class Results:
         (:func:`benchmark.analysis.aggregates.auc_table`)."""
         return aggregates.auc_table(self._runtimes, self._groups, by, n_boot=n_boot, seed=seed)
 
+    def auc_differences(
+        self,
+        strata: Sequence[str] = ("family", "tier"),
+        *,
+        n_boot: int = aggregates.N_BOOT,
+        seed: int = aggregates.BOOT_SEED,
+    ) -> pd.DataFrame:
+        """The difference of the areas under the evaluations-ECDFs of every pair of
+        optimisers with a bootstrap interval of the difference, the instances resampled
+        within the strata of :meth:`problem_groups` columns ``strata`` (those that exist):
+        ``algorithm``, ``other``, ``difference``, ``low``, ``high``, ``separated``,
+        ``instances``, ``strata``, ``n_boot``, ``seed``, ``confidence``
+        (:func:`benchmark.analysis.aggregates.auc_difference_table`)."""
+        return aggregates.auc_difference_table(
+            self._runtimes, self._groups, strata, n_boot=n_boot, seed=seed
+        )
+
     def budget(self) -> int:
         """The largest configured budget of the runs (the end of every runtime axis); for a
         run with a time budget, the evaluations it made (its budget is only a cap)."""

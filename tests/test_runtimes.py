@@ -362,6 +362,32 @@ def test_the_auc_starts_at_the_first_generation() -> None:
     assert (plain.start == 1.0).all() and not np.allclose(plain.auc, table.auc)
 
 
+def test_auc_differences_resample_instances_within_their_strata() -> None:
+    frame = _random_runtimes()  # problems p0..p5, algorithms a and b, no first generation
+    table = aggregates.auc_table(frame, n_boot=50)
+    areas = dict(zip(table.algorithm, table.auc, strict=True))
+    groups = pd.DataFrame({"problem": [f"p{i}" for i in range(6)],
+                           "family": ["x", "x", "x", "y", "y", "y"],
+                           "tier": [str(i) for i in range(6)]})  # fmt: skip
+    diff = aggregates.auc_difference_table(frame, groups, ("family",), n_boot=400, seed=3)
+    (row,) = diff.itertuples()
+    lead, other = sorted(areas, key=lambda a: -areas[a])
+    assert (row.algorithm, row.other) == (lead, other) and row.strata == 2
+    assert row.difference == pytest.approx(areas[lead] - areas[other], abs=1e-12)
+    assert row.low < row.difference < row.high and row.instances == 6
+    again = aggregates.auc_difference_table(frame, groups, ("family",), n_boot=400, seed=3)
+    pd.testing.assert_frame_equal(diff, again)  # the same draws from the same seed
+    # one instance per stratum: resampling within strata changes nothing, no spread at all
+    alone = aggregates.auc_difference_table(frame, groups, ("family", "tier"), n_boot=50)
+    assert alone.strata.iloc[0] == 6
+    assert alone.low.iloc[0] == pytest.approx(alone.difference.iloc[0], abs=1e-12)
+    assert alone.high.iloc[0] == pytest.approx(alone.difference.iloc[0], abs=1e-12)
+    with pytest.raises(ValueError, match="did not run every problem"):
+        aggregates.auc_difference_table(
+            frame[~((frame.algorithm == "b") & (frame.problem == "p2"))]
+        )
+
+
 def test_auc_bootstrap_is_reproducible_with_its_seed() -> None:
     frame = _random_runtimes()
     a = aggregates.auc_table(frame, n_boot=300, seed=11)

@@ -26,6 +26,7 @@ import pandas as pd
 
 __all__ = [
     "AXES",
+    "auc_difference_table",
     "auc_table",
     "ecdf_table",
     "ert_table",
@@ -232,6 +233,81 @@ def auc_table(
         )  # fmt: skip
     columns = [*_keys(by), "auc", "low", "high", "instances", "triples", "budget", "start"]
     return pd.DataFrame(rows, columns=[*columns, "n_boot", "seed", "confidence"])
+
+
+def auc_difference_table(
+    runtimes: pd.DataFrame,
+    groups: pd.DataFrame | None = None,
+    strata: Sequence[str] = ("family", "tier"),
+    *,
+    n_boot: int = N_BOOT,
+    seed: int = BOOT_SEED,
+    confidence: float = CONFIDENCE,
+) -> pd.DataFrame:
+    """The difference of the areas under the evaluations-ECDFs of every pair of algorithms,
+    with a bootstrap interval of the *difference*: is one ahead of the other, and how sure?
+
+    One axis for all (from the smallest ``first_generation`` to the largest budget of the
+    table; see :func:`auc_table`). Each of the ``n_boot`` draws of
+    ``numpy.random.default_rng(seed)`` resamples the instances with replacement **within
+    each stratum** (the problems sharing the values of the ``groups`` columns ``strata``
+    that exist; one stratum without any), so every draw keeps the design's mix of families
+    and tiers, and uses the same instances for every algorithm (paired); the interval is
+    the percentile one of ``auc_a − auc_b`` over the draws. Every algorithm must have run
+    every problem (``ValueError`` otherwise). One row per pair, the larger area first:
+    ``algorithm``, ``other``, ``difference`` (≥ 0), ``low``, ``high``, ``separated`` (the
+    interval excludes 0), ``instances``, ``strata`` (how many), ``n_boot``, ``seed``,
+    ``confidence``."""
+    if not 0 < confidence < 1:
+        raise ValueError(f"confidence={confidence!r}; give a level in (0, 1), e.g. 0.95")
+    if n_boot < 1:
+        raise ValueError(f"n_boot={n_boot!r}; give at least one bootstrap draw (default 1000)")
+    budget = float(runtimes["budget"].max())
+    start = 1.0
+    if "first_generation" in runtimes and runtimes["first_generation"].notna().any():
+        start = max(1.0, float(runtimes["first_generation"].min()))
+    if not budget > start:
+        raise ValueError(f"budget {budget:g} is not beyond the first generation ({start:g})")
+    share = _auc_values(runtimes["evaluations"].to_numpy(dtype=float), budget, start)
+    per = pd.DataFrame({"problem": runtimes["problem"], "algorithm": runtimes["algorithm"],
+                        "share": share})  # fmt: skip
+    sums = per.groupby(["problem", "algorithm"])["share"].agg(["sum", "size"]).unstack()
+    if sums.isna().any().any():
+        missing = sorted(sums.columns[sums.isna().any()].get_level_values(1).unique())
+        raise ValueError(
+            f"algorithm(s) {', '.join(map(str, missing))} did not run every problem; the "
+            "differences need each algorithm on each problem"
+        )
+    total, count = sums["sum"].to_numpy(dtype=float), sums["size"].to_numpy(dtype=float)
+    names = [str(a) for a in sums["sum"].columns]
+    problems = list(sums.index)
+    columns = [c for c in strata if groups is not None and c in groups.columns]
+    if columns and groups is not None:
+        labels = groups.set_index("problem")[columns].astype(str).agg("/".join, axis=1)
+        stratum = np.asarray([labels.get(p, "") for p in problems])
+    else:
+        stratum = np.full(len(problems), "")
+    rng = np.random.default_rng(seed)
+    members = [np.flatnonzero(stratum == s) for s in sorted(set(stratum))]
+    draws = np.concatenate(
+        [m[rng.integers(0, len(m), size=(n_boot, len(m)))] for m in members], axis=1
+    )  # (n_boot, problems): each stratum resampled within itself
+    auc = total.sum(axis=0) / count.sum(axis=0)
+    boot = total[draws].sum(axis=1) / count[draws].sum(axis=1)  # (n_boot, algorithms)
+    tail = (1 - confidence) / 2
+    rows = []
+    order = np.argsort(-auc, kind="stable")
+    for i, a in enumerate(order):
+        for b in order[i + 1 :]:
+            low, high = np.quantile(boot[:, a] - boot[:, b], [tail, 1 - tail])
+            rows.append((names[a], names[b], float(auc[a] - auc[b]), float(low), float(high),
+                         bool(low > 0 or high < 0), len(problems), len(members), n_boot, seed,
+                         confidence))  # fmt: skip
+    return pd.DataFrame(
+        rows,
+        columns=["algorithm", "other", "difference", "low", "high", "separated", "instances",
+                 "strata", "n_boot", "seed", "confidence"],
+    )  # fmt: skip
 
 
 def fixed_budget_table(gaps: pd.DataFrame) -> pd.DataFrame:
