@@ -7,9 +7,12 @@ the time ``T`` is the median over the pace-setter's runs of the seconds from the
 start to the end of its last batch, and each run is read at ``T`` from its batch log (the
 evaluations of the batches that ended by then, and the archive after them). The budget stays
 a cap: a run that spent it before ``T`` keeps its final archive. The hypervolumes are the
-report's (normalised by each problem's reference set, reference point 1.1), and the statistics
-are :func:`~benchmark.analysis.statistics.summary_table`'s (Mann–Whitney U against the best
-median with Holm's correction, Vargha–Delaney A12), so the two tables read alike.
+report's (COCO's normalisation by each problem's reference set, the nadir as reference point),
+and the statistics are :func:`~benchmark.analysis.statistics.summary_table`'s (Wilcoxon's
+signed-rank test over the seed pairs against the best median with Holm's correction,
+Vargha–Delaney A12), so the two tables read alike. An experiment run with a time budget
+(``bench run --time-budget``) gives equal time without a pace-setter: its equal-evaluation
+table is already one at equal time.
 
 Times are seconds on the machine that ran the campaign: their ratios hold for that machine,
 their values do not travel.

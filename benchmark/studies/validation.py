@@ -10,6 +10,8 @@ it counted as nothing. Reported per algorithm and problem: median and IQR. Nothi
 ``normalise="front"`` divides the reported front by the analytic front's range first (its ideal
 and nadir, from the problem's ``pareto_front()``), the normalisation jMetal's studies use: the
 SMPSO validation of docs/optimisers.md, whose jMetalPy figures are :data:`JMETALPY_SMPSO`.
+Both keep the reference point 1.1 on purpose: they are compared with figures published under
+that protocol, not with the reports' COCO-normalised ``hv``.
 """
 
 from __future__ import annotations
