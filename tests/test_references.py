@@ -224,6 +224,9 @@ def test_a_built_collection_records_its_campaign(store: Path, collection: Path) 
     made = coll.made
     assert list(made["algorithms"]) == ["nsga2"] and made["budgets"] == [200]
     assert made["seed_indices"] == [0, 1] and made["runs"] == 2 and len(made["keys"]) == 2
+    # the file travels: the experiment by name, the code by commit, no path of this machine
+    assert made["experiment"] == "ref" and isinstance(made["commits"], list)
+    assert str(store) not in collection.read_text() and str(Path.home()) not in json.dumps(made)
     (entry,) = coll.entries.values()
     union = references.nondominated_union(r.objectives() for r in Results(store / "ref").runs)
     np.testing.assert_array_equal(entry.points, union)

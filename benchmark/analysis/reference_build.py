@@ -43,9 +43,10 @@ def union_entries(runs: Sequence[StoredRun]) -> tuple[list[dict[str, Any]], list
 
 
 def campaign_record(runs: Sequence[StoredRun], source: str, n_failed: int = 0) -> dict[str, Any]:
-    """How a union collection was made, from the runs' records: the experiment folder
-    ``source``, the algorithms (label → identity), budgets, master seeds and seed indices, the
-    number of runs (and of runs that raised, left out) and every run key."""
+    """How a union collection was made, from the runs' records: the experiment ``source``
+    (its name: a file that travels records no machine path), the algorithms (label →
+    identity), budgets, master seeds and seed indices, the commits of trajbench the runs were
+    made with, the number of runs (and of runs that raised, left out) and every run key."""
     algorithms: dict[str, Any] = {}
     per_algorithm: collections.Counter[str] = collections.Counter()
     for run in runs:
@@ -61,6 +62,9 @@ def campaign_record(runs: Sequence[StoredRun], source: str, n_failed: int = 0) -
         "budgets": sorted({r.config.budget for r in runs}),
         "master_seeds": sorted({r.config.seed_master for r in runs}),
         "seed_indices": sorted({r.config.seed_index for r in runs}),
+        "commits": sorted(
+            {str(c) for r in runs if (c := (r.record.get("environment") or {}).get("git_commit"))}
+        ),
         "problems": len({references.identity_key(r.config.problem) for r in runs}),
         "runs": len(runs),
         "failed_runs_left_out": int(n_failed),

@@ -162,7 +162,7 @@ def _build(args: argparse.Namespace) -> int:
     if results.damaged:
         print(f"note: {len(results.damaged)} damaged run(s) left out", file=sys.stderr)
     failed = [c for c in results.failed if not args.problem or c.problem.name in args.problem]
-    made = campaign_record(runs, str(folder), n_failed=len(failed))
+    made = campaign_record(runs, folder.name, n_failed=len(failed))
     made["left_out_without_a_feasible_point"] = left_out
     if left_out:
         print(
@@ -171,9 +171,10 @@ def _build(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     only = "".join(f" --problem {name}" for name in args.problem)
+    # folder names only: the file travels, the paths of the machine that made it do not
     made["command"] = (
-        f"bench reference build --from {args.source}{only} --collection {args.collection} "
-        f"--out {args.out}"
+        f"bench reference build --from {folder.name}{only} --collection {args.collection} "
+        f"--out {Path(args.out).name}"
     )
     return _write(args.out, args.collection, args.version, made, entries)
 
@@ -184,7 +185,7 @@ def _analytic(args: argparse.Namespace) -> int:
     _check_name(args.collection, args.version)
     check_writable_file(args.out, "--out")
     entries, made = analytic_entries(progress=_progress)
-    made["command"] = f"bench reference analytic --out {args.out}"
+    made["command"] = f"bench reference analytic --out {Path(args.out).name}"
     return _write(args.out, args.collection, args.version, made, entries)
 
 
