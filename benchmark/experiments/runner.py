@@ -398,14 +398,15 @@ def warm_up(config: RunConfig, problem: Problem) -> None:
     """Pay the one-time costs of a process before the run is timed: build (and compile)
     ``problem``'s evaluator, and run the optimiser of ``config`` once, for two generations on
     a stand-in of the problem's shape, so that what it compiles on first use (AGE-MOEA's
-    numba functions) or imports lazily is ready. Once per optimiser and shape per process;
-    an optimiser that cannot run on the stand-in (``ipopt-ms`` needs the problem's graph, and
-    compiles it in :func:`prepare_algorithm`) is skipped. The stand-in run has its own seed
-    and nothing of it reaches the run."""
+    numba functions) or imports lazily is ready. Once per optimiser and shape per process,
+    for the built-in optimisers only: a plug-in's code runs in its own runs and nowhere else
+    (it may count or log its calls). An optimiser that cannot run on the stand-in
+    (``ipopt-ms`` needs the problem's graph, and compiles it in :func:`prepare_algorithm`) is
+    skipped. The stand-in run has its own seed and nothing of it reaches the run."""
     if hasattr(type(problem), "evaluator"):
         _ = problem.evaluator  # built on first use otherwise: inside the run's clock
     shape = (config.algorithm.name, int(problem.n_obj), int(problem.n_ieq_constr))
-    if shape in _WARM:
+    if shape in _WARM or config.algorithm.plugin:
         return
     _WARM.add(shape)
     try:
