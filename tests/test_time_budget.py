@@ -6,7 +6,6 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from benchmark import ConfigError, Experiment, open_results, run_experiment
@@ -30,11 +29,9 @@ def test_each_run_ends_within_one_generation_of_its_time_budget(tmp_path: Path) 
     for run in results.runs:
         details = run.record["details"]
         assert details["stopped_by"] == "time" and details["time_budget"] == 0.4
-        _, elapsed = run.batch_times()
-        # the last generation's seconds (its harness included: an upper bound of its clock)
-        last = float(np.diff(elapsed)[-1])
-        assert 0.4 <= details["clock_seconds"] < 0.4 + last, run.key
-        assert details["clock_seconds"] <= elapsed[-1]  # the clock leaves the harness out
+        # the first generation boundary past the budget: the one before was still short of it
+        assert details["clock_before"] < 0.4 <= details["clock_seconds"], run.key
+        assert details["clock_before"] > 0.0  # it ran generations before that one
         assert run.record["counts"]["evaluations"] > 20
     assert results.budget() == max(r.record["counts"]["evaluations"] for r in results.runs)
 

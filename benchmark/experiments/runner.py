@@ -82,6 +82,8 @@ class ArchivingProblem(Problem):
         #: which limit ended the run and the run's own clock then (set by :func:`run_algorithm`)
         self.stopped_by: str | None = None
         self.clock_seconds: float | None = None
+        #: with a time budget that ended the run: the clock at the generation boundary before
+        self.clock_before: float | None = None
         self.limits: Any = None
         # a NaN breaks the transitivity that lets batches be merged together
         self._has_nan = False
@@ -291,8 +293,11 @@ class RunLimits(MaximumFunctionCallTermination):
         super().__init__(budget)
         self.seconds = seconds
         self.wrapped = wrapped
-        #: the clock when it first passed ``seconds`` (None while it has not)
+        #: the clock when it first passed ``seconds`` (None while it has not), and at the
+        #: generation boundary before that one (0.0: the optimiser's start)
         self.timed_out_at: float | None = None
+        self.boundary_before: float = 0.0
+        self._last_check = 0.0
 
     def clock(self) -> float:
         """The run's own seconds so far (0 before it starts)."""
@@ -307,7 +312,8 @@ class RunLimits(MaximumFunctionCallTermination):
             return by_evaluations
         clock = self.clock()
         if clock >= self.seconds and self.timed_out_at is None:
-            self.timed_out_at = clock
+            self.timed_out_at, self.boundary_before = clock, self._last_check
+        self._last_check = clock
         return max(by_evaluations, clock / self.seconds)
 
     def stopped_by(self, n_eval: int) -> str:
@@ -448,6 +454,7 @@ def run_algorithm(
         wrapped.clock_seconds = (
             limits.timed_out_at if limits.timed_out_at is not None else limits.clock()
         )
+        wrapped.clock_before = limits.boundary_before if limits.timed_out_at is not None else None
     return wrapped, res
 
 
@@ -510,6 +517,9 @@ def run_result(
             "time_budget": config.time_budget,
             # the run's own clock when it stopped: optimiser and evaluations, no harness
             "clock_seconds": wrapped.clock_seconds,
+            # the clock at the boundary before the time ran out: the run stopped at the first
+            # boundary past its time budget iff clock_before < time_budget <= clock_seconds
+            "clock_before": wrapped.clock_before,
         },
         timings={
             "wall_seconds": setup_seconds + run_seconds,
