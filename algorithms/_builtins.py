@@ -17,6 +17,7 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 from ._registry import register
+from .core.registry import WARM_UP
 from .mopso.config import MOPSOConfig
 from .population import check_pop_size
 from .smpso.config import SMPSOConfig
@@ -211,6 +212,7 @@ def register_builtins() -> None:
         **_entry("native.agemoea:AGEMOEA", "_peers:AGEMOEA"),
         description="AGE-MOEA (adaptive geometry estimation), on arrays",
         constraints="constrained domination in survival",
+        tags=(WARM_UP,),  # pymoo's numba kernels compile on the first survival
     )
     register(
         "mopso-cd",

@@ -36,10 +36,14 @@ from typing import Any, Generic, Protocol, TypeVar
 
 import catalogue
 
-__all__ = ["BUILTIN", "Entry", "Registry", "first_doc_line", "qualname"]
+__all__ = ["BUILTIN", "WARM_UP", "Entry", "Registry", "first_doc_line", "qualname"]
 
 #: the origin of the project's own entries (and of any registered without an origin)
 BUILTIN = "built-in"
+
+#: the tag of an optimiser that pays a one-time cost on first use in a process (AGE-MOEA's
+#: numba compilation): the benchmark runs it once on a stand-in before its first timed run
+WARM_UP = "warm-up"
 
 
 class Entry(Protocol):

@@ -26,6 +26,7 @@ from threadpoolctl import threadpool_limits
 
 import algorithms
 import problems
+from algorithms.core.registry import WARM_UP
 
 from .. import plugins
 from ..store import RunConfig, RunResult, as_tuples
@@ -404,15 +405,18 @@ def warm_up(config: RunConfig, problem: Problem) -> None:
     """Pay the one-time costs of a process before the run is timed: build (and compile)
     ``problem``'s evaluator, and run the optimiser of ``config`` once, for two generations on
     a stand-in of the problem's shape, so that what it compiles on first use (AGE-MOEA's
-    numba functions) or imports lazily is ready. Once per optimiser and shape per process,
-    for the built-in optimisers only: a plug-in's code runs in its own runs and nowhere else
-    (it may count or log its calls). An optimiser that cannot run on the stand-in
-    (``ipopt-ms`` needs the problem's graph, and compiles it in :func:`prepare_algorithm`) is
-    skipped. The stand-in run has its own seed and nothing of it reaches the run."""
+    numba functions) is ready. Once per optimiser and shape per process, for the built-in
+    optimisers tagged :data:`~algorithms.core.registry.WARM_UP` only (those that have such a
+    cost: a warm-up costs a process start-up time; a plug-in's code runs in its own runs and
+    nowhere else, as it may count or log its calls). An optimiser that cannot run on the
+    stand-in is skipped. The stand-in run has its own seed and nothing of it reaches the
+    run."""
     if hasattr(type(problem), "evaluator"):
         _ = problem.evaluator  # built on first use otherwise: inside the run's clock
     shape = (config.algorithm.name, int(problem.n_obj), int(problem.n_ieq_constr))
     if shape in _WARM or config.algorithm.plugin:
+        return
+    if WARM_UP not in getattr(plugins.resolve("algorithms", config.algorithm.name), "tags", ()):
         return
     _WARM.add(shape)
     try:
