@@ -81,3 +81,19 @@ def test_time_budget_from_the_command_line_and_a_file(tmp_path: Path) -> None:
     for name in ("f", "c"):
         (run,) = open_results(tmp_path, name).runs
         assert run.config.time_budget == 0.2 and run.record["details"]["stopped_by"] == "time"
+
+
+def test_only_optimisers_tagged_warm_up_are_warmed_up_once_per_process(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from benchmark.experiments import runner
+
+    exp = _experiment(tmp_path, algorithms=["nsga2", "agemoea"], budget=200, time_budget=None)
+    stand_ins: list[str] = []
+    monkeypatch.setattr(runner, "_WARM", set())
+    monkeypatch.setattr(
+        runner, "minimize", lambda problem, *a, **k: stand_ins.append(type(problem).__name__)
+    )
+    for cell in plan(exp) * 2:  # every cell twice: the second time nothing is warmed up
+        runner.warm_up(cell.config, runner.build_problem(cell.config))
+    assert stand_ins == ["_StandIn"]  # AGE-MOEA once, on the stand-in; NSGA-II never
