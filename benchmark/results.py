@@ -580,9 +580,17 @@ class Results:
         from .figures.ecdf import ecdf_figure
 
         table = self.ecdf(by, axis)
+        if axis != "evaluations":
+            return ecdf_figure(table, by=by, axis=axis)
         return ecdf_figure(
-            table, by=by, axis=axis, budget=self.budget() if axis == "evaluations" else None
+            table, by=by, axis=axis, budget=self.budget(), start=self.first_generation()
         )
+
+    def first_generation(self) -> float:
+        """The smallest first generation of the runs (their optimisers' population; 1 for
+        none): where the evaluation axis of the ECDFs and the area under them start."""
+        values = self._runtimes["first_generation"].dropna()
+        return max(1.0, float(values.min())) if len(values) else 1.0
 
     def plot_feasibility(self, by: str | None = None) -> Figure:
         """The feasibility curves of :meth:`feasibility`, one panel per group."""
@@ -922,18 +930,24 @@ class Results:
         # (stem, drawing function, its arguments): drawn and saved in worker processes when
         # there are several, since each is independent of the others
         specs: list[output.FigureSpec] = []
-        budget = self.budget()
+        budget, start = self.budget(), self.first_generation()
         if keep("ecdf_evaluations"):
-            specs.append(("ecdf_evaluations", ecdf_figure, (self.ecdf(),), {"budget": budget}))
+            specs.append(
+                (
+                    "ecdf_evaluations",
+                    ecdf_figure,
+                    (self.ecdf(),),
+                    {"budget": budget, "start": start},
+                )
+            )
         if keep("ecdf_seconds") and np.isfinite(self._runtimes["seconds"]).any():
             table = self.ecdf(axis="seconds")
             specs.append(("ecdf_seconds", ecdf_figure, (table,), {"axis": "seconds"}))
         for column in self.group_columns():
             if keep(f"ecdf_{column}"):
                 table = self.ecdf(column)
-                specs.append(
-                    (f"ecdf_{column}", ecdf_figure, (table,), {"by": column, "budget": budget})
-                )
+                options = {"by": column, "budget": budget, "start": start}
+                specs.append((f"ecdf_{column}", ecdf_figure, (table,), options))
         if keep("feasibility"):
             table = self.feasibility()
             specs.append(("feasibility", feasibility_figure, (table,), {"budget": budget}))

@@ -519,6 +519,11 @@ def test_results_tables_have_their_documented_columns(results) -> None:  # type:
     assert set(stacked.group) == {"all", "family = zdt", "family = dtlz"}
     for fig in (results.plot_ecdf(), results.plot_ecdf("problem"), results.plot_feasibility()):
         assert fig.axes
+    # the evaluation axis starts at the first generation, where the area under it starts
+    pops = {r.record["details"]["effective_pop_size"] for r in results.runs}
+    assert results.first_generation() == min(pops) > 1
+    (line, *_) = results.plot_ecdf().axes[0].get_lines()
+    assert line.get_xdata()[0] == results.first_generation()
     if np.isfinite(results.runtimes().seconds).any():
         assert results.plot_ecdf("problem", axis="seconds").axes
     else:

@@ -64,10 +64,13 @@ def ecdf_figure(
     axis: str = "evaluations",
     budget: float | None = None,
     title: str = "",
+    start: float | None = None,
 ) -> Figure:
     """The runtime ECDFs of :func:`~benchmark.analysis.aggregates.ecdf_table`: per group
-    ``by`` one panel, per algorithm one step line (log x axis; evaluations start at 1 and
-    end at ``budget``, marked by a dotted line); the legend gives each final fraction."""
+    ``by`` one panel, per algorithm one step line (log x axis; evaluations start at
+    ``start``, the first generation, where the area under the ECDF starts (1 when not
+    given), and end at ``budget``, marked by a dotted line); the legend gives each final
+    fraction."""
     finite = table["x"][np.isfinite(table["x"])]
     if axis == "seconds" and not len(finite):
         raise NotDrawn("no run recorded its seconds (runs stored before the archive log)")
@@ -77,7 +80,7 @@ def ecdf_figure(
     fig, axes = _grid(len(panels))
     colours = _colours(sorted({str(a) for a in table["algorithm"]}))
     if axis == "evaluations":
-        start = 1.0
+        start = max(1.0, float(start)) if start else 1.0
         end = float(budget) if budget else float(finite.max()) if len(finite) else 10.0
         xlabel = "function evaluations"
     else:
