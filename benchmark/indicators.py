@@ -46,7 +46,6 @@ from .analysis.indicators import (
 
 __all__ = [
     "NORMALISATION",
-    "NORMALISATION_TEXT",
     "REF_POINT",
     "REGISTRY",
     "IndicatorEntry",
@@ -66,13 +65,10 @@ __all__ = [
 #: hypervolume reference point in every normalised objective: the reference set's nadir
 REF_POINT = 1.0
 
-#: how normalised numbers are made, recorded with every report (:data:`NORMALISATION_TEXT`)
+#: how normalised numbers are made, recorded in every report's reference.json: the
+#: reference set's ideal → 0 and nadir → 1 in every objective, hv at the nadir (1, …, 1), or
+#: minus the distance to the region dominating the nadir when no point dominates it
 NORMALISATION = "coco-v2"
-#: what :data:`NORMALISATION` means
-NORMALISATION_TEXT = (
-    "the reference set's ideal → 0 and nadir → 1 in every objective; hv at the nadir (1, …, 1), "
-    "or minus the distance to the region dominating the nadir when no point dominates it"
-)
 IndicatorFunction = Callable[[np.ndarray, np.ndarray], float]
 
 

@@ -421,7 +421,13 @@ class Results:
         [``by``], ``algorithm``, ``auc``, ``low``, ``high``, ``instances``, ``triples``,
         ``budget``, ``n_boot``, ``seed``, ``confidence``
         (:func:`benchmark.analysis.aggregates.auc_table`)."""
-        return aggregates.auc_table(self._runtimes, self._groups, by, n_boot=n_boot, seed=seed)
+        # kept per arguments: the page and the suite tables ask for it more than once
+        cache: dict[Any, pd.DataFrame] = self.__dict__.setdefault("_auc", {})
+        if (by, n_boot, seed) not in cache:
+            cache[by, n_boot, seed] = aggregates.auc_table(
+                self._runtimes, self._groups, by, n_boot=n_boot, seed=seed
+            )
+        return cache[by, n_boot, seed].copy()
 
     def auc_differences(
         self,
@@ -684,10 +690,14 @@ class Results:
         from . import indicators
         from .analysis.ranking import rank_across_problems
 
-        higher = indicators.describe(indicator).higher_is_better
-        # the medians only (NaN the worst, as in the summary): no other indicator is computed
-        medians = median_table(self._indicator_tidy(indicator), {indicator: higher})
-        return rank_across_problems(medians, indicator, higher, alpha)
+        # kept per arguments: the page asks for the table and the diagram of one ranking
+        cache: dict[tuple[str, float], Any] = self.__dict__.setdefault("_rankings", {})
+        if (indicator, alpha) not in cache:
+            higher = indicators.describe(indicator).higher_is_better
+            # the medians only (NaN the worst, as in the summary): no other indicator is computed
+            medians = median_table(self._indicator_tidy(indicator), {indicator: higher})
+            cache[indicator, alpha] = rank_across_problems(medians, indicator, higher, alpha)
+        return cache[indicator, alpha]
 
     def plot_boxes(self, problem: str | None = None) -> Figure:
         """Every indicator over seeds, per algorithm."""

@@ -22,15 +22,10 @@ from pathlib import Path
 import numpy as np
 
 import problems
-from benchmark import Experiment, indicators, open_results, run_experiment
-from benchmark.analysis.references import LEGACY_REF_POINT
+from benchmark import Experiment, open_results, run_experiment
+from benchmark.analysis.references import LEGACY_NORMALISATION, reference_hv
 from benchmark.analysis.targets import TARGETS
 from benchmark.paths import results_dir
-
-
-def legacy_hv(normalised: np.ndarray) -> float:
-    """The earlier normalisation's hv: at 1.1, 0 for a set with no point inside."""
-    return indicators.hypervolume(normalised, np.full(normalised.shape[1], LEGACY_REF_POINT))
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -54,15 +49,15 @@ def main(argv: list[str] | None = None) -> None:
     for run in sorted(results.runs, key=lambda r: order.get(r.config.problem.label, -1)):
         label = run.config.problem.label
         ref = refs[label]
-        pts = indicators.normalize(ref.points, ref.ideal, ref.nadir)
-        old_ref, new_ref = legacy_hv(pts), indicators.normalised_hypervolume(pts)
+        old_ref = reference_hv(ref.points, ref.ideal, ref.nadir, LEGACY_NORMALISATION)
+        new_ref = reference_hv(ref.points, ref.ideal, ref.nadir)
         entered, _, f = run.archive_arrays()
         if not len(entered):
             rows.append((label, ref.name, old_ref, new_ref, "no feasible point", ""))
             continue
-        first = indicators.normalize(f[entered == entered[0]], ref.ideal, ref.nadir)
-        old_gap = old_ref - legacy_hv(first)
-        new_gap = new_ref - indicators.normalised_hypervolume(first)
+        first = f[entered == entered[0]]  # the first feasible point (raw objectives)
+        old_gap = old_ref - reference_hv(first, ref.ideal, ref.nadir, LEGACY_NORMALISATION)
+        new_gap = new_ref - reference_hv(first, ref.ideal, ref.nadir)
         rows.append(
             (label, ref.name, old_ref, new_ref, int((TARGETS >= old_gap).sum()),
              int((TARGETS >= new_gap).sum()))

@@ -163,6 +163,13 @@ def _auc_values(values: np.ndarray, budget: float, start: float = 1.0) -> np.nda
     return np.where(np.isfinite(values) & (values <= budget), share, 0.0)
 
 
+def _check_bootstrap(n_boot: int, confidence: float) -> None:
+    if not 0 < confidence < 1:
+        raise ValueError(f"confidence={confidence!r}; give a level in (0, 1), e.g. 0.95")
+    if n_boot < 1:
+        raise ValueError(f"n_boot={n_boot!r}; give at least one bootstrap draw (default 1000)")
+
+
 def auc_table(
     runtimes: pd.DataFrame,
     groups: pd.DataFrame | None = None,
@@ -184,10 +191,7 @@ def auc_table(
     ``numpy.random.default_rng(seed)`` — the same draws for every algorithm of a group
     (paired). Columns: [``by``], ``algorithm``, ``auc``, ``low``, ``high``, ``instances``,
     ``triples``, ``budget``, ``start`` (P), ``n_boot``, ``seed``, ``confidence``."""
-    if not 0 < confidence < 1:
-        raise ValueError(f"confidence={confidence!r}; give a level in (0, 1), e.g. 0.95")
-    if n_boot < 1:
-        raise ValueError(f"n_boot={n_boot!r}; give at least one bootstrap draw (default 1000)")
+    _check_bootstrap(n_boot, confidence)
     frame = grouped(runtimes, groups, by)
     # one axis for every algorithm of a group: from the group's smallest first generation
     if "first_generation" in frame:
@@ -258,10 +262,7 @@ def auc_difference_table(
     ``algorithm``, ``other``, ``difference`` (≥ 0), ``low``, ``high``, ``separated`` (the
     interval excludes 0), ``instances``, ``strata`` (how many), ``n_boot``, ``seed``,
     ``confidence``."""
-    if not 0 < confidence < 1:
-        raise ValueError(f"confidence={confidence!r}; give a level in (0, 1), e.g. 0.95")
-    if n_boot < 1:
-        raise ValueError(f"n_boot={n_boot!r}; give at least one bootstrap draw (default 1000)")
+    _check_bootstrap(n_boot, confidence)
     budget = float(runtimes["budget"].max())
     start = 1.0
     if "first_generation" in runtimes and runtimes["first_generation"].notna().any():

@@ -96,9 +96,8 @@ def hypervolume_or_distance(F: np.ndarray, ref_point: np.ndarray) -> float:
     f = np.asarray(F, dtype=float).reshape(-1, len(ref))
     if len(f) == 0:
         raise ValueError("the quality of an empty set is undefined (it has no point)")
-    inside = f[(f < ref).all(axis=1)]
-    if len(inside):
-        return float(moocore.hypervolume(inside, ref=ref))
+    if (f < ref).all(axis=1).any():
+        return hypervolume(f, ref)
     return -float(distance_to_dominating(f, ref).min())
 
 

@@ -23,7 +23,6 @@ seconds are unknown (NaN).
 
 from __future__ import annotations
 
-import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -250,7 +249,8 @@ def _log_trace(
     # (which points it dominated is already recorded in the log); until a point is inside,
     # the archive scores minus its distance to the box (_Outside)
     inside: np.ndarray = np.asarray((f < REF_POINT).all(axis=1))
-    outside = _Outside(entered, inside, distance_to_dominating(f, np.full(f.shape[1], REF_POINT)))
+    distance = distance_to_dominating(f, np.full(f.shape[1], REF_POINT))
+    entered_all = entered
     # where the archive changes: a point enters (or, in a log written otherwise, leaves)
     events = np.unique(np.r_[entered, dominated[dominated >= 0]])
     entered, f = entered[inside], f[inside]
@@ -263,7 +263,7 @@ def _log_trace(
         volume = _LogVolume(events, entered, dominated, f)
     return GapTrace(
         events,
-        outside.around(events, volume),
+        _Outside(entered_all, inside, distance, events, volume),
         reference_hv=scale.hv,
         length=run_length(run),
         resolution="log",
@@ -288,20 +288,23 @@ class _Outside:
     is, and its smallest distance is the running minimum over the rows entered by then.
     """
 
-    def __init__(self, entered: np.ndarray, inside: np.ndarray, distance: np.ndarray) -> None:
-        self.entered = entered
+    def __init__(
+        self,
+        entered: np.ndarray,
+        inside: np.ndarray,
+        distance: np.ndarray,
+        events: np.ndarray,
+        volume: Callable[[int], float],
+    ) -> None:
+        self.entered, self.events, self.volume = entered, events, volume
         self.any_inside = np.cumsum(inside) > 0
         self.closest = np.minimum.accumulate(distance) if len(distance) else distance
 
-    def around(self, events: np.ndarray, volume: Callable[[int], float]) -> Callable[[int], float]:
-        """The volume function of the archive after ``events[i]``, outside archives included."""
-        return functools.partial(self._score, events, volume)
-
-    def _score(self, events: np.ndarray, volume: Callable[[int], float], i: int) -> float:
-        n = int(np.searchsorted(self.entered, events[i], side="right"))
-        if n and self.any_inside[n - 1]:
-            return volume(i)
-        return -float(self.closest[n - 1]) if n else -math.inf
+    def __call__(self, i: int) -> float:
+        """The score of the archive after ``events[i]`` (an event is a row entering, so
+        at least one row has entered by then)."""
+        n = int(np.searchsorted(self.entered, self.events[i], side="right"))
+        return self.volume(i) if self.any_inside[n - 1] else -float(self.closest[n - 1])
 
 
 class _LogVolume:

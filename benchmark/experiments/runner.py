@@ -80,12 +80,9 @@ class ArchivingProblem(Problem):
         self._inside = 0.0  # seconds of the last _evaluate, so evaluate can add its own
         #: ``time.perf_counter`` when the optimiser started (set by :func:`run_algorithm`)
         self.started: float | None = None
-        #: which limit ended the run and the run's own clock then (set by :func:`run_algorithm`)
-        self.stopped_by: str | None = None
-        self.clock_seconds: float | None = None
-        #: with a time budget that ended the run: the clock at the generation boundary before
-        self.clock_before: float | None = None
-        self.limits: Any = None
+        #: the run's :class:`RunLimits`, which limit ended it and its clock (set by
+        #: :func:`run_algorithm`)
+        self.limits: RunLimits | None = None
         # a NaN breaks the transitivity that lets batches be merged together
         self._has_nan = False
 
@@ -299,6 +296,9 @@ class RunLimits(MaximumFunctionCallTermination):
         self.timed_out_at: float | None = None
         self.boundary_before: float = 0.0
         self._last_check = 0.0
+        #: set by :meth:`finish`: which limit ended the run, and its clock where it stopped
+        self.stopped: str | None = None
+        self.clock_at_stop: float | None = None
 
     def clock(self) -> float:
         """The run's own seconds so far (0 before it starts)."""
@@ -317,13 +317,30 @@ class RunLimits(MaximumFunctionCallTermination):
         self._last_check = clock
         return max(by_evaluations, clock / self.seconds)
 
-    def stopped_by(self, n_eval: int) -> str:
-        """Which limit ended the run: ``"evaluations"`` (the budget was spent), ``"time"``
-        (the clock passed ``seconds`` at a generation boundary) or ``"optimiser"`` (it
-        ended on its own)."""
+    def finish(self, n_eval: int) -> None:
+        """Record, as the run ends after ``n_eval`` evaluations, which limit ended it
+        (``"evaluations"``: the budget was spent; ``"time"``: the clock passed ``seconds`` at a
+        generation boundary; ``"optimiser"``: it ended on its own) and the clock where it
+        stopped (past it come the archive's last merges: harness time)."""
         if n_eval >= int(self.n_max_evals):
-            return "evaluations"
-        return "time" if self.timed_out_at is not None else "optimiser"
+            self.stopped = "evaluations"
+        else:
+            self.stopped = "time" if self.timed_out_at is not None else "optimiser"
+        self.clock_at_stop = self.timed_out_at if self.timed_out_at is not None else self.clock()
+
+    def details(self) -> dict[str, Any]:
+        """What the run's record says of its limits (``details`` of :func:`run_result`)."""
+        timed_out = self.timed_out_at is not None
+        return {
+            # which limit ended the run: "evaluations", "time" or "optimiser" (its own end)
+            "stopped_by": self.stopped,
+            "time_budget": self.seconds,
+            # the run's own clock when it stopped: optimiser and evaluations, no harness
+            "clock_seconds": self.clock_at_stop,
+            # the clock at the boundary before the time ran out: the run stopped at the first
+            # boundary past its time budget iff clock_before < time_budget <= clock_seconds
+            "clock_before": self.boundary_before if timed_out else None,
+        }
 
 
 def checkpoint_schedule(pop: int, budget: int, count: int) -> np.ndarray:
@@ -405,20 +422,20 @@ def warm_up(config: RunConfig, problem: Problem) -> None:
     """Pay the one-time costs of a process before the run is timed: build (and compile)
     ``problem``'s evaluator, and run the optimiser of ``config`` once, for two generations on
     a stand-in of the problem's shape, so that what it compiles on first use (AGE-MOEA's
-    numba functions) is ready. Once per optimiser and shape per process, for the built-in
-    optimisers tagged :data:`~algorithms.core.registry.WARM_UP` only (those that have such a
-    cost: a warm-up costs a process start-up time; a plug-in's code runs in its own runs and
-    nowhere else, as it may count or log its calls). An optimiser that cannot run on the
-    stand-in is skipped. The stand-in run has its own seed and nothing of it reaches the
+    numba functions) is ready. Once per optimiser and shape per process, for the optimisers
+    tagged :data:`~algorithms.core.registry.WARM_UP` only: those that declare such a cost
+    (AGE-MOEA among the built-ins). Any other's code, a plug-in's above all (it may count or
+    log its calls), runs in its own runs and nowhere else. An optimiser that cannot run on
+    the stand-in is skipped. The stand-in run has its own seed and nothing of it reaches the
     run."""
     if hasattr(type(problem), "evaluator"):
         _ = problem.evaluator  # built on first use otherwise: inside the run's clock
     shape = (config.algorithm.name, int(problem.n_obj), int(problem.n_ieq_constr))
-    if shape in _WARM or config.algorithm.plugin:
-        return
-    if WARM_UP not in getattr(plugins.resolve("algorithms", config.algorithm.name), "tags", ()):
+    if shape in _WARM:
         return
     _WARM.add(shape)
+    if WARM_UP not in getattr(plugins.resolve("algorithms", config.algorithm.name), "tags", ()):
+        return
     try:
         algorithm = build_algorithm(config)
         pop = int(getattr(algorithm, "pop_size", None) or 20)
@@ -443,8 +460,7 @@ def run_algorithm(
     wrapped problem (the run's archive and timings, ``limits`` among them) and pymoo's
     result. This is all a campaign's run does between set-up and storage."""
     wrapped = ArchivingProblem(problem, np.asarray(checkpoints, dtype=np.int64))
-    limits = RunLimits(budget, time_budget, wrapped)
-    wrapped.limits = limits
+    limits = wrapped.limits = RunLimits(budget, time_budget, wrapped)
     # BLAS single-threaded for the whole run: OpenBLAS's idle threads spin after every
     # call and take the cores from the threaded evaluator (measured: 11,200 -> 7,200
     # rollouts/s right after one matrix product); limiting only during an evaluation is
@@ -453,12 +469,7 @@ def run_algorithm(
         wrapped.started = time.perf_counter()
         # not copied: it reads this run's clock, and tells afterwards which limit ended it
         res = minimize(wrapped, algorithm, limits, seed=seed, copy_termination=False)
-        wrapped.stopped_by = limits.stopped_by(wrapped.n_eval)
-        # the clock where the run stopped (past it, the archive's last merges: harness time)
-        wrapped.clock_seconds = (
-            limits.timed_out_at if limits.timed_out_at is not None else limits.clock()
-        )
-        wrapped.clock_before = limits.boundary_before if limits.timed_out_at is not None else None
+        limits.finish(wrapped.n_eval)
     return wrapped, res
 
 
@@ -516,14 +527,7 @@ def run_result(
             "builds": dict(builds) if builds else None,
             # "exact", or why the run has no archive log (then its runtimes are coarser)
             "archive_log": log.broken or "exact",
-            # which limit ended the run: "evaluations", "time" or "optimiser" (its own end)
-            "stopped_by": wrapped.stopped_by,
-            "time_budget": config.time_budget,
-            # the run's own clock when it stopped: optimiser and evaluations, no harness
-            "clock_seconds": wrapped.clock_seconds,
-            # the clock at the boundary before the time ran out: the run stopped at the first
-            # boundary past its time budget iff clock_before < time_budget <= clock_seconds
-            "clock_before": wrapped.clock_before,
+            **(wrapped.limits.details() if wrapped.limits is not None else {}),
         },
         timings={
             "wall_seconds": setup_seconds + run_seconds,
