@@ -225,12 +225,41 @@ def test_a_built_collection_records_its_campaign(store: Path, collection: Path) 
     assert list(made["algorithms"]) == ["nsga2"] and made["budgets"] == [200]
     assert made["seed_indices"] == [0, 1] and made["runs"] == 2 and len(made["keys"]) == 2
     # the file travels: the experiment by name, the code by commit, no path of this machine
-    assert made["experiment"] == "ref" and isinstance(made["commits"], list)
+    assert made["experiments"] == ["ref"] and isinstance(made["commits"], list)
+    assert made["without_algorithms"] == []
     assert str(store) not in collection.read_text() and str(Path.home()) not in json.dumps(made)
     (entry,) = coll.entries.values()
     union = references.nondominated_union(r.objectives() for r in Results(store / "ref").runs)
     np.testing.assert_array_equal(entry.points, union)
     assert entry.kind == "union" and references.check_collection(coll) == []
+
+
+def test_a_collection_joins_experiments_and_can_leave_an_algorithm_out(
+    store: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The union of two experiments is the union of all their runs; --without-algo drops one
+    algorithm's runs (the leave-one-out sensitivity) and both facts are in the record."""
+    both, loo = tmp_path / "both.json", tmp_path / "loo.json"
+    src = ["--from", str(store / "ref"), "--from", str(store / "e")]
+    assert main(["reference", "build", *src, "--collection", "b", "--out", str(both)]) == 0
+    args = ["reference", "build", *src, "--without-algo", "nsga2", "--collection", "l"]
+    assert main([*args, "--out", str(loo)]) == 0
+    runs = {name: Results(store / name).runs for name in ("ref", "e")}
+    (entry,) = references.load_file(both).entries.values()
+    union = references.nondominated_union(r.objectives() for r in runs["ref"] + runs["e"])
+    np.testing.assert_array_equal(entry.points, union)
+    made = references.load_file(loo).made
+    assert made["experiments"] == ["ref", "e"] and made["without_algorithms"] == ["nsga2"]
+    assert list(made["algorithms"]) == ["random"] and made["runs"] == len(runs["e"])
+    assert "--without-algo nsga2" in made["command"] and str(store) not in made["command"]
+    (entry,) = references.load_file(loo).entries.values()
+    np.testing.assert_array_equal(
+        entry.points, references.nondominated_union(r.objectives() for r in runs["e"])
+    )
+    capsys.readouterr()
+    assert main([*args[:-2], "--without-algo", "nsgaII", "--collection", "x",
+                 "--out", str(loo)]) == 2  # fmt: skip
+    assert "--without-algo nsgaII: no selected run is by it" in capsys.readouterr().err
 
 
 def test_a_robot_collection_is_built_and_applied_only_to_its_numerics(

@@ -42,11 +42,17 @@ def union_entries(runs: Sequence[StoredRun]) -> tuple[list[dict[str, Any]], list
     return entries, left_out
 
 
-def campaign_record(runs: Sequence[StoredRun], source: str, n_failed: int = 0) -> dict[str, Any]:
-    """How a union collection was made, from the runs' records: the experiment ``source``
-    (its name: a file that travels records no machine path), the algorithms (label →
-    identity), budgets, master seeds and seed indices, the commits of trajbench the runs were
-    made with, the number of runs (and of runs that raised, left out) and every run key."""
+def campaign_record(
+    runs: Sequence[StoredRun],
+    sources: Sequence[str],
+    n_failed: int = 0,
+    without: Sequence[str] = (),
+) -> dict[str, Any]:
+    """How a union collection was made, from the runs' records: the experiments ``sources``
+    (by name: a file that travels records no machine path), the algorithms (label →
+    identity) and the labels left out on purpose (``without``), budgets, master seeds and seed
+    indices, the commits of trajbench the runs were made with, the number of runs (and of runs
+    that raised, left out) and every run key."""
     algorithms: dict[str, Any] = {}
     per_algorithm: collections.Counter[str] = collections.Counter()
     for run in runs:
@@ -56,8 +62,9 @@ def campaign_record(runs: Sequence[StoredRun], source: str, n_failed: int = 0) -
     return {
         "how": "non-dominated union of the feasible fronts of a reference campaign's runs, per "
         "problem identity",
-        "experiment": source,
+        "experiments": list(sources),
         "algorithms": dict(sorted(algorithms.items())),
+        "without_algorithms": sorted(without),
         "runs_per_algorithm": dict(sorted(per_algorithm.items())),
         "budgets": sorted({r.config.budget for r in runs}),
         "master_seeds": sorted({r.config.seed_master for r in runs}),

@@ -61,8 +61,11 @@ def _configure(p: argparse.ArgumentParser) -> None:
         "union of their feasible fronts, with the campaign (algorithms, budgets, seeds, run "
         "keys) read from the runs' records, written as one collection file.",
     )
-    build.add_argument("--from", dest="source", required=True, metavar="OUT/NAME",
-                       help="the reference campaign's experiment folder")  # fmt: skip
+    build.add_argument("--from", dest="source", action="append", required=True,
+                       metavar="OUT/NAME",
+                       help="an experiment folder whose runs join the union: the reference "
+                       "campaign's, repeatable to add the published studies' runs (a run "
+                       "stored in two of them counts once)")  # fmt: skip
     build.add_argument("--collection", required=True, metavar="NAME",
                        help="the collection's name, e.g. robot-v1 (its version in the name)")  # fmt: skip
     build.add_argument(
@@ -75,6 +78,9 @@ def _configure(p: argparse.ArgumentParser) -> None:
     build.add_argument("--problem", action="append", default=[], metavar="NAME",
                        help="only the runs of this registry problem, repeatable (e.g. paper; "
                        "trajectory-v1 for the suite's instances); default every run")  # fmt: skip
+    build.add_argument("--without-algo", action="append", default=[], metavar="LABEL",
+                       help="leave out every run of this algorithm label, repeatable (for a "
+                       "leave-one-out sensitivity; recorded in the file)")  # fmt: skip
     build.add_argument("--skip-damaged", action="store_true",
                        help="leave out damaged runs (and say so) instead of refusing")  # fmt: skip
     analytic = sub.add_parser(
@@ -140,29 +146,24 @@ def _write(path: str, name: str, version: int, made: dict[str, Any], entries: li
 
 def _build(args: argparse.Namespace) -> int:
     from ..analysis.reference_build import campaign_record, union_entries
-    from ..results import Results
 
     _check_name(args.collection, args.version)
     check_writable_file(args.out, "--out")
-    folder = Path(args.source)
+    folders = [Path(f) for f in args.source]
+    names = [f.name for f in folders]
+    if len(set(names)) < len(names):
+        raise UsageError(
+            f"--from {' '.join(args.source)}: two experiments share a folder name; the file "
+            "records them by name, so give each experiment its own"
+        )
     try:
-        results = Results(folder, skip_damaged=args.skip_damaged).require_runs()
-        runs = [
-            r for r in results.runs if not args.problem or r.config.problem.name in args.problem
-        ]
-        if not runs:
-            stored = sorted({r.config.problem.name for r in results.runs})
-            raise ValueError(
-                f"--problem {', '.join(args.problem)}: no run of it under {str(folder)!r}; "
-                f"its problems are {', '.join(stored)}"
-            )
+        runs, failed, damaged = _campaign_runs(folders, args)
         entries, left_out = union_entries(runs)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
-    if results.damaged:
-        print(f"note: {len(results.damaged)} damaged run(s) left out", file=sys.stderr)
-    failed = [c for c in results.failed if not args.problem or c.problem.name in args.problem]
-    made = campaign_record(runs, folder.name, n_failed=len(failed))
+    if damaged:
+        print(f"note: {damaged} damaged run(s) left out", file=sys.stderr)
+    made = campaign_record(runs, names, n_failed=failed, without=args.without_algo)
     made["left_out_without_a_feasible_point"] = left_out
     if left_out:
         print(
@@ -170,13 +171,56 @@ def _build(args: argparse.Namespace) -> int:
             f"keep the experiment union): {', '.join(left_out)}",
             file=sys.stderr,
         )
-    only = "".join(f" --problem {name}" for name in args.problem)
+    flags = "".join(f" --from {name}" for name in names)
+    flags += "".join(f" --problem {name}" for name in args.problem)
+    flags += "".join(f" --without-algo {label}" for label in args.without_algo)
     # folder names only: the file travels, the paths of the machine that made it do not
     made["command"] = (
-        f"bench reference build --from {folder.name}{only} --collection {args.collection} "
-        f"--out {Path(args.out).name}"
+        f"bench reference build{flags} --collection {args.collection} --out {Path(args.out).name}"
     )
     return _write(args.out, args.collection, args.version, made, entries)
+
+
+def _campaign_runs(folders: list[Path], args: argparse.Namespace) -> tuple[list[Any], int, int]:
+    """The selected runs of every experiment in ``folders`` (each run key once), how many
+    selected cells failed and how many damaged runs were skipped; ``ValueError`` names what
+    selected nothing."""
+    from ..results import Results
+
+    runs: dict[str, Any] = {}
+    failed = damaged = 0
+    labels: set[str] = set()
+    for folder in folders:
+        results = Results(folder, skip_damaged=args.skip_damaged).require_runs()
+        damaged += len(results.damaged)
+        chosen = [
+            r for r in results.runs if not args.problem or r.config.problem.name in args.problem
+        ]
+        if not chosen:
+            stored = sorted({r.config.problem.name for r in results.runs})
+            raise ValueError(
+                f"--problem {', '.join(args.problem)}: no run of it under {str(folder)!r}; "
+                f"its problems are {', '.join(stored)}"
+            )
+        labels.update(r.config.algorithm.label for r in chosen)
+        for run in chosen:
+            if run.config.algorithm.label not in args.without_algo:
+                runs.setdefault(run.key, run)
+        failed += sum(
+            1
+            for c in results.failed
+            if (not args.problem or c.problem.name in args.problem)
+            and c.algorithm.label not in args.without_algo
+        )
+    unknown = sorted(set(args.without_algo) - labels)
+    if unknown:
+        raise ValueError(
+            f"--without-algo {', '.join(unknown)}: no selected run is by it; the runs' "
+            f"algorithms are {', '.join(sorted(labels))}"
+        )
+    if not runs:
+        raise ValueError("--without-algo leaves no run: there is no reference set to make")
+    return list(runs.values()), failed, damaged
 
 
 def _analytic(args: argparse.Namespace) -> int:
