@@ -1,0 +1,151 @@
+"""How much a study's verdicts depend on who made its reference sets (docs/references.md).
+
+A union reference set is made of runs; an optimiser that contributed many of its points may be
+favoured by it (its front *is* the reference) or the others may look better without it (the
+nadir moves). :func:`leave_one_out` measures this: for every algorithm that contributed runs,
+the reference sets are rebuilt from all runs but that algorithm's, every study is re-scored
+against them, and its verdicts are compared with those under the full reference:
+
+* per problem, the **best** optimiser by median hypervolume and the **top group** (the best
+  and every optimiser its paired test does not separate from it at ``alpha``);
+* across the problems, the **leader** by mean Friedman rank and the **separated pairs** of the
+  pairwise Wilcoxon–Holm tests (:mod:`benchmark.analysis.ranking`).
+
+The rebuilt references are ordinary collection files (``bench reference build --without-algo``
+makes the same ones) written to a folder the caller names.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from ..analysis import references
+from ..analysis.reference_build import campaign_record, union_entries
+from ..page_verdict import ALPHA
+from ..results import Results
+from ..store import StoredRun
+
+__all__ = ["Verdicts", "leave_one_out", "reference_file", "verdicts"]
+
+#: the indicator whose verdicts are compared (higher is better)
+INDICATOR = "hv"
+
+
+@dataclass(frozen=True)
+class Verdicts:
+    """A study's verdicts: per problem label the best optimiser and the top group; across the
+    problems the leader and the separated pairs (each pair sorted), or None and an empty set
+    when the study has too few problems or optimisers for a ranking."""
+
+    best: Mapping[str, str]
+    top: Mapping[str, frozenset[str]]
+    leader: str | None
+    separated: frozenset[tuple[str, str]]
+
+
+def verdicts(results: Results, alpha: float = ALPHA) -> Verdicts:
+    """The :class:`Verdicts` of ``results`` by hypervolume at ``alpha``."""
+    summary = results.summary()
+    rows = summary[summary.indicator == INDICATOR]
+    best: dict[str, str] = {}
+    top: dict[str, frozenset[str]] = {}
+    for problem, part in rows.groupby("problem", sort=True):
+        winner = str(part.best.iloc[0])
+        best[str(problem)] = winner
+        kept = part[(part.algorithm == winner) | (part.p_holm >= alpha)]
+        top[str(problem)] = frozenset(kept.algorithm.astype(str))
+    try:
+        ranking = results.ranking(INDICATOR, alpha=alpha)
+    except ValueError:  # fewer than 2 problems or 3 optimisers: no ranking to compare
+        return Verdicts(best, top, None, frozenset())
+    names = list(ranking.algorithm)
+    separated = set()
+    for row in ranking.itertuples():
+        tied = {n for n in str(row.not_separated_from).split(", ") if n}
+        for other in names:
+            if other != row.algorithm and other not in tied:
+                a, b = sorted((str(row.algorithm), other))
+                separated.add((a, b))
+    return Verdicts(best, top, str(names[0]), frozenset(separated))
+
+
+def reference_file(
+    runs: Sequence[StoredRun], sources: Sequence[str], path: Path, without: Sequence[str] = ()
+) -> Path:
+    """Write the union collection of ``runs`` (from the experiments named ``sources``) minus
+    those of the labels ``without`` to ``path`` (uncompressed) and return it."""
+    kept = [r for r in runs if r.config.algorithm.label not in without]
+    entries, _ = union_entries(kept)
+    made = campaign_record(kept, sources, without=without)
+    path.write_text(references.render(path.stem, 1, made, entries))
+    return path
+
+
+def leave_one_out(
+    studies: Mapping[str, Path],
+    campaigns: Sequence[Path],
+    workdir: Path,
+    alpha: float = ALPHA,
+    progress: Callable[[str], None] | None = None,
+) -> pd.DataFrame:
+    """One row per (study, left-out algorithm): how the verdicts of each study (name →
+    experiment folder) change when the reference is the union of the runs of ``campaigns``
+    (experiment folders) and of the studies without that algorithm's runs, against the union
+    of all of them. Columns: ``study``,
+    ``left_out``, ``problems``; ``best_changed`` and ``top_changed`` (problems whose best or
+    top group differs), ``leader_changed`` (bool), ``pairs_flipped`` (pairs separated under
+    one reference only), ``changes`` (the problems and how: ``label: a → b``). ``workdir``
+    receives the collection files."""
+    workdir.mkdir(parents=True, exist_ok=True)
+    folders = [*campaigns, *studies.values()]
+    unique = list({r.key: r for f in folders for r in Results(f).require_runs().runs}.values())
+    sources = [f.name for f in folders]
+    labels = sorted({r.config.algorithm.label for r in unique})
+    full = reference_file(unique, sources, workdir / "loo-all.json")
+    baseline = {name: verdicts(Results(f, references=[full]), alpha) for name, f in studies.items()}
+    rows = []
+    for label in labels:
+        path = reference_file(unique, sources, workdir / f"loo-{label}.json", without=[label])
+        for name, folder in studies.items():
+            if progress is not None:
+                progress(f"{name} without {label}")
+            rows.append(
+                _compare(
+                    name, label, baseline[name], verdicts(Results(folder, references=[path]), alpha)
+                )
+            )
+    return pd.DataFrame(rows)
+
+
+def _compare(study: str, label: str, old: Verdicts, new: Verdicts) -> dict[str, object]:
+    changes = [
+        f"{p}: best {old.best[p]} → {new.best.get(p)}"
+        for p in old.best
+        if new.best.get(p) != old.best[p]
+    ]
+    top_changed = [p for p in old.top if new.top.get(p) != old.top[p]]
+    changes += [
+        f"{p}: top {_group(old.top[p])} → {_group(new.top.get(p, frozenset()))}"
+        for p in top_changed
+        if new.best.get(p) == old.best[p]
+    ]
+    if new.leader != old.leader:
+        changes.append(f"leader {old.leader} → {new.leader}")
+    return {
+        "study": study,
+        "left_out": label,
+        "problems": len(old.best),
+        "best_changed": sum(new.best.get(p) != old.best[p] for p in old.best),
+        "top_changed": len(top_changed),
+        "leader_changed": new.leader != old.leader,
+        "pairs_flipped": len(old.separated ^ new.separated),
+        "changes": "; ".join(changes),
+    }
+
+
+def _group(names: frozenset[str]) -> str:
+    return "{" + ", ".join(sorted(names)) + "}"
