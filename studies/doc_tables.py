@@ -1,0 +1,253 @@
+"""The tables of docs/ written from data: one study, one set of numbers.
+
+Every table in a page of ``docs/`` sits between two markers. A *results* table names the CSV
+under ``docs/data/`` it is written from (and, optionally, its columns' alignment: ``l`` left,
+``r`` right, ``c`` centred)::
+
+    <!-- table: comparison/panda.csv align=lrrrrrr -->
+    | algorithm | hv at equal evaluations | ... |
+    |---|--:|...|
+    | agemoea | 1.124 (0.003) | ... |
+    <!-- /table -->
+
+A table of definitions (settings, names, file layouts: nothing measured) is marked
+``<!-- table: definitions -->`` instead, so that every table has been classified and a new
+results table cannot slip in unmarked. The CSVs hold the cells as printed (strings: the study
+scripts format the numbers when they write them), so a page quoting a study and the study's
+own page render the same file and cannot disagree.
+
+    python studies/doc_tables.py            # rewrite every results table from its CSV
+    python studies/doc_tables.py --check    # exit 1 naming each table that differs
+    python studies/doc_tables.py --adopt docs/page.md 3 page/name.csv
+                                            # move the 4th unmarked table of a page to a CSV
+
+``tests/test_doc_tables.py`` runs the check.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import re
+import sys
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+#: the documentation folder and the data folder of its results tables
+DOCS = Path(__file__).resolve().parent.parent / "docs"
+DATA = DOCS / "data"
+
+DEFINITIONS = "definitions"
+_OPEN = re.compile(r"^<!-- table: (?P<what>\S+)(?: align=(?P<align>[lrc]+))? -->$")
+_CLOSE = "<!-- /table -->"
+_RULE = re.compile(r"^\|(?:\s*:?-+:?\s*\|)+$")
+_ALIGN = {"l": "---", "r": "--:", "c": ":-:"}
+
+
+@dataclass(frozen=True)
+class Block:
+    """One marked table of a page: its source (a CSV path under DATA, or DEFINITIONS), the
+    alignment letters (empty: all left), and the lines of the page it spans (``start`` is
+    the opening marker, ``stop`` the closing one)."""
+
+    page: Path
+    what: str
+    align: str
+    start: int
+    stop: int
+    indent: str = ""
+
+    @property
+    def where(self) -> str:
+        return f"{self.page.relative_to(DOCS)}:{self.start + 1}"
+
+
+def blocks(page: Path, lines: list[str]) -> Iterator[Block]:
+    """The marked tables of ``page`` (its ``lines``); ``ValueError`` names an unclosed one."""
+    i = 0
+    while i < len(lines):
+        found = _OPEN.match(lines[i].strip())
+        if found:
+            stop = next((j for j in range(i + 1, len(lines)) if lines[j].strip() == _CLOSE), None)
+            if stop is None:
+                raise ValueError(f"{page.relative_to(DOCS)}:{i + 1}: table marker never closed")
+            indent = lines[i][: len(lines[i]) - len(lines[i].lstrip())]
+            yield Block(page, found["what"], found["align"] or "", i, stop, indent)
+            i = stop
+        i += 1
+
+
+def unmarked(lines: list[str]) -> list[int]:
+    """The first line of every table of ``lines`` (indented ones too) outside the markers."""
+    inside, out = False, []
+    for i, raw in enumerate(lines):
+        line = raw.strip()
+        if _OPEN.match(line):
+            inside = True
+        elif line == _CLOSE:
+            inside = False
+        elif (
+            not inside and _RULE.match(line) and i > 0 and lines[i - 1].strip().startswith("|")
+        ):  # a header row above a rule row
+            out.append(i - 1)
+    return out
+
+
+def split_row(line: str) -> list[str]:
+    """The cells of one Markdown table row (``\\|`` is a literal bar inside a cell)."""
+    body = line.strip()
+    if not (body.startswith("|") and body.endswith("|")):
+        raise ValueError(f"not a table row: {line!r}")
+    cells = re.split(r"(?<!\\)\|", body[1:-1])
+    return [c.strip() for c in cells]
+
+
+def render(rows: list[list[str]], align: str = "") -> list[str]:
+    """The Markdown lines of a table: ``rows[0]`` is the header; ``align`` one letter per
+    column (empty: every column left)."""
+    width = len(rows[0])
+    letters = align or "l" * width
+    if len(letters) != width or any(len(r) != width for r in rows):
+        raise ValueError(f"a table of {width} columns with alignment {align!r} and ragged rows")
+    rule = "|" + "|".join(_ALIGN[a] for a in letters) + "|"
+    lines = ["| " + " | ".join(rows[0]) + " |", rule]
+    lines += ["| " + " | ".join(r) + " |" for r in rows[1:]]
+    return [line.replace("|  |", "| |") for line in lines]
+
+
+def read_csv(path: Path) -> list[list[str]]:
+    with path.open(newline="", encoding="utf-8") as f:
+        return [list(row) for row in csv.reader(f)]
+
+
+def write_csv(path: Path, rows: list[list[str]]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    buffer = io.StringIO()
+    csv.writer(buffer, lineterminator="\n").writerows(rows)
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(buffer.getvalue(), encoding="utf-8")
+    tmp.replace(path)
+
+
+def pages() -> list[Path]:
+    return sorted(DOCS.rglob("*.md"))
+
+
+def expected(block: Block) -> list[str]:
+    """The lines a results block's table must have, from its CSV."""
+    path = DATA / block.what
+    if not path.is_file():
+        raise ValueError(f"{block.where}: {path.relative_to(DOCS)} does not exist")
+    return [block.indent + line for line in render(read_csv(path), block.align)]
+
+
+def problems() -> list[str]:
+    """Every table that is unmarked or differs from its CSV, and every CSV no table uses."""
+    found, used = [], set()
+    for page in pages():
+        lines = page.read_text(encoding="utf-8").split("\n")
+        found += [f"{page.relative_to(DOCS)}:{i + 1}: table not marked" for i in unmarked(lines)]
+        for b in blocks(page, lines):
+            if b.what == DEFINITIONS:
+                continue
+            used.add(b.what)
+            try:
+                want = expected(b)
+            except ValueError as exc:
+                found.append(str(exc))
+                continue
+            if _body(lines, b) != want:
+                found.append(f"{b.where}: the table differs from data/{b.what}")
+    stray = sorted(str(p.relative_to(DATA)) for p in DATA.rglob("*.csv")) if DATA.is_dir() else []
+    found += [f"data/{p}: no table renders it" for p in stray if p not in used]
+    return found
+
+
+def rewrite() -> list[Path]:
+    """Write every results table from its CSV; the pages that changed."""
+    changed = []
+    for page in pages():
+        text = page.read_text(encoding="utf-8")
+        lines = text.split("\n")
+        for b in reversed(list(blocks(page, lines))):
+            if b.what != DEFINITIONS:
+                top, bottom = _padding(lines, b)
+                lines[b.start + 1 + top : b.stop - bottom] = expected(b)
+        new = "\n".join(lines)
+        if new != text:
+            page.write_text(new, encoding="utf-8")
+            changed.append(page)
+    return changed
+
+
+def adopt(page: Path, index: int, what: str) -> None:
+    """Mark the ``index``-th unmarked table of ``page``: as results written to
+    ``DATA/what`` (its cells as they stand, its alignment kept), or as definitions."""
+    lines = page.read_text(encoding="utf-8").split("\n")
+    starts = unmarked(lines)
+    if not 0 <= index < len(starts):
+        raise ValueError(f"{page}: table index {index} not in 0..{len(starts) - 1}")
+    start = starts[index]
+    indent = lines[start][: len(lines[start]) - len(lines[start].lstrip())]
+    stop = start
+    while stop < len(lines) and lines[stop].strip().startswith("|"):
+        stop += 1
+    table = [line.strip() for line in lines[start:stop]]
+    if what == DEFINITIONS:
+        opening = f"<!-- table: {DEFINITIONS} -->"
+    else:
+        rows = [split_row(table[0])] + [split_row(r) for r in table[2:]]
+        letters = "".join(_letter(c) for c in split_row(table[1]))
+        align = "" if set(letters) == {"l"} else letters
+        write_csv(DATA / what, rows)
+        table = render(rows, align)
+        opening = f"<!-- table: {what}" + (f" align={align}" if align else "") + " -->"
+    lines[start:stop] = [indent + line for line in (opening, *table, _CLOSE)]
+    page.write_text("\n".join(lines), encoding="utf-8")
+
+
+def _padding(lines: list[str], b: Block) -> tuple[int, int]:
+    """The blank lines after the opening and before the closing marker (inside an
+    admonition a marker needs one, or Markdown reads it into the table's paragraph)."""
+    inner = lines[b.start + 1 : b.stop]
+    top = next((i for i, line in enumerate(inner) if line.strip()), len(inner))
+    bottom = next((i for i, line in enumerate(reversed(inner)) if line.strip()), len(inner))
+    return top, bottom
+
+
+def _body(lines: list[str], b: Block) -> list[str]:
+    top, bottom = _padding(lines, b)
+    return lines[b.start + 1 + top : b.stop - bottom]
+
+
+def _letter(rule: str) -> str:
+    if rule.startswith(":") and rule.endswith(":"):
+        return "c"
+    return "r" if rule.endswith(":") else "l"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--check", action="store_true", help="only compare; exit 1 on a change")
+    parser.add_argument(
+        "--adopt", nargs=3, metavar=("PAGE", "INDEX", "CSV"), help="mark an unmarked table"
+    )
+    args = parser.parse_args(argv)
+    if args.adopt:
+        page, index, what = args.adopt
+        adopt(Path(page).resolve(), int(index), what)
+        return 0
+    if args.check:
+        found = problems()
+        for line in found:
+            print(line, file=sys.stderr)
+        return 1 if found else 0
+    for page in rewrite():
+        print(f"rewrote {page.relative_to(DOCS)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
