@@ -1,30 +1,38 @@
-"""The comparison tables of docs/comparison.md from a stored experiment.
+"""The comparison tables of docs/comparison.md from two stored experiments.
 
-    bench run --config examples/comparison.toml --jobs 2      # the runs (results/comparison)
-    python examples/comparison.py [--out DIR] [--name comparison] [--pace-setter nsga2]
-    bench run --config examples/suite_comparison.toml --jobs 2  # the suite's runs
+    bench run --config examples/comparison.toml --jobs 2        # equal evaluations
+    bench run --config examples/comparison_time.toml --jobs 2   # equal time (a time budget)
+    python examples/comparison.py [--out DIR] [--name comparison] [--timed comparison-time] \
+        [--csv DIR]
+    bench run --config examples/suite_comparison.toml --jobs 2
+    bench run --config examples/suite_comparison_time.toml --jobs 2
     python examples/comparison.py --name suite-comparison --suite [--by arm]
 
-Prints, per problem, every optimiser's hypervolume at equal evaluations (the report's summary:
-median (IQR), Holm-corrected Mann–Whitney p against the best) beside its hypervolume at equal
-wall time (read from each run's batch log at the pace-setter's median whole-run seconds), the
-evaluations it had done by then and its own seconds per run. With ``--suite`` it reads the
-runs across the instances instead, for all of them and per value of ``--by`` (a suite tag):
-mean Friedman rank of the per-instance medians ("*": not separated from the first by the
-pairwise Wilcoxon-Holm tests), instances won and the median over instances, at both equal evaluations and
-equal time.
+Prints, per problem, every optimiser's hypervolume at equal evaluations (the summary of
+``--name``: median (IQR), Holm-corrected Wilcoxon signed-rank p over the seed pairs against the
+best) beside its hypervolume at equal time (the summary of ``--timed``, whose runs each had the
+same seconds of their own clock and no evaluation cap), the evaluations it made in that time
+and its own seconds per run at equal evaluations. With ``--suite`` it reads the runs across
+the instances instead, for all of them and per value of ``--by`` (a suite tag): mean Friedman
+rank of the per-instance medians ("*": not separated from the first by the pairwise
+Wilcoxon-Holm tests), instances won and the median over instances, on both sides. ``--csv DIR``
+also writes each table as a CSV there (docs/data/comparison/ for the docs:
+`python studies/doc_tables.py` then renders them into the page).
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
+import re
+from pathlib import Path
 
 from benchmark import open_results
 from benchmark.studies.comparison import (
-    PACE_SETTER,
-    comparison_markdown,
+    comparison_cells,
     comparison_table,
-    suite_comparison_markdown,
+    markdown,
+    suite_comparison_cells,
     suite_comparison_table,
 )
 
@@ -32,21 +40,29 @@ from benchmark.studies.comparison import (
 def main(argv: list[str] | None = None) -> str:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default=None, help="results folder (default: the project's)")
-    parser.add_argument("--name", default="comparison")
-    parser.add_argument("--pace-setter", default=PACE_SETTER)
+    parser.add_argument("--name", default="comparison", help="the equal-evaluation experiment")
+    parser.add_argument("--timed", default=None, help="the equal-time experiment (NAME-time)")
     parser.add_argument("--suite", action="store_true", help="read across the instances")
     parser.add_argument("--by", default="arm", help="with --suite: the tag to group by")
+    parser.add_argument("--csv", type=Path, default=None, help="also write the tables here")
     args = parser.parse_args(argv)
     results = open_results(args.out, args.name)
+    timed = open_results(args.out, args.timed or f"{args.name}-time")
     if args.suite:
-        table = suite_comparison_table(results, pace_setter=args.pace_setter, by=args.by)
-        text = suite_comparison_markdown(table)
+        parts = suite_comparison_cells(suite_comparison_table(results, timed, by=args.by))
     else:
-        text = comparison_markdown(comparison_table(results, pace_setter=args.pace_setter))
+        parts = comparison_cells(comparison_table(results, timed))
+    text = markdown(parts)
     print(text)
     sets = results.reference_sets().items()
     refs = sorted({r.name if args.suite else f"{p}: {r.name}" for p, r in sets})
     print(f"reference sets: {', '.join(refs)}")
+    if args.csv is not None:
+        args.csv.mkdir(parents=True, exist_ok=True)
+        for title, rows in parts:
+            stem = re.sub(r"[^a-z0-9]+", "-", title.split("**")[1].lower()).strip("-")
+            with (args.csv / f"{args.name}-{stem}.csv").open("w", newline="") as f:
+                csv.writer(f, lineterminator="\n").writerows(rows)
     return text
 
 

@@ -18,7 +18,7 @@ own page render the same file and cannot disagree.
 
     python studies/doc_tables.py            # rewrite every results table from its CSV
     python studies/doc_tables.py --check    # exit 1 naming each table that differs
-    python studies/doc_tables.py --adopt docs/page.md 3 page/name.csv
+    python studies/doc_tables.py --adopt docs/suite.md 3 suite/speed.csv
                                             # move the 4th unmarked table of a page to a CSV
 
 ``tests/test_doc_tables.py`` runs the check.

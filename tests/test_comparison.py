@@ -1,84 +1,83 @@
 """The comparison at equal evaluations and at equal wall time (benchmark.studies.comparison):
-the equal-time reading recomputed from each run's stored batch log and archive log."""
+each side is the summary of its own experiment, the equal-time one run with a time budget
+(no optimiser sets the pace)."""
 
 from __future__ import annotations
 
-import numpy as np
+from pathlib import Path
+from typing import Any
+
 import pytest
 
 from benchmark import Experiment, run_experiment
-from benchmark.store import archive_at
+from benchmark.results import Results
 from benchmark.studies.comparison import (
+    comparison_cells,
     comparison_markdown,
     comparison_table,
-    equal_time_tidy,
-    pace_seconds,
     run_seconds,
     suite_comparison_markdown,
     suite_comparison_table,
+    timed_runs,
 )
+
+#: seconds of each equal-time run's own clock: long enough for several generations
+TIME_BUDGET = 0.3
+
+
+def _pair(tmp: Path, name: str, **kw: Any) -> tuple[Results, Results]:
+    """The same cells run twice: at an evaluation budget, and at a time budget uncapped."""
+    common = dict(algorithms=["nsga2", "random", "mopso"], seeds=3, pop=20, **kw)
+    equal = run_experiment(Experiment(name=name, out=tmp, budget=400, **common))
+    timed = run_experiment(
+        Experiment(name=f"{name}-time", out=tmp, time_budget=TIME_BUDGET, **common)
+    )
+    return equal, timed
 
 
 @pytest.fixture(scope="module")
-def results(tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-untyped-def]
-    exp = Experiment(
-        name="cmp",
-        out=tmp_path_factory.mktemp("comparison"),
-        problems=["zdt1"],
-        algorithms=["nsga2", "random", "mopso"],
-        seeds=3,
-        budget=600,
-        pop=20,
-    )
-    return run_experiment(exp)
+def pair(tmp_path_factory: pytest.TempPathFactory) -> tuple[Results, Results]:
+    return _pair(tmp_path_factory.mktemp("comparison"), "cmp", problems=["zdt1"])
 
 
-def test_pace_is_the_median_whole_run_time_of_the_pace_setter(results) -> None:  # type: ignore[no-untyped-def]
-    mine = [r.batch_times()[1][-1] for r in results.runs if r.config.algorithm.label == "nsga2"]
-    assert pace_seconds(results) == {"zdt1": pytest.approx(float(np.median(mine)))}
-    times = run_seconds(results)
-    assert len(times) == 9 and (times.evaluations == 600).all()
-    with pytest.raises(
-        ValueError,
-        match="pace_setter='nope' has no stored run; stored optimisers: mopso, nsga2, random",
-    ):
-        pace_seconds(results, "nope")
+def test_run_seconds_and_the_timed_runs(pair: tuple[Results, Results]) -> None:
+    equal, timed = pair
+    times = run_seconds(equal)
+    assert len(times) == 9 and (times.evaluations == 400).all()
+    clock = timed_runs(timed)
+    assert len(clock) == 9 and (clock.time_budget == TIME_BUDGET).all()
+    assert (clock.stopped_by == "time").all() and (clock.clock_seconds >= TIME_BUDGET).all()
+    with pytest.raises(ValueError, match=r"9 run\(s\) of the equal-time experiment have no time"):
+        timed_runs(equal)
 
 
-def test_equal_time_reads_each_run_at_the_batches_finished_by_then(results) -> None:  # type: ignore[no-untyped-def]
-    t = pace_seconds(results)["zdt1"]
-    tidy = equal_time_tidy(results, {"zdt1": t}).set_index(["algorithm", "seed"])
-    final = results.tidy()
-    final = final[final.indicator == "hv"].set_index(["algorithm", "seed"])["value"]
-    cut = 0
-    for run in results.runs:
-        ident = (run.config.algorithm.label, run.config.seed_index)
-        n_eval, elapsed = run.batch_times()
-        k = int(np.searchsorted(elapsed, t, side="right"))
-        done = int(n_eval[k - 1]) if k else 0
-        assert tidy.loc[ident, "evaluations"] == done
-        if done == 600:  # finished within the time: the final front's hypervolume
-            assert tidy.loc[ident, "value"] == pytest.approx(final.loc[ident], abs=1e-12)
-        else:  # cut: the archive after `done` evaluations, from the archive log
-            cut += 1
-            archive = archive_at(run.archive_log, done)
-            assert len(archive) <= len(run.front) + 600
-            assert tidy.loc[ident, "value"] <= final.loc[ident] + 1e-12
-    # the pace-setter's median time cuts at least its slowest run
-    assert cut >= 1
+def test_the_equal_time_side_is_the_timed_experiments_summary(
+    pair: tuple[Results, Results],
+) -> None:
+    equal, timed = pair
+    table = comparison_table(equal, timed).set_index("algorithm")
+    assert set(table.index) == {"nsga2", "random", "mopso"}
+    for side, results in (("", equal), ("time_", timed)):
+        s = results.summary()
+        s = s[s.indicator == "hv"].set_index("algorithm")
+        hv = "hv" if not side else "time_hv"
+        assert table[hv].to_dict() == pytest.approx(s["median"].to_dict())
+        assert table[f"{side}p_holm"].fillna(-1).to_dict() == s.p_holm.fillna(-1).to_dict()
+    rec = timed.records().groupby("algorithm")["counts.evaluations"].median()
+    assert table.time_evaluations.to_dict() == pytest.approx(rec.to_dict())
+    assert (table.seconds == TIME_BUDGET).all()
+    whole = run_seconds(equal).groupby("algorithm").seconds.median()
+    assert table.run_seconds.to_dict() == pytest.approx(whole.to_dict())
 
 
-def test_comparison_table_and_markdown(results) -> None:  # type: ignore[no-untyped-def]
-    table = comparison_table(results)
-    assert table.algorithm.iloc[0] == table.best.iloc[0]
-    assert set(table.algorithm) == {"nsga2", "random", "mopso"}
-    assert (table.seconds == pace_seconds(results)["zdt1"]).all()
-    assert table.time_evaluations.between(0, 600).all()
+def test_comparison_cells_and_markdown(pair: tuple[Results, Results]) -> None:
+    table = comparison_table(*pair)
+    ((title, rows),) = comparison_cells(table)
+    assert title == f"**zdt1** (time budget: {TIME_BUDGET:.2f} s)"
+    assert len(rows) == 4 and rows[0][0] == "algorithm" and rows[1][0] == table.best.iloc[0]
+    assert rows[1][2] == "best"
     text = comparison_markdown(table)
-    assert text.startswith("**zdt1** (equal time: ")
-    assert (
-        text.count("| best |") >= 1 and len(text.splitlines()) == 2 + 2 + 3
-    )  # title, blank, header, rule, rows
+    assert text.startswith(title) and len(text.splitlines()) == 2 + 2 + 3  # title, blank, table
 
 
 # --------------------------------------------------------------------------------------------
@@ -88,7 +87,7 @@ SUITE = "test-comparison"
 
 
 @pytest.fixture(scope="module")
-def suite_results(tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-untyped-def]
+def suite_pair(tmp_path_factory: pytest.TempPathFactory) -> tuple[Results, Results]:
     import problems
     from problems import SuiteMember
 
@@ -100,20 +99,14 @@ def suite_results(tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-
     ]
     # not built-in: the package's reference collections cover the built-in suites only
     problems.register_suite(SUITE, members, origin="tests.test_comparison", replace=True)
-    exp = Experiment(
-        name="suite-cmp",
-        out=tmp_path_factory.mktemp("suite-comparison"),
-        suites=[SUITE],
-        algorithms=["nsga2", "random", "mopso"],
-        seeds=3,
-        budget=400,
-        pop=20,
-    )
-    return run_experiment(exp)
+    return _pair(tmp_path_factory.mktemp("suite-comparison"), "suite-cmp", suites=[SUITE])
 
 
-def test_suite_comparison_ranks_the_per_instance_medians(suite_results) -> None:  # type: ignore[no-untyped-def]
-    table = suite_comparison_table(suite_results, by="kind")
+def test_suite_comparison_ranks_the_per_instance_medians(
+    suite_pair: tuple[Results, Results],
+) -> None:
+    suite_results, timed = suite_pair
+    table = suite_comparison_table(suite_results, timed, by="kind")
     assert list(dict.fromkeys(table.group)) == ["all", "kind = a", "kind = b"]
     assert table.groupby("group").instances.first().to_dict() == {
         "all": 4, "kind = a": 2, "kind = b": 2
@@ -122,12 +115,11 @@ def test_suite_comparison_ranks_the_per_instance_medians(suite_results) -> None:
     medians = summary[summary.indicator == "hv"].pivot(
         index="problem", columns="algorithm", values="median"
     )
-    seconds = pace_seconds(suite_results)
-    timed = equal_time_tidy(suite_results, seconds)
-    time_medians = timed.pivot_table(
-        index="problem", columns="algorithm", values="value", aggfunc="median"
+    summary = timed.summary()
+    time_medians = summary[summary.indicator == "hv"].pivot(
+        index="problem", columns="algorithm", values="median"
     )
-    done = timed.pivot_table(
+    done = timed_runs(timed).pivot_table(
         index="problem", columns="algorithm", values="evaluations", aggfunc="median"
     )
     for group, problems_in in (
@@ -142,7 +134,7 @@ def test_suite_comparison_ranks_the_per_instance_medians(suite_results) -> None:
             assert rows[f"{side}rank"].to_dict() == pytest.approx(ranks.to_dict())
             assert rows[f"{side}hv"].to_dict() == pytest.approx(m.median(axis=0).to_dict())
             assert rows[f"{side}wins"].sum() == pytest.approx(len(problems_in))
-            assert rows[f"{side}tied"].loc[ranks.idxmin()]
+            assert rows[f"{side}not_separated"].loc[ranks.idxmin()]
         assert rows.time_evaluations.to_dict() == pytest.approx(
             done.loc[problems_in].median(axis=0).to_dict()
         )
@@ -150,4 +142,4 @@ def test_suite_comparison_ranks_the_per_instance_medians(suite_results) -> None:
     assert text.startswith("**all** (4 instances; Friedman p = ")
     assert text.count("| mopso |") == 3
     with pytest.raises(ValueError, match=r"by='arm' is not a problem-group column; .*kind"):
-        suite_comparison_table(suite_results, by="arm")
+        suite_comparison_table(suite_results, timed, by="arm")

@@ -1,18 +1,15 @@
 """Every optimiser at equal evaluations and at equal wall time (docs/comparison.md).
 
-A comparison at equal *evaluations* is the report's summary: the hypervolume of each run's
-final archive. A comparison at equal *time* asks what each optimiser had found after the
-seconds a pace-setting optimiser (NSGA-II by default) needs for the whole budget: per problem
-the time ``T`` is the median over the pace-setter's runs of the seconds from the optimiser's
-start to the end of its last batch, and each run is read at ``T`` from its batch log (the
-evaluations of the batches that ended by then, and the archive after them). The budget stays
-a cap: a run that spent it before ``T`` keeps its final archive. The hypervolumes are the
-report's (COCO's normalisation by each problem's reference set, the nadir as reference point),
-and the statistics are :func:`~benchmark.analysis.statistics.summary_table`'s (Wilcoxon's
+Two experiments over the same problems, optimisers and seeds make a comparison. At equal
+*evaluations* every run spends one evaluation budget; at equal *time* every run spends one
+time budget of its own clock (``bench run --time-budget``: optimiser plus evaluations, set-up
+and one-time process costs excluded; it stops at its first generation boundary past the
+budget), with no evaluation cap, so no optimiser sets the pace and a fast one can use the
+time a slow one cannot. Each side's numbers are the report's summary of its own experiment:
+the hypervolume under COCO's normalisation by each problem's reference set, Wilcoxon's
 signed-rank test over the seed pairs against the best median with Holm's correction,
-Vargha–Delaney A12), so the two tables read alike. An experiment run with a time budget
-(``bench run --time-budget``) gives equal time without a pace-setter: its equal-evaluation
-table is already one at equal time.
+Vargha–Delaney A12 (:func:`~benchmark.analysis.statistics.summary_table`), so the two sides
+read alike.
 
 Times are seconds on the machine that ran the campaign: their ratios hold for that machine,
 their values do not travel.
@@ -20,29 +17,28 @@ their values do not travel.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
 
 from ..analysis.ranking import PAIRWISE_TEST, rank_across_problems
-from ..analysis.statistics import median_table, summary_table
 
 if TYPE_CHECKING:
     from ..results import Results
 
 __all__ = [
+    "comparison_cells",
+    "comparison_markdown",
     "comparison_table",
-    "equal_time_tidy",
-    "pace_seconds",
+    "markdown",
     "run_seconds",
+    "suite_comparison_cells",
     "suite_comparison_markdown",
     "suite_comparison_table",
+    "timed_runs",
 ]
-
-#: the optimiser whose whole-budget wall time sets the equal-time comparison by default
-PACE_SETTER = "nsga2"
 
 
 def run_seconds(results: Results) -> pd.DataFrame:
@@ -66,54 +62,62 @@ def run_seconds(results: Results) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["problem", "algorithm", "seed", "seconds", "evaluations"])
 
 
-def pace_seconds(results: Results, pace_setter: str = PACE_SETTER) -> dict[str, float]:
-    """Per problem, the median whole-run seconds of ``pace_setter``'s runs there; a
-    ``ValueError`` names the optimisers stored when it has no run."""
-    times = run_seconds(results)
-    mine = times[times.algorithm == pace_setter]
-    if mine.empty:
-        raise ValueError(
-            f"pace_setter={pace_setter!r} has no stored run; stored optimisers: "
-            f"{', '.join(sorted(set(times.algorithm)))}"
+def timed_runs(timed: Results) -> pd.DataFrame:
+    """One row per run of a time-budgeted experiment: ``problem``, ``algorithm``, ``seed``,
+    ``time_budget`` (s), ``clock_seconds`` (its own clock when it stopped), ``evaluations``
+    and ``stopped_by``; ``ValueError`` when a run had no time budget (its equal-time reading
+    would be one optimiser's pace)."""
+    rec = timed.records()
+    if "details.time_budget" not in rec.columns or rec["details.time_budget"].isna().any():
+        missing = (
+            rec if "details.time_budget" not in rec else rec[rec["details.time_budget"].isna()]
         )
-    return {str(p): float(np.median(g.seconds)) for p, g in mine.groupby("problem")}
+        raise ValueError(
+            f"{len(missing)} run(s) of the equal-time experiment have no time budget (e.g. "
+            f"{missing.problem.iloc[0]}/{missing.algorithm.iloc[0]}); run it with "
+            "`bench run --time-budget SECONDS` (TOML time_budget)"
+        )
+    return pd.DataFrame(
+        {
+            "problem": rec.problem,
+            "algorithm": rec.algorithm,
+            "seed": rec.seed,
+            "time_budget": rec["details.time_budget"].astype(float),
+            "clock_seconds": rec["details.clock_seconds"].astype(float),
+            "evaluations": rec["counts.evaluations"].astype(float),
+            "stopped_by": rec["details.stopped_by"],
+        }
+    )
 
 
-def equal_time_tidy(results: Results, seconds: Mapping[str, float]) -> pd.DataFrame:
-    """One row per run on a problem of ``seconds``: ``problem``, ``algorithm``, ``seed``,
-    ``indicator`` ("hv"), ``value`` (the normalised hypervolume of the archive after the batches
-    that ended within that problem's time), ``evaluations`` (how many that was): the tidy form
-    of :meth:`Results.at_time` that the statistics take. Runs that raised count as an empty
-    archive (hypervolume 0)."""
-    runs = results.at_time(seconds)
-    tidy = runs[["problem", "algorithm", "seed"]].assign(indicator="hv", value=runs.hv)
-    return tidy.assign(evaluations=runs.evaluations)
+def _hv_rows(results: Results) -> pd.DataFrame:
+    summary = results.summary()
+    return summary[summary.indicator == "hv"]
 
 
 def comparison_table(
     results: Results,
+    timed: Results,
     *,
-    pace_setter: str = PACE_SETTER,
     problems: Sequence[str] | None = None,
 ) -> pd.DataFrame:
     """Per problem and algorithm, side by side: at equal evaluations (``hv``, ``hv_iqr``,
-    ``p_holm``, ``a12``, ``best``: the report's summary) and at equal time (``time_hv``,
-    ``time_iqr``, ``time_p_holm``, ``time_a12``, ``time_best``, ``time_evaluations``: the
-    median evaluations done by then), plus ``seconds`` (the problem's time) and ``run_seconds``
-    (the median whole-run time of the algorithm's runs there). Sorted by problem, then by the
-    equal-evaluation median, best first."""
-    summary = results.summary()
-    hv = summary[summary.indicator == "hv"]
+    ``p_holm``, ``a12``, ``best``: the summary of ``results``) and at equal time
+    (``time_hv``, ``time_iqr``, ``time_p_holm``, ``time_a12``, ``time_best``: the summary of
+    ``timed``, an experiment run with a time budget; ``time_evaluations``: the median
+    evaluations its runs made), plus ``seconds`` (the time budget) and ``run_seconds`` (the
+    median whole-run time of the algorithm's runs at equal evaluations). Sorted by problem,
+    then by the equal-evaluation median, best first."""
+    hv = _hv_rows(results)
     wanted = list(problems) if problems is not None else sorted(set(hv.problem))
-    seconds = {p: t for p, t in pace_seconds(results, pace_setter).items() if p in wanted}
-    tidy = equal_time_tidy(results, seconds)
-    timed = summary_table(tidy.drop(columns="evaluations"), {"hv": True})
-    done = tidy.groupby(["problem", "algorithm"])["evaluations"].median()
+    clock = timed_runs(timed)
+    clock = clock[clock.problem.isin(wanted)]
+    done = clock.groupby(["problem", "algorithm"])["evaluations"].median()
+    budget = clock.groupby("problem")["time_budget"].max()
     whole = run_seconds(results).groupby(["problem", "algorithm"])["seconds"].median()
-    left = hv[hv.problem.isin(wanted)][
-        ["problem", "algorithm", "median", "iqr", "p_holm", "a12", "best"]
-    ].rename(columns={"median": "hv", "iqr": "hv_iqr"})
-    right = timed[["problem", "algorithm", "median", "iqr", "p_holm", "a12", "best"]].rename(
+    columns = ["problem", "algorithm", "median", "iqr", "p_holm", "a12", "best"]
+    left = hv[hv.problem.isin(wanted)][columns].rename(columns={"median": "hv", "iqr": "hv_iqr"})
+    right = _hv_rows(timed)[columns].rename(
         columns={
             "median": "time_hv",
             "iqr": "time_iqr",
@@ -125,47 +129,63 @@ def comparison_table(
     table = left.merge(right, on=["problem", "algorithm"], how="left")
     index = pd.MultiIndex.from_frame(table[["problem", "algorithm"]])
     table["time_evaluations"] = done.reindex(index).to_numpy()
-    table["seconds"] = table.problem.map(seconds)
+    table["seconds"] = table.problem.map(budget)
     table["run_seconds"] = whole.reindex(index).to_numpy()
     return table.sort_values(["problem", "hv"], ascending=[True, False], kind="stable").reset_index(
         drop=True
     )
 
 
-def comparison_markdown(table: pd.DataFrame) -> str:
-    """The table of :func:`comparison_table` as one Markdown table per problem: median (IQR),
-    the Holm-corrected p-value against the best ("best" in its own row) and the evaluations
-    done by the equal time."""
+def comparison_cells(table: pd.DataFrame) -> list[tuple[str, list[list[str]]]]:
+    """The table of :func:`comparison_table` as printed, one (title, rows) per problem, the
+    header row first: median (IQR), the Holm-corrected p-value against the best ("best" in
+    its own row), the evaluations made in the time budget and the seconds per run."""
 
     def p(value: float, best: bool) -> str:
         return "best" if best else ("–" if np.isnan(value) else f"{value:.2g}")
 
-    parts = []
+    header = ["algorithm", "hv at equal evaluations", "p (Holm)", "hv at equal time", "p (Holm)"]
+    header += ["evaluations in the time", "seconds per run at equal evaluations"]
+    out = []
     for problem, block in table.groupby("problem", sort=True):
-        t = float(block.seconds.iloc[0])
-        parts += [
-            f"**{problem}** (equal time: {t:.2f} s)",
-            "",
-            "| algorithm | hv at equal evaluations | p (Holm) | hv at equal time | p (Holm) "
-            "| evaluations by then | seconds per run |",
-            "|---|---|---|---|---|---|---|",
-        ]
+        rows = [header]
         for row in block.itertuples(index=False):
-            parts.append(
-                f"| {row.algorithm} | {row.hv:.3f} ({row.hv_iqr:.3f}) "
-                f"| {p(row.p_holm, row.algorithm == row.best)} "
-                f"| {row.time_hv:.3f} ({row.time_iqr:.3f}) "
-                f"| {p(row.time_p_holm, row.algorithm == row.time_best)} "
-                f"| {row.time_evaluations:,.0f} | {row.run_seconds:.2f} |"
+            rows.append(
+                [
+                    str(row.algorithm),
+                    f"{row.hv:.3f} ({row.hv_iqr:.3f})",
+                    p(row.p_holm, row.algorithm == row.best),
+                    f"{row.time_hv:.3f} ({row.time_iqr:.3f})",
+                    p(row.time_p_holm, row.algorithm == row.time_best),
+                    f"{row.time_evaluations:,.0f}",
+                    f"{row.run_seconds:.2f}",
+                ]
             )
-        parts.append("")
-    return "\n".join(parts)
+        title = f"**{problem}** (time budget: {float(block.seconds.iloc[0]):.2f} s)"
+        out.append((title, rows))
+    return out
+
+
+def markdown(parts: list[tuple[str, list[list[str]]]]) -> str:
+    """(title, rows) pairs as Markdown: each title, a blank line, its table, a blank line."""
+    lines = []
+    for title, rows in parts:
+        lines += [title, "", "| " + " | ".join(rows[0]) + " |"]
+        lines.append("|" + "---|" * len(rows[0]))
+        lines += ["| " + " | ".join(r) + " |" for r in rows[1:]]
+        lines.append("")
+    return "\n".join(lines)
+
+
+def comparison_markdown(table: pd.DataFrame) -> str:
+    """:func:`comparison_cells` in Markdown."""
+    return markdown(comparison_cells(table))
 
 
 def suite_comparison_table(
     results: Results,
+    timed: Results,
     *,
-    pace_setter: str = PACE_SETTER,
     by: str = "arm",
     alpha: float = 0.05,
 ) -> pd.DataFrame:
@@ -174,27 +194,26 @@ def suite_comparison_table(
     ``trajectory-v1``; :meth:`Results.problem_groups`): per ``group`` and ``algorithm``,
 
     * ``rank`` and ``time_rank``: the mean Friedman rank over the group's instances of the
-      per-instance median hypervolume at equal evaluations and at equal time (the
-      pace-setter's median whole-run seconds on each instance), 1 = best;
-    * ``tied`` and ``time_tied``: True when the pairwise Wilcoxon signed-rank test over the
-      instances (Holm-corrected) does not separate it from the first-ranked optimiser at
-      ``alpha``;
+      per-instance median hypervolume at equal evaluations (``results``) and at equal time
+      (``timed``, run with a time budget), 1 = best;
+    * ``not_separated`` and ``time_not_separated``: True when the pairwise Wilcoxon
+      signed-rank test over the instances (Holm-corrected) does not separate it from the
+      first-ranked optimiser at ``alpha`` (absence of evidence, not equivalence);
     * ``wins`` and ``time_wins``: the instances where its median is the best (ties share);
     * ``hv`` and ``time_hv``: the median over instances of the per-instance medians;
-    * ``time_evaluations``: the median over instances of the evaluations done by the time;
-    * ``run_seconds``: the median over instances of its median whole-run seconds;
+    * ``time_evaluations``: the median over instances of the evaluations made in the time;
+    * ``run_seconds``: the median over instances of its median whole-run seconds at equal
+      evaluations;
     * ``instances``: how many instances the group has.
 
-    The table's ``attrs`` hold, per group, Friedman's p of both
-    rankings. A ``ValueError`` says what is missing when a group has fewer than 2 instances
-    or an optimiser did not run on every instance."""
-    summary = results.summary()
-    hv = summary[summary.indicator == "hv"][["problem", "indicator", "algorithm", "median"]]
+    The table's ``attrs`` hold, per group, Friedman's p of both rankings and the time
+    budget. A ``ValueError`` says what is missing when a group has fewer than 2 instances or
+    an optimiser did not run on every instance."""
+    hv = _hv_rows(results)[["problem", "indicator", "algorithm", "median"]]
     instances = sorted(set(hv.problem))
-    seconds = pace_seconds(results, pace_setter)
-    tidy = equal_time_tidy(results, {p: seconds[p] for p in instances if p in seconds})
-    timed = median_table(tidy.drop(columns="evaluations"), {"hv": True})
-    done = tidy.groupby(["problem", "algorithm"])["evaluations"].median()
+    timed_hv = _hv_rows(timed)[["problem", "indicator", "algorithm", "median"]]
+    clock = timed_runs(timed)
+    done = clock.groupby(["problem", "algorithm"])["evaluations"].median()
     whole = run_seconds(results).groupby(["problem", "algorithm"])["seconds"].median()
     groups = results.problem_groups().set_index("problem")
     if by not in groups.columns:
@@ -209,7 +228,7 @@ def suite_comparison_table(
     frames, attrs = [], {}
     for name, members in chosen:
         part = {}
-        for side, medians in (("", hv), ("time_", timed)):
+        for side, medians in (("", hv), ("time_", timed_hv)):
             block = medians[medians.problem.isin(members)]
             ranking = rank_across_problems(block, "hv", True, alpha)
             scores = ranking.scores
@@ -217,7 +236,7 @@ def suite_comparison_table(
             wins = best.div(best.sum(axis=1), axis=0).sum(axis=0)
             first = str(ranking.ranks.index[0])
             part[f"{side}rank"] = ranking.ranks
-            part[f"{side}tied"] = pd.Series(
+            part[f"{side}not_separated"] = pd.Series(
                 {
                     a: a == first or ranking.pairwise.at[first, a] >= alpha
                     for a in ranking.ranks.index
@@ -234,41 +253,54 @@ def suite_comparison_table(
         frame["instances"] = len(members)
         frames.append(frame.rename_axis("algorithm").reset_index().assign(group=name))
     table = pd.concat(frames, ignore_index=True)
-    order = ["group", "algorithm", "rank", "tied", "wins", "hv", "time_rank", "time_tied"]
-    order += ["time_wins", "time_hv", "time_evaluations", "run_seconds", "instances"]
+    order = ["group", "algorithm", "rank", "not_separated", "wins", "hv", "time_rank"]
+    order += ["time_not_separated", "time_wins", "time_hv", "time_evaluations", "run_seconds"]
+    order += ["instances"]
     table = table[order].sort_values(["group", "rank"], kind="stable").reset_index(drop=True)
-    table.attrs.update(attrs, alpha=alpha, pace_setter=pace_setter)
+    table.attrs.update(attrs, alpha=alpha, time_budget=float(clock.time_budget.max()))
     return table
 
 
-def suite_comparison_markdown(table: pd.DataFrame) -> str:
-    """The table of :func:`suite_comparison_table` as one Markdown table per group: mean
-    rank (a "*" marks the optimisers the pairwise tests do not separate from the first), instances won and the
-    median hypervolume, at equal evaluations and at equal time, then the evaluations done by
-    the equal time and the seconds per run."""
+def suite_comparison_cells(table: pd.DataFrame) -> list[tuple[str, list[list[str]]]]:
+    """The table of :func:`suite_comparison_table` as printed, one (title, rows) per group,
+    the header row first: mean rank (a "*" marks the optimisers the pairwise tests do not
+    separate from the first), instances won and the median hypervolume, at equal evaluations
+    and at equal time, then the evaluations made in the time and the seconds per run."""
 
-    def mark(rank: float, tied: bool) -> str:
-        return f"{rank:.2f}{' *' if tied else ''}"
+    def mark(rank: float, together: bool) -> str:
+        return f"{rank:.2f}{' *' if together else ''}"
 
-    parts = []
+    header = ["algorithm", "mean rank, equal evaluations", "instances won", "median hv"]
+    header += ["mean rank, equal time", "instances won", "median hv", "evaluations in the time"]
+    header += ["seconds per run at equal evaluations"]
+    out = []
+    a = table.attrs
     for group, block in table.groupby("group", sort=False):
-        a = table.attrs
-        parts += [
+        rows = [header]
+        for row in block.itertuples(index=False):
+            rows.append(
+                [
+                    str(row.algorithm),
+                    mark(row.rank, row.not_separated),
+                    f"{row.wins:.1f}",
+                    f"{row.hv:.3f}",
+                    mark(row.time_rank, row.time_not_separated),
+                    f"{row.time_wins:.1f}",
+                    f"{row.time_hv:.3f}",
+                    f"{row.time_evaluations:,.0f}",
+                    f"{row.run_seconds:.2f}",
+                ]
+            )
+        title = (
             f"**{group}** ({int(block.instances.iloc[0])} instances; Friedman p = "
             f"{a.get(f'{group}: friedman_p', float('nan')):.2g} at equal evaluations, "
             f"{a.get(f'{group}: time_friedman_p', float('nan')):.2g} at equal time; * = not "
-            f"separated from the first by {PAIRWISE_TEST})",
-            "",
-            "| algorithm | mean rank, equal evaluations | instances won | median hv "
-            "| mean rank, equal time | instances won | median hv | evaluations by then "
-            "| seconds per run |",
-            "|---|---|---|---|---|---|---|---|---|",
-        ]
-        for row in block.itertuples(index=False):
-            parts.append(
-                f"| {row.algorithm} | {mark(row.rank, row.tied)} | {row.wins:.1f} "
-                f"| {row.hv:.3f} | {mark(row.time_rank, row.time_tied)} | {row.time_wins:.1f} "
-                f"| {row.time_hv:.3f} | {row.time_evaluations:,.0f} | {row.run_seconds:.2f} |"
-            )
-        parts.append("")
-    return "\n".join(parts)
+            f"separated from the first by {PAIRWISE_TEST})"
+        )
+        out.append((title, rows))
+    return out
+
+
+def suite_comparison_markdown(table: pd.DataFrame) -> str:
+    """:func:`suite_comparison_cells` in Markdown."""
+    return markdown(suite_comparison_cells(table))
