@@ -35,13 +35,13 @@ def test_verdict_holds_only_where_a_generational_moea_leads_and_every_swarm_lose
     summary = summary_table(tidy, {"hv": True})
     v = instance_verdicts(summary).set_index("instance")
     assert v.loc["paper/pole/hard/0", "verdict"] and v.loc["paper/pole/hard/0", "medians"]
-    assert v.loc["paper/pole/hard/0", "tied"] == "nsga2, smsemoa"
+    assert v.loc["paper/pole/hard/0", "not_separated"] == "nsga2, smsemoa"
     assert v.loc["paper/pole/hard/1", "best"] == "moead"
     assert not v.loc["paper/pole/hard/1", "verdict"]
     assert not v.loc["paper/pole/easy/0", "verdict"]  # the swarm ties with the best
     assert not v.loc["paper/pole/easy/0", "medians"]  # and beats smsemoa
     assert not v.loc["paper/pole/hard/1", "medians"]
-    assert "mopso" in v.loc["paper/pole/easy/0", "tied"].split(", ")
+    assert "mopso" in v.loc["paper/pole/easy/0", "not_separated"].split(", ")
     fam = family_table(v.reset_index()).set_index("tier")
     assert fam.loc["hard", "verdict"] == "1/2" and fam.loc["hard", "instances"] == 2
     assert fam.loc["easy", "verdict"] == "0/1"

@@ -42,8 +42,9 @@ def instance_verdicts(
 ) -> pd.DataFrame:
     """One row per problem of ``summary`` (the columns of ``Results.summary()``): ``instance``,
     ``arm``, ``family``, ``tier`` (from an ``arm/family/tier/index`` id, else empty),
-    ``best`` (the best median of ``indicator``), ``tied`` (the optimisers whose ``p_holm`` ≥
-    ``alpha`` against it, the best included, sorted), ``medians`` (bool: the best is
+    ``best`` (the best median of ``indicator``), ``not_separated`` (the optimisers whose
+    ``p_holm`` ≥ ``alpha`` against it, the best included, sorted: the test found no
+    difference, which is not evidence of equivalence), ``medians`` (bool: the best is
     generational and the worst median of the generational MOEAs is better than the best median
     of the swarms) and ``verdict``
     (bool: the best is generational and every swarm of the study has ``p_holm`` < ``alpha``).
@@ -64,7 +65,7 @@ def instance_verdicts(
         part = part.set_index("algorithm")
         best = str(part["best"].iloc[0])  # the summary names the best on every row
         p = part["p_holm"].fillna(1.0)  # the best has no test against itself
-        tied = sorted(a for a in part.index if a == best or p[a] >= alpha)
+        top = sorted(a for a in part.index if a == best or p[a] >= alpha)
         swarms = [a for a in part.index if a in SWARMS]
         verdict = best in GENERATIONAL and bool(swarms) and all(p[a] < alpha for a in swarms)
         moeas = [a for a in part.index if a in GENERATIONAL]
@@ -87,7 +88,7 @@ def instance_verdicts(
                 "family": family,
                 "tier": tier,
                 "best": best,
-                "tied": ", ".join(tied),
+                "not_separated": ", ".join(top),
                 "medians": medians,
                 "verdict": verdict,
             }
@@ -98,7 +99,7 @@ def instance_verdicts(
 def family_table(verdicts: pd.DataFrame) -> pd.DataFrame:
     """Per (arm, family, tier) of :func:`instance_verdicts`' rows: ``instances``, ``best``
     (the optimisers most often best, with their counts, e.g. ``nsga2 ×2, moead ×1``),
-    ``top`` (how often each optimiser is in the tied top group), ``medians`` and ``verdict``
+    ``top`` (how often each optimiser is in the top group the tests do not separate), ``medians`` and ``verdict``
     (``k/n`` instances where the README's verdict holds by medians, significantly)."""
     rows = []
     for (arm, family, tier), part in verdicts.groupby(["arm", "family", "tier"], sort=False):
@@ -109,7 +110,7 @@ def family_table(verdicts: pd.DataFrame) -> pd.DataFrame:
                 "tier": tier,
                 "instances": len(part),
                 "best": _counts(part["best"]),
-                "top": _counts(a for tied in part["tied"] for a in tied.split(", ")),
+                "top": _counts(a for group in part["not_separated"] for a in group.split(", ")),
                 "medians": f"{int(part['medians'].sum())}/{len(part)}",
                 "verdict": f"{int(part['verdict'].sum())}/{len(part)}",
             }
