@@ -15,10 +15,12 @@ from benchmark.studies.comparison import (
     comparison_cells,
     comparison_markdown,
     comparison_table,
+    printed_verdict,
     run_seconds,
     suite_comparison_markdown,
     suite_comparison_table,
     timed_runs,
+    verdict_changes,
 )
 
 #: seconds of each equal-time run's own clock: long enough for several generations
@@ -143,3 +145,24 @@ def test_suite_comparison_ranks_the_per_instance_medians(
     assert text.count("| mopso |") == 3
     with pytest.raises(ValueError, match=r"by='arm' is not a problem-group column; .*kind"):
         suite_comparison_table(suite_results, timed, by="arm")
+
+
+def test_the_printed_verdict_is_the_tables_and_a_change_is_named(
+    pair: tuple[Results, Results],
+) -> None:
+    table = comparison_table(*pair)
+    ((_, rows),) = comparison_cells(table)
+    for side, prefix in (("equal evaluations", ""), ("equal time", "time_")):
+        best, top = printed_verdict(rows, side)
+        assert best == table[f"{prefix}best"].iloc[0]
+        kept = table[(table.algorithm == best) | (table[f"{prefix}p_holm"] >= 0.05)]
+        assert top == ", ".join(sorted(kept.algorithm))
+    other = [rows[0]] + [
+        [r[0], r[1], "0.001" if r[2] == "best" else r[2], *r[3:]] for r in rows[1:]
+    ]
+    runner_up = other[2][0]
+    other[2][2] = "best"
+    changes = verdict_changes({"zdt1": rows}, {"zdt1": other}).set_index("side")
+    assert changes.loc["equal evaluations", "new_best"] == runner_up
+    assert changes.loc["equal evaluations", "changed"].startswith("best")
+    assert changes.loc["equal time", "changed"] == ""

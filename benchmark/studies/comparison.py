@@ -17,7 +17,7 @@ their values do not travel.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -33,11 +33,13 @@ __all__ = [
     "comparison_markdown",
     "comparison_table",
     "markdown",
+    "printed_verdict",
     "run_seconds",
     "suite_comparison_cells",
     "suite_comparison_markdown",
     "suite_comparison_table",
     "timed_runs",
+    "verdict_changes",
 ]
 
 
@@ -304,3 +306,58 @@ def suite_comparison_cells(table: pd.DataFrame) -> list[tuple[str, list[list[str
 def suite_comparison_markdown(table: pd.DataFrame) -> str:
     """:func:`suite_comparison_cells` in Markdown."""
     return markdown(suite_comparison_cells(table))
+
+
+#: the printed columns that carry a verdict, per side: (the p column of a scene's table, the
+#: rank column of a suite group's table)
+SIDES = {
+    "equal evaluations": ("hv at equal evaluations", "mean rank, equal evaluations"),
+    "equal time": ("hv at equal time", "mean rank, equal time"),
+}
+
+
+def printed_verdict(rows: list[list[str]], side: str, alpha: float = 0.05) -> tuple[str, str]:
+    """The verdict a printed table (header row first, as :func:`comparison_cells` or
+    :func:`suite_comparison_cells` make, or a CSV of docs/data/) states on one ``side`` of
+    :data:`SIDES`: the best optimiser and the top group (it and every optimiser not separated
+    from it, sorted, comma-joined). A scene's table names the best in the p column after the
+    side's hypervolume and separates by Holm p < ``alpha``; a suite group's table ranks by the
+    side's mean-rank column (best: the lowest) and marks the top group with "*"."""
+    header, body = rows[0], rows[1:]
+    scene, suite = SIDES[side]
+    if scene in header:
+        p = header.index(scene) + 1
+        best = next(r[0] for r in body if r[p] == "best")
+        top = [r[0] for r in body if r[p] == "best" or (r[p] != "–" and float(r[p]) >= alpha)]
+    else:
+        k = header.index(suite)
+        ranks = {r[0]: float(r[k].rstrip(" *")) for r in body}
+        best = min(ranks, key=ranks.__getitem__)
+        top = [r[0] for r in body if r[k].endswith("*")]
+    return best, ", ".join(sorted(top))
+
+
+def verdict_changes(
+    old: Mapping[str, list[list[str]]], new: Mapping[str, list[list[str]]], alpha: float = 0.05
+) -> pd.DataFrame:
+    """Per table name in both ``old`` and ``new`` (printed rows) and per side: ``table``,
+    ``side``, ``old_best``, ``new_best``, ``old_top``, ``new_top`` and ``changed`` (``"best"``,
+    ``"top group"``, both joined by ``", "``, or ``""``)."""
+    rows = []
+    for name in [n for n in old if n in new]:
+        for side in SIDES:
+            ob, ot = printed_verdict(old[name], side, alpha)
+            nb, nt = printed_verdict(new[name], side, alpha)
+            what = [w for w, same in (("best", ob == nb), ("top group", ot == nt)) if not same]
+            rows.append(
+                {
+                    "table": name,
+                    "side": side,
+                    "old_best": ob,
+                    "new_best": nb,
+                    "old_top": ot,
+                    "new_top": nt,
+                    "changed": ", ".join(what),
+                }
+            )
+    return pd.DataFrame(rows)
