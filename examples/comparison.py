@@ -28,12 +28,14 @@ import re
 from pathlib import Path
 
 from benchmark import open_results
+from benchmark.analysis.report import plain_markdown
 from benchmark.studies.comparison import (
     comparison_cells,
     comparison_table,
     markdown,
     suite_comparison_cells,
     suite_comparison_table,
+    verdict_changes,
 )
 
 
@@ -45,6 +47,14 @@ def main(argv: list[str] | None = None) -> str:
     parser.add_argument("--suite", action="store_true", help="read across the instances")
     parser.add_argument("--by", default="arm", help="with --suite: the tag to group by")
     parser.add_argument("--csv", type=Path, default=None, help="also write the tables here")
+    parser.add_argument(
+        "--old",
+        type=Path,
+        default=None,
+        metavar="PREFIX",
+        help="also print which verdicts changed against the tables PREFIX<group>.csv, e.g. "
+        "docs/data/comparison/earlier-20000- (the earlier protocol's)",
+    )
     args = parser.parse_args(argv)
     results = open_results(args.out, args.name)
     timed = open_results(args.out, args.timed or f"{args.name}-time")
@@ -57,13 +67,27 @@ def main(argv: list[str] | None = None) -> str:
     sets = results.reference_sets().items()
     refs = sorted({r.name if args.suite else f"{p}: {r.name}" for p, r in sets})
     print(f"reference sets: {', '.join(refs)}")
+    named = {_stem(title): rows for title, rows in parts}
     if args.csv is not None:
         args.csv.mkdir(parents=True, exist_ok=True)
-        for title, rows in parts:
-            stem = re.sub(r"[^a-z0-9]+", "-", title.split("**")[1].lower()).strip("-")
+        for stem, rows in named.items():
             with (args.csv / f"{args.name}-{stem}.csv").open("w", newline="") as f:
                 csv.writer(f, lineterminator="\n").writerows(rows)
+    if args.old is not None:
+        old = {}
+        for stem in named:
+            path = args.old.parent / f"{args.old.name}{stem}.csv"
+            if path.is_file():
+                with path.open(newline="") as f:
+                    old[stem] = list(csv.reader(f))
+        print(f"\nverdicts against {args.old}*.csv:\n")
+        print(plain_markdown(verdict_changes(old, named)))
     return text
+
+
+def _stem(title: str) -> str:
+    """A table's file stem from its title: ``**arm = panda** (…)`` → ``arm-panda``."""
+    return re.sub(r"[^a-z0-9]+", "-", title.split("**")[1].lower()).strip("-")
 
 
 if __name__ == "__main__":

@@ -18,6 +18,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+import pandas as pd
+
 import problems
 from benchmark import open_results
 from benchmark.analysis.report import plain_markdown
@@ -30,6 +32,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--name", default="suite-study")
     parser.add_argument("--alpha", type=float, default=0.05)
     parser.add_argument("--figures", type=Path, default=None, help="write the figures here")
+    parser.add_argument(
+        "--csv", type=Path, default=None, help="also write each table as a CSV here (as printed)"
+    )
     args = parser.parse_args(argv)
     results = open_results(args.out, args.name)
     verdicts = instance_verdicts(results.summary(), alpha=args.alpha)
@@ -56,10 +61,21 @@ def main(argv: list[str] | None = None) -> None:
         f"{a['friedman_p']:.2g}; not separated: by {a['pairwise_test']}\n"
     )
     print(plain_markdown(ranking))
+    if args.csv is not None:
+        args.csv.mkdir(parents=True, exist_ok=True)
+        tables = {"families": family_table(suite), "instances": verdicts}
+        tables |= {"auc": auc[columns], "ranking": ranking}
+        for stem, table in tables.items():
+            _printed(table).to_csv(args.csv / f"{args.name}-{stem}.csv", index=False)
     if args.figures is not None:
         args.figures.mkdir(parents=True, exist_ok=True)
         results.plot_ecdf("arm").savefig(args.figures / "suite_ecdf_arm.png", dpi=110)
         results.plot_cd().savefig(args.figures / "suite_cd_hv.png", dpi=110)
+
+
+def _printed(table: pd.DataFrame) -> pd.DataFrame:
+    """The cells as :func:`plain_markdown` prints them (floats to 4 significant digits)."""
+    return table.map(lambda v: f"{v:.4g}" if isinstance(v, float) else str(v))
 
 
 if __name__ == "__main__":
