@@ -509,3 +509,24 @@ def test_an_algorithms_prepare_is_set_up_time_not_run_time(tmp_path: Path) -> No
     assert len(PREPARED) == 1 and type(PREPARED[0]).__name__ != "ArchivingProblem"
     assert result.timings["setup_seconds"] >= PREPARE_SECONDS
     assert result.timings["algorithm_seconds"] < PREPARE_SECONDS / 2
+
+
+def test_labels_of_a_grid_over_two_options_are_distinct_and_name_each_setting(
+    tmp_path: Path,
+) -> None:
+    """A grid over pop_size × another option: every configuration gets its own label, naming
+    the option that differs from the default too (a grid once merged max_iter=30 and 100 into
+    one label when pop_size was its default)."""
+    grid = [
+        {"name": "moead", "options": {"pop_size": p, "n_neighbors": k}}
+        for p in (20, 100)
+        for k in (5, 15)
+    ]
+    exp = build_experiment(
+        {"algorithms": grid}, name="g", out=str(tmp_path), problems=["zdt1"], seeds=1, budget=100
+    )
+    labels = {c.config.algorithm.label: c.config.algorithm.resolved for c in plan(exp)}
+    assert len(labels) == 4
+    for label, resolved in labels.items():
+        assert f"pop_size={resolved['pop_size']}" in label
+        assert ("n_neighbors=5" in label) == (resolved["n_neighbors"] == 5)

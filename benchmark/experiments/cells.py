@@ -136,11 +136,10 @@ def _distinct_labels(configs: list[RunConfig]) -> list[RunConfig]:
         if len(seen[(cfg.problem.label, cfg.algorithm.label)]) > 1:
             entry = plugins.resolve("algorithms", cfg.algorithm.name)
             defaults = {k: v for k, v in entry.options.items() if k not in entry.execution_options}
-            label = _label(cfg.algorithm.name, dict(cfg.algorithm.resolved), defaults)
-            if label == cfg.algorithm.label:  # pop_size is the default: say so
-                label = format_label(
-                    cfg.algorithm.name, {"pop_size": cfg.algorithm.resolved["pop_size"]}
-                )
+            resolved = dict(cfg.algorithm.resolved)
+            diff = {k: v for k, v in resolved.items() if jsonable(defaults.get(k)) != v}
+            # pop_size tells them apart, so it is named even where it is the default
+            label = format_label(cfg.algorithm.name, diff | {"pop_size": resolved["pop_size"]})
             cfg = dataclasses.replace(
                 cfg, algorithm=dataclasses.replace(cfg.algorithm, label=label)
             )
