@@ -44,6 +44,7 @@ from .analysis.runtimes import (
 from .analysis.statistics import median_table
 from .analysis.targets import TARGETS
 from .experiments.campaign import CampaignSummary
+from .experiments.cells import distinct_labels
 from .figures import attainment as eaf_plots
 from .figures import objectives, output, robot, table
 from .figures.table import NotDrawn, PlotOptions
@@ -129,8 +130,14 @@ class Results:
     # --- data ----------------------------------------------------------------------------------
     @functools.cached_property
     def runs(self) -> list[StoredRun]:
-        """The stored runs, in key order (``ValueError`` if there are none)."""
-        return [self._store.stored(self._checks[k]) for k in self.require_runs().keys]
+        """The stored runs, in key order (``ValueError`` if there are none). Two algorithm
+        configurations stored under one label (runs made before labels were made distinct
+        for every grid) get distinct labels here, as a new campaign would give them."""
+        runs = [self._store.stored(self._checks[k]) for k in self.require_runs().keys]
+        for run, config in zip(runs, distinct_labels([r.config for r in runs]), strict=True):
+            if config is not run.config:
+                run.__dict__["config"] = config  # StoredRun.config is a cached property
+        return runs
 
     @functools.cached_property
     def _refs(self) -> dict[str, ReferenceSet]:

@@ -16,8 +16,18 @@ if TYPE_CHECKING:
 NEEDS_GRAPH = "needs-graph"
 
 
+#: starts per round of the tuned ``ipopt-ms``, chosen on seeds no study reports
+#: (examples/gradient_tuning.toml, docs/gradient.md#tuning); the untuned variant keeps the
+#: population every other optimiser has
+TUNED_STARTS = 300
+
+
 def ipopt_ms(
-    *, pop_size: int = 100, max_iter: int = 100, jacobian_cost: int = 16, tuned: bool = True
+    *,
+    pop_size: int = TUNED_STARTS,
+    max_iter: int = 100,
+    jacobian_cost: int = 16,
+    tuned: bool = True,
 ) -> IpoptMultiStart:
     """Multi-start IPOPT on Tchebycheff scalarisations (``pop_size`` starts per round)."""
     size = check_pop_size(pop_size)
@@ -47,7 +57,7 @@ def register_entries() -> None:
     )
     register(
         "ipopt-ms-defaults",
-        functools.partial(ipopt_ms, tuned=False),
+        functools.partial(ipopt_ms, pop_size=100, tuned=False),
         description="ipopt-ms with IPOPT's defaults and every constraint (the untuned baseline)",
         constraints="g(x) <= 0 as NLP inequality constraints (IPOPT's filter line search)",
         tags=(NEEDS_GRAPH,),

@@ -410,7 +410,7 @@ COMMANDS = (
         "crash completes the experiment. --suite NAME runs every member of a suite as a problem "
         "(`bench list` shows the suites). Defaults: problem paper (none with --suite), "
         "algorithm mopso, 10 seeds, "
-        "budget 20000 evaluations, each algorithm's default population (100). A name may be an "
+        "budget 20000 evaluations, each algorithm's default population (100 for most). A name may be an "
         "import path module:callable (the current folder is on the path).",
         _configure_run,
         _run,

@@ -118,14 +118,15 @@ class Cell:
 
 def plan(exp: Experiment) -> list[Cell]:
     """Every (problem, algorithm, seed) cell of the experiment with its key."""
-    configs = _distinct_labels([resolve_cell(exp, p, a, s) for p, a, s in exp.cells()])
+    configs = distinct_labels([resolve_cell(exp, p, a, s) for p, a, s in exp.cells()])
     return [Cell(cfg.key(), cfg) for cfg in configs]
 
 
-def _distinct_labels(configs: list[RunConfig]) -> list[RunConfig]:
+def distinct_labels(configs: list[RunConfig]) -> list[RunConfig]:
     """Algorithm labels leave out ``pop_size`` (usually one for the whole experiment); two
     configurations that differ only there get it in their labels, so that tables and
-    statistics never merge them."""
+    statistics never merge them (the configurations that need no change are returned as
+    they are)."""
     seen: dict[tuple[str, str], set[str]] = collections.defaultdict(set)
     for cfg in configs:
         seen[(cfg.problem.label, cfg.algorithm.label)].add(

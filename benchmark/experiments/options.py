@@ -91,7 +91,7 @@ class ExperimentOptions:
         default=None,
         metadata={
             "help": "pop_size of every algorithm",
-            "default_text": "each algorithm's own, 100 for all but mopso-paper",
+            "default_text": "each algorithm's own: 100, but mopso-paper 1000 and ipopt-ms 300 starts",
             "metavar": "SIZE",
         },
     )
