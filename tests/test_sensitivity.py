@@ -43,8 +43,12 @@ def test_each_algorithm_is_left_out_in_turn_as_the_cli_would(store: Path, tmp_pa
     ours = references.load_file(tmp_path / "refs" / "loo-moead.json").entries
     for key, entry in references.load_file(cli).entries.items():
         np.testing.assert_array_equal(ours[key].points, entry.points)
-    full = verdicts(Results(store / "s", references=[tmp_path / "refs" / "loo-all.json"]))
-    loo = verdicts(Results(store / "s", references=[cli]))
+    full = verdicts(Results(store / "s"), references=[tmp_path / "refs" / "loo-all.json"])
+    loo = verdicts(Results(store / "s"), references=[cli])
+    # the hv-only verdicts are the full report's
+    summary = Results(store / "s", references=[tmp_path / "refs" / "loo-all.json"]).summary()
+    hv = summary[summary.indicator == "hv"]
+    assert full.best == {str(p): str(g.best.iloc[0]) for p, g in hv.groupby("problem")}
     row = table.set_index("left_out").loc["moead"]
     assert row.best_changed == sum(full.best[p] != loo.best[p] for p in full.best)
     assert row.top_changed == sum(full.top[p] != loo.top[p] for p in full.top)

@@ -24,7 +24,9 @@ from pathlib import Path
 import pandas as pd
 
 from ..analysis import references
+from ..analysis.ranking import rank_across_problems
 from ..analysis.reference_build import campaign_record, union_entries
+from ..analysis.report import summarise, tidy_table
 from ..page_verdict import ALPHA
 from ..results import Results
 from ..store import StoredRun
@@ -47,10 +49,12 @@ class Verdicts:
     separated: frozenset[tuple[str, str]]
 
 
-def verdicts(results: Results, alpha: float = ALPHA) -> Verdicts:
-    """The :class:`Verdicts` of ``results`` by hypervolume at ``alpha``."""
-    summary = results.summary()
-    rows = summary[summary.indicator == INDICATOR]
+def verdicts(results: Results, alpha: float = ALPHA, references: Sequence[Path] = ()) -> Verdicts:
+    """The :class:`Verdicts` of ``results`` by hypervolume at ``alpha``, normalised by the
+    collection files ``references`` first (then as every report chooses). Only the final
+    fronts' hypervolumes are computed: no other indicator, no runtime trace."""
+    tidy, refs = tidy_table(results.runs, results.failed, references=references, names=[INDICATOR])
+    rows = summarise(tidy, results.failed, refs)
     best: dict[str, str] = {}
     top: dict[str, frozenset[str]] = {}
     for problem, part in rows.groupby("problem", sort=True):
@@ -59,15 +63,15 @@ def verdicts(results: Results, alpha: float = ALPHA) -> Verdicts:
         kept = part[(part.algorithm == winner) | (part.p_holm >= alpha)]
         top[str(problem)] = frozenset(kept.algorithm.astype(str))
     try:
-        ranking = results.ranking(INDICATOR, alpha=alpha)
+        ranking = rank_across_problems(rows, INDICATOR, True, alpha).table()
     except ValueError:  # fewer than 2 problems or 3 optimisers: no ranking to compare
         return Verdicts(best, top, None, frozenset())
     names = list(ranking.algorithm)
     separated = set()
     for row in ranking.itertuples():
-        tied = {n for n in str(row.not_separated_from).split(", ") if n}
+        together = {n for n in str(row.not_separated_from).split(", ") if n}
         for other in names:
-            if other != row.algorithm and other not in tied:
+            if other != row.algorithm and other not in together:
                 a, b = sorted((str(row.algorithm), other))
                 separated.add((a, b))
     return Verdicts(best, top, str(names[0]), frozenset(separated))
@@ -106,18 +110,15 @@ def leave_one_out(
     sources = [f.name for f in folders]
     labels = sorted({r.config.algorithm.label for r in unique})
     full = reference_file(unique, sources, workdir / "loo-all.json")
-    baseline = {name: verdicts(Results(f, references=[full]), alpha) for name, f in studies.items()}
+    opened = {name: Results(folder).require_runs() for name, folder in studies.items()}
+    baseline = {name: verdicts(r, alpha, [full]) for name, r in opened.items()}
     rows = []
     for label in labels:
         path = reference_file(unique, sources, workdir / f"loo-{label}.json", without=[label])
-        for name, folder in studies.items():
+        for name, results in opened.items():
             if progress is not None:
                 progress(f"{name} without {label}")
-            rows.append(
-                _compare(
-                    name, label, baseline[name], verdicts(Results(folder, references=[path]), alpha)
-                )
-            )
+            rows.append(_compare(name, label, baseline[name], verdicts(results, alpha, [path])))
     return pd.DataFrame(rows)
 
 
