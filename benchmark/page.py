@@ -227,7 +227,7 @@ def _problem_section(
 def normalisation(ref: Any) -> str:
     """How a reference set normalises, as the tables name it: its ``name`` (``"fixed: <set>"``,
     ``"analytic"``, ``"experiment union"``) where the reference set has one, else its kind,
-    then the normalisation's version, e.g. ``"fixed: robot-v1, coco-v2"``."""
+    then the normalisation's version, e.g. ``"fixed: robot-v2, coco-v2"``."""
     return f"{getattr(ref, 'name', '') or ref.kind}, {NORMALISATION}"
 
 

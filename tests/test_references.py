@@ -429,3 +429,19 @@ def test_every_shipped_reference_has_a_hypervolume_of_at_most_one_under_cocos_no
         assert references.reference_hv(e.points, e.ideal, e.nadir) == pytest.approx(exact, abs=1e-3)
     with pytest.raises(ValueError, match="normalisation='v9' is not known"):
         references.reference_hv(np.ones((1, 2)), np.zeros(2), np.ones(2), "v9")
+
+
+def test_the_v2_robot_collection_is_made_by_every_family_and_names_no_machine_path() -> None:
+    """robot-v2 answers the circularity of robot-v1 (three winners of the study it judged):
+    one optimiser or more of every family, five seeds, five times the comparison's budget, and
+    a provenance that travels."""
+    made = references.load_package("robot-v2").made
+    every_family = {"nsga2", "agemoea", "smsemoa", "moead", "mopso-hv", "smpso", "ng-de"}
+    assert every_family | {"ipopt-ms", "random"} <= set(made["algorithms"])
+    assert len(made["algorithms"]) >= 8 and 100_000 in made["budgets"]
+    assert set(range(5)) <= set(made["seed_indices"]) and 20261224 in made["master_seeds"]
+    assert made["experiments"][0] == "reference-campaign-v2-robot" and made["commits"]
+    text = json.dumps(made)
+    assert not any(
+        root in text for root in ("/work/", "/home/", "/tmp/", "/root/", str(Path.home()))
+    )

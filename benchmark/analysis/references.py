@@ -63,9 +63,10 @@ PACKAGE_FILES: dict[str, tuple[str, str]] = {
         "analytic-v1.json.gz",
         "d142f06127a96dce7cf5cebd5ca8ad43a638ecb34ec29abea495969e3adb18ec",
     ),
-    "robot-v1": (
-        "robot-v1.json.gz",
-        "8f02d8f140a94c8e8f383fb8843b00c97a5f2df41323ab67cc407ea9036e83a5",
+    # robot-v1 (three optimisers' union) retired: robot-v2 holds the same identities
+    "robot-v2": (
+        "robot-v2.json.gz",
+        "e89a33c8a3206d1202e719c426d869e2064c9c6fe712e7d6c6be9ffdf4396804",
     ),
     "trajectory-v1-ref": (
         "trajectory-v1-ref.json.gz",
@@ -83,7 +84,7 @@ PACKAGE_PROBLEMS: dict[str, frozenset[str]] = {
         + [f"wfg{i}" for i in range(1, 10)]
         + [f"zdt{i}" for i in (1, 2, 3, 4, 6)]
     ),
-    "robot-v1": frozenset(["paper", "paper-tight", "panda", "panda-shelf"]),
+    "robot-v2": frozenset(["paper", "paper-tight", "panda", "panda-shelf"]),
     "trajectory-v1-ref": frozenset(["trajectory-v1"]),
 }
 #: extra collection files, separated by ``os.pathsep``; searched before the package's

@@ -120,7 +120,7 @@ def reproduce(
     say(f"running (or reusing) {len(exp.algorithms)} algorithms x {config.seeds} seeds ...")
     ran = run_experiment(exp, jobs=config.jobs, progress=progress is not None)
     # the study compares its own runs with each other, as the paper's figures do: normalised
-    # by the union of its fronts (docs/reproduction.md says so), not by robot-v1
+    # by the union of its fronts (docs/reproduction.md says so), not by robot-v2
     results = Results(ran.directory, keys=ran.keys, reference="union", campaign=ran.campaign)
     runs = results.runs
     mopso_runs = [r for r in runs if r.config.algorithm.name == "mopso"]
