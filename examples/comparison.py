@@ -27,6 +27,8 @@ import csv
 import re
 from pathlib import Path
 
+import pandas as pd
+
 from benchmark import open_results
 from benchmark.analysis.report import plain_markdown
 from benchmark.studies.comparison import (
@@ -80,9 +82,24 @@ def main(argv: list[str] | None = None) -> str:
             if path.is_file():
                 with path.open(newline="") as f:
                     old[stem] = list(csv.reader(f))
+        changes = verdict_changes(old, named)
         print(f"\nverdicts against {args.old}*.csv:\n")
-        print(plain_markdown(verdict_changes(old, named)))
+        print(plain_markdown(changes))
+        if args.csv is not None:
+            _changes_csv(changes, args.csv / "verdict-changes.csv")
     return text
+
+
+def _changes_csv(changes: pd.DataFrame, path: Path) -> None:
+    """The changes as docs/comparison.md shows them (docs/data/comparison/verdict-changes.csv)."""
+    rows = [["scene", "side", "earlier: best", "earlier: top group", "now: best"]]
+    rows[0] += ["now: top group", "changed"]
+    for r in changes.itertuples():
+        rows.append(
+            [r.table, r.side, r.old_best, r.old_top, r.new_best, r.new_top, r.changed or "–"]
+        )
+    with path.open("w", newline="") as f:
+        csv.writer(f, lineterminator="\n").writerows(rows)
 
 
 def _stem(title: str) -> str:

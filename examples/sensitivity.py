@@ -7,7 +7,7 @@
 
 Prints, in Markdown, one row per study and left-out algorithm: on how many problems the best
 optimiser or the top group changed, whether the leader across problems changed, how many
-pairwise decisions flipped, and which. ``--csv`` also writes the table.
+pairwise decisions flipped, and which. ``--csv`` also writes the table as printed (docs/data/comparison/sensitivity.csv).
 """
 
 from __future__ import annotations
@@ -15,6 +15,8 @@ from __future__ import annotations
 import argparse
 import tempfile
 from pathlib import Path
+
+import pandas as pd
 
 from benchmark.analysis.report import plain_markdown
 from benchmark.paths import results_dir
@@ -36,9 +38,25 @@ def main(argv: list[str] | None = None) -> None:
             Path(work),
             progress=lambda msg: print(f"  {msg}", flush=True),
         )
-    print(plain_markdown(table))
+    printed = printed_table(table)
+    print(plain_markdown(printed))
     if args.csv is not None:
-        table.to_csv(args.csv, index=False)
+        printed.to_csv(args.csv, index=False)
+
+
+def printed_table(table: pd.DataFrame) -> pd.DataFrame:
+    """The table as docs/comparison.md shows it (docs/data/comparison/sensitivity.csv)."""
+    return pd.DataFrame(
+        {
+            "study": table.study,
+            "reference without": table.left_out,
+            "best changed": table.best_changed.astype(str),
+            "top group changed": table.top_changed.astype(str),
+            "leader changed": table.leader_changed.map({True: "yes", False: "no"}),
+            "pairs flipped": table.pairs_flipped.astype(str),
+            "what changed": table.changes.replace("", "–"),
+        }
+    )
 
 
 if __name__ == "__main__":
