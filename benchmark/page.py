@@ -35,12 +35,12 @@ import pandas as pd
 from . import atomic
 from .analysis import tables
 from .analysis.report import summary_indicators
-from .analysis.statistics import test_label
+from .analysis.statistics import ALPHA, test_label
 from .figures import PlotOptions, draw_problem
 from .figures.output import slug
 from .indicators import NORMALISATION
 from .page_html import cell, figure_html, note, scroll, table
-from .page_verdict import ALPHA, problem_sentence, verdict
+from .page_verdict import problem_sentence, verdict
 from .results import Results
 
 __all__ = ["cell", "figure_html", "instances", "render", "table", "write_page"]

@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Any, TypeVar
 
 import pandas as pd
 
-from .analysis.statistics import test_label
+from .analysis.statistics import ALPHA, test_label
 from .page_html import figure_html, note, table
 
 if TYPE_CHECKING:
@@ -34,9 +34,6 @@ if TYPE_CHECKING:
 
 T = TypeVar("T")
 
-#: the significance level of every statement on the page (the summary's p_holm, the pairwise
-#: tests across problems)
-ALPHA = 0.05
 #: the ranking across problems needs at least this many problems and optimisers
 MIN_PROBLEMS, MIN_OPTIMISERS = 2, 3
 #: a per-problem list longer than this is folded

@@ -41,7 +41,7 @@ from .analysis.runtimes import (
     run_length,
     runtimes_table,
 )
-from .analysis.statistics import median_table
+from .analysis.statistics import ALPHA, median_table
 from .analysis.targets import TARGETS
 from .experiments.campaign import CampaignSummary
 from .experiments.cells import distinct_labels
@@ -678,7 +678,7 @@ class Results:
             f"{label}: minimum objective values in the archive (median over seeds)",
         )
 
-    def ranking(self, indicator: str = "hv", alpha: float = 0.05) -> pd.DataFrame:
+    def ranking(self, indicator: str = "hv", alpha: float = ALPHA) -> pd.DataFrame:
         """The optimisers ranked across every problem of the experiment by ``indicator``
         (Friedman over problems on the per-problem medians, then pairwise Wilcoxon signed-rank
         tests with Holm's correction: :mod:`benchmark.analysis.ranking`): one row per
@@ -687,7 +687,7 @@ class Results:
         and the number of problems."""
         return self._ranking(indicator, alpha).table()
 
-    def plot_cd(self, indicator: str = "hv", alpha: float = 0.05) -> Figure:
+    def plot_cd(self, indicator: str = "hv", alpha: float = ALPHA) -> Figure:
         """The critical-difference diagram of :meth:`ranking`."""
         from .analysis.ranking import plot_cd
 
@@ -970,7 +970,7 @@ class Results:
             specs.append(("feasibility", feasibility_figure, (table,), {"budget": budget}))
         if keep("cd_hv"):
             try:
-                specs.append(("cd_hv", plot_cd, (self._ranking("hv", 0.05),), {}))
+                specs.append(("cd_hv", plot_cd, (self._ranking("hv", ALPHA),), {}))
             except ValueError:  # fewer problems or optimisers than a ranking needs
                 pass
         return output.save_figures(specs, self.directory / "plots")

@@ -23,6 +23,7 @@ import pandas as pd
 import problems
 from benchmark import open_results
 from benchmark.analysis.report import plain_markdown
+from benchmark.analysis.statistics import ALPHA
 from benchmark.studies.suite_study import family_table, instance_verdicts
 
 
@@ -30,7 +31,7 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default=None, help="results folder (default: the project's)")
     parser.add_argument("--name", default="suite-study")
-    parser.add_argument("--alpha", type=float, default=0.05)
+    parser.add_argument("--alpha", type=float, default=ALPHA)
     parser.add_argument("--figures", type=Path, default=None, help="write the figures here")
     parser.add_argument(
         "--csv", type=Path, default=None, help="also write each table as a CSV here (as printed)"

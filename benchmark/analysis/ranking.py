@@ -27,7 +27,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 from scipy import stats
 
-from .statistics import holm, paired_p
+from .statistics import ALPHA, holm, paired_p
 
 #: how the pairs are tested, for captions
 PAIRWISE_TEST = "pairwise Wilcoxon signed-rank tests over the problems, Holm-corrected"
@@ -91,13 +91,13 @@ def pairwise_wilcoxon_holm(scores: pd.DataFrame) -> pd.DataFrame:
 
 
 def rank_across_problems(
-    summary: pd.DataFrame, indicator: str, higher_is_better: bool, alpha: float = 0.05
+    summary: pd.DataFrame, indicator: str, higher_is_better: bool, alpha: float = ALPHA
 ) -> Ranking:
     """The :class:`Ranking` of ``indicator`` from a summary (``Results.summary()``); raises
     ``ValueError`` with fewer than 2 problems or 3 optimisers, or when an optimiser is missing
     on some problem (Friedman's test needs complete blocks)."""
     if not 0 < alpha < 1:
-        raise ValueError(f"alpha={alpha!r} is not allowed; it must be in (0, 1), e.g. 0.05")
+        raise ValueError(f"alpha={alpha!r} is not allowed; it must be in (0, 1), e.g. {ALPHA}")
     part = summary[summary.indicator == indicator]
     scores = part.pivot(index="problem", columns="algorithm", values="median")
     if scores.shape[0] < 2 or scores.shape[1] < 3:

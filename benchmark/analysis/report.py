@@ -34,7 +34,7 @@ import problems
 from .. import atomic, indicators, plugins
 from ..store import ComponentConfig, RunConfig, StoredRun, StoreError, as_tuples
 from .references import find, identity_key, nondominated_union, points_sha256, reference_hv
-from .statistics import COLUMNS, summary_table
+from .statistics import ALPHA, COLUMNS, summary_table
 
 #: the normalisations ``reference=`` chooses from: the first reference that applies, or the
 #: experiment union everywhere
@@ -367,7 +367,7 @@ def summary_indicators(summary: pd.DataFrame) -> list[tuple[str, bool]]:
     ]
 
 
-def ranking_tables(summary: pd.DataFrame, alpha: float = 0.05) -> str:
+def ranking_tables(summary: pd.DataFrame, alpha: float = ALPHA) -> str:
     """Per indicator, the optimisers ranked across the problems (:mod:`.ranking`) in Markdown,
     with Friedman's test and the pairwise tests' name; ``ValueError`` when the experiment has
     fewer than 2 problems or 3 optimisers, or an optimiser missed a problem."""

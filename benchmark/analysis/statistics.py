@@ -31,6 +31,7 @@ import pandas as pd
 from scipy import stats
 
 __all__ = [
+    "ALPHA",
     "COLUMNS",
     "PAIRED",
     "UNPAIRED",
@@ -40,6 +41,10 @@ __all__ = [
     "summary_table",
     "unpaired_p",
 ]
+
+#: the significance level of every verdict trajbench states (per problem against the best,
+#: across problems pairwise), unless a caller passes another
+ALPHA = 0.05
 
 #: the ``test`` column's values
 PAIRED = "wilcoxon"

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import pandas as pd
 
-from .statistics import test_label
+from .statistics import ALPHA, test_label
 
 #: LaTeX's special characters and what stands for each in text mode (forms that need no
 #: font encoding beyond LaTeX's default OT1)
@@ -61,7 +61,7 @@ class Cell:
 
 
 def comparison(
-    summary: pd.DataFrame, indicator: str, higher_is_better: bool, alpha: float = 0.05
+    summary: pd.DataFrame, indicator: str, higher_is_better: bool, alpha: float = ALPHA
 ) -> pd.DataFrame:
     """Rows = problems (in the summary's order), columns = optimisers (sorted), values =
     :class:`Cell` (``None`` where an optimiser did not run a problem)."""
@@ -97,7 +97,7 @@ def _test(table: pd.DataFrame) -> str:
     return str(table.attrs.get("test") or test_label([]))
 
 
-def latex_table(table: pd.DataFrame, indicator: str, alpha: float = 0.05) -> str:
+def latex_table(table: pd.DataFrame, indicator: str, alpha: float = ALPHA) -> str:
     """One booktabs ``table`` environment of :func:`comparison`'s ``table``."""
 
     def cell(c: Cell | None) -> str:
@@ -137,7 +137,7 @@ def latex_table(table: pd.DataFrame, indicator: str, alpha: float = 0.05) -> str
     )
 
 
-def markdown_table(table: pd.DataFrame, indicator: str, alpha: float = 0.05) -> str:
+def markdown_table(table: pd.DataFrame, indicator: str, alpha: float = ALPHA) -> str:
     """:func:`comparison`'s ``table`` in Markdown: bold best, italic second best, † marks."""
 
     def cell(c: Cell | None) -> str:
@@ -165,7 +165,7 @@ def markdown_table(table: pd.DataFrame, indicator: str, alpha: float = 0.05) -> 
     return "\n".join(lines)
 
 
-def legend(alpha: float = 0.05, test: str = "") -> str:
+def legend(alpha: float = ALPHA, test: str = "") -> str:
     """What the marks of an HTML comparison table mean (plain text); ``test``: how the
     p-values were obtained (:func:`~.statistics.test_label`)."""
     return (
@@ -210,14 +210,14 @@ def html_cells(frame: pd.DataFrame, corner: str, caption: str = "", table_id: st
     )
 
 
-def html_table(table: pd.DataFrame, indicator: str, alpha: float = 0.05) -> str:
+def html_table(table: pd.DataFrame, indicator: str, alpha: float = ALPHA) -> str:
     """:func:`comparison`'s ``table`` (problems × optimisers) in HTML, with the legend as
     its caption."""
     return html_cells(table, "problem", f"{indicator}: {legend(alpha, _test(table))}")
 
 
 def paper_tables(
-    summary: pd.DataFrame, fmt: str, indicators: list[tuple[str, bool]], alpha: float = 0.05
+    summary: pd.DataFrame, fmt: str, indicators: list[tuple[str, bool]], alpha: float = ALPHA
 ) -> str:
     """The comparison table of each of ``indicators`` (name, higher is better) in ``fmt``
     (``"latex"`` or ``"markdown"``), in that order."""

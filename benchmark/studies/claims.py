@@ -19,6 +19,7 @@ from scipy import stats
 
 from problems.planning.problem import Simulation
 
+from ..analysis.statistics import ALPHA
 from ..store import StoredRun
 
 __all__ = [
@@ -299,7 +300,7 @@ def _optimiser_choice(ev: Evidence) -> Measured:
 
 
 def _significant(p: float) -> bool:
-    return bool(np.isfinite(p) and p < 0.05)
+    return bool(np.isfinite(p) and p < ALPHA)
 
 
 #: The claims of Sect. 6, in the page's order.

@@ -24,6 +24,7 @@ import numpy as np
 import pandas as pd
 
 from ..analysis.ranking import PAIRWISE_TEST, rank_across_problems
+from ..analysis.statistics import ALPHA
 
 if TYPE_CHECKING:
     from ..results import Results
@@ -189,7 +190,7 @@ def suite_comparison_table(
     timed: Results,
     *,
     by: str = "arm",
-    alpha: float = 0.05,
+    alpha: float = ALPHA,
 ) -> pd.DataFrame:
     """The comparison read across a suite's instances, for every instance together
     (``group`` "all") and per value of the problem-group column ``by`` (``"arm"`` for
@@ -316,7 +317,7 @@ SIDES = {
 }
 
 
-def printed_verdict(rows: list[list[str]], side: str, alpha: float = 0.05) -> tuple[str, str]:
+def printed_verdict(rows: list[list[str]], side: str, alpha: float = ALPHA) -> tuple[str, str]:
     """The verdict a printed table (header row first, as :func:`comparison_cells` or
     :func:`suite_comparison_cells` make, or a CSV of docs/data/) states on one ``side`` of
     :data:`SIDES`: the best optimiser and the top group (it and every optimiser not separated
@@ -338,7 +339,7 @@ def printed_verdict(rows: list[list[str]], side: str, alpha: float = 0.05) -> tu
 
 
 def verdict_changes(
-    old: Mapping[str, list[list[str]]], new: Mapping[str, list[list[str]]], alpha: float = 0.05
+    old: Mapping[str, list[list[str]]], new: Mapping[str, list[list[str]]], alpha: float = ALPHA
 ) -> pd.DataFrame:
     """Per table name in both ``old`` and ``new`` (printed rows) and per side: ``table``,
     ``side``, ``old_best``, ``new_best``, ``old_top``, ``new_top`` and ``changed`` (``"best"``,

@@ -27,7 +27,7 @@ from ..analysis import references
 from ..analysis.ranking import rank_across_problems
 from ..analysis.reference_build import campaign_record, union_entries
 from ..analysis.report import summarise, tidy_table
-from ..page_verdict import ALPHA
+from ..analysis.statistics import ALPHA
 from ..results import Results
 from ..store import StoredRun
 

@@ -20,6 +20,8 @@ from collections.abc import Iterable
 
 import pandas as pd
 
+from ..analysis.statistics import ALPHA
+
 #: the optimisers of the study (docs/suite.md)
 STUDY_ALGORITHMS = ("mopso", "mopso-hv", "nsga2", "moead", "smsemoa", "agemoea", "random")
 #: generational MOEAs: the "top" of the README's verdict
@@ -38,7 +40,7 @@ def instance_of(label: str) -> str:
 
 
 def instance_verdicts(
-    summary: pd.DataFrame, indicator: str = "hv", alpha: float = 0.05
+    summary: pd.DataFrame, indicator: str = "hv", alpha: float = ALPHA
 ) -> pd.DataFrame:
     """One row per problem of ``summary`` (the columns of ``Results.summary()``): ``instance``,
     ``arm``, ``family``, ``tier`` (from an ``arm/family/tier/index`` id, else empty),
@@ -50,7 +52,7 @@ def instance_verdicts(
     (bool: the best is generational and every swarm of the study has ``p_holm`` < ``alpha``).
     Both are False when the study has no swarm or no generational MOEA."""
     if not 0 < alpha < 1:
-        raise ValueError(f"alpha={alpha!r} is not allowed; it must be in (0, 1), e.g. 0.05")
+        raise ValueError(f"alpha={alpha!r} is not allowed; it must be in (0, 1), e.g. {ALPHA}")
     from benchmark import indicators
 
     higher = indicators.describe(indicator).higher_is_better
