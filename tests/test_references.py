@@ -226,7 +226,7 @@ def test_a_built_collection_records_its_campaign(store: Path, collection: Path) 
     assert made["seed_indices"] == [0, 1] and made["runs"] == 2 and len(made["keys"]) == 2
     # the file travels: the experiment by name, the code by commit, no path of this machine
     assert made["experiments"] == ["ref"] and isinstance(made["commits"], list)
-    assert made["without_algorithms"] == []
+    assert made["without_algorithms"] == [] and made["time_budgets"] == []
     assert str(store) not in collection.read_text() and str(Path.home()) not in json.dumps(made)
     (entry,) = coll.entries.values()
     union = references.nondominated_union(r.objectives() for r in Results(store / "ref").runs)
@@ -438,7 +438,8 @@ def test_the_v2_robot_collection_is_made_by_every_family_and_names_no_machine_pa
     made = references.load_package("robot-v2").made
     every_family = {"nsga2", "agemoea", "smsemoa", "moead", "mopso-hv", "smpso", "ng-de"}
     assert every_family | {"ipopt-ms", "random"} <= set(made["algorithms"])
-    assert len(made["algorithms"]) >= 8 and 100_000 in made["budgets"]
+    assert len(made["algorithms"]) >= 8 and made["budgets"] == [20_000, 100_000]
+    assert made["time_budgets"] == [3.0]  # the comparison's equal-time runs, uncapped
     assert set(range(5)) <= set(made["seed_indices"]) and 20261224 in made["master_seeds"]
     assert made["experiments"][0] == "reference-campaign-v2-robot" and made["commits"]
     text = json.dumps(made)

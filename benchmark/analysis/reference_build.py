@@ -52,7 +52,8 @@ def campaign_record(
     (by name: a file that travels records no machine path), the algorithms (label →
     identity) and the labels left out on purpose (``without``), budgets, master seeds and seed
     indices, the commits of trajbench the runs were made with, the number of runs (and of runs
-    that raised, left out) and every run key."""
+    that raised, left out) and every run key. ``budgets`` are the evaluation budgets of the
+    runs that had no time budget, ``time_budgets`` the seconds of those that had one."""
     algorithms: dict[str, Any] = {}
     per_algorithm: collections.Counter[str] = collections.Counter()
     for run in runs:
@@ -66,7 +67,9 @@ def campaign_record(
         "algorithms": dict(sorted(algorithms.items())),
         "without_algorithms": sorted(without),
         "runs_per_algorithm": dict(sorted(per_algorithm.items())),
-        "budgets": sorted({r.config.budget for r in runs}),
+        # a time-budgeted run's evaluation budget is only its cap: its seconds say what it had
+        "budgets": sorted({r.config.budget for r in runs if r.config.time_budget is None}),
+        "time_budgets": sorted({r.config.time_budget for r in runs if r.config.time_budget}),
         "master_seeds": sorted({r.config.seed_master for r in runs}),
         "seed_indices": sorted({r.config.seed_index for r in runs}),
         "commits": sorted(

@@ -66,7 +66,7 @@ PACKAGE_FILES: dict[str, tuple[str, str]] = {
     # robot-v1 (three optimisers' union) retired: robot-v2 holds the same identities
     "robot-v2": (
         "robot-v2.json.gz",
-        "e89a33c8a3206d1202e719c426d869e2064c9c6fe712e7d6c6be9ffdf4396804",
+        "5d4cd1be6cd71ba526b9a35997d040c54a77152125c17aaf19593f5849c72161",
     ),
     "trajectory-v1-ref": (
         "trajectory-v1-ref.json.gz",
