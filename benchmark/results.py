@@ -930,12 +930,15 @@ class Results:
             tables.append(("ranking", ranking, shown, caption))
         return st.write_tables(self.directory / "report" / "suite", tables)
 
-    def save_suite_plots(self, figures: Sequence[str] | None = None) -> list[Path]:
+    def save_suite_plots(
+        self, figures: Sequence[str] | None = None, not_drawn: list[str] | None = None
+    ) -> list[Path]:
         """Save the experiment-level figures under ``directory/plots`` and return the paths:
         ``ecdf_evaluations``, ``ecdf_seconds`` (when any run recorded seconds),
         ``ecdf_<group>`` per :meth:`group_columns` column, ``feasibility`` and ``cd_hv``
         (the critical-difference diagram, when the experiment can be ranked). ``figures``
-        keeps those whose stem starts with one of the names."""
+        keeps those whose stem starts with one of the names; a figure so asked for that the
+        data cannot give is appended to ``not_drawn`` as ``"stem: why"``."""
         from .analysis.ranking import plot_cd
         from .figures.ecdf import ecdf_figure, feasibility_figure
 
@@ -957,9 +960,13 @@ class Results:
                     {"budget": budget, "start": start},
                 )
             )
-        if keep("ecdf_seconds") and np.isfinite(self._runtimes["seconds"]).any():
-            table = self.ecdf(axis="seconds")
-            specs.append(("ecdf_seconds", ecdf_figure, (table,), {"axis": "seconds"}))
+        asked = [] if not_drawn is None or wanted is None else not_drawn
+        if keep("ecdf_seconds"):
+            if np.isfinite(self._runtimes["seconds"]).any():
+                table = self.ecdf(axis="seconds")
+                specs.append(("ecdf_seconds", ecdf_figure, (table,), {"axis": "seconds"}))
+            else:
+                asked.append("ecdf_seconds: no run recorded its seconds")
         for column in self.group_columns():
             if keep(f"ecdf_{column}"):
                 table = self.ecdf(column)
@@ -971,8 +978,8 @@ class Results:
         if keep("cd_hv"):
             try:
                 specs.append(("cd_hv", plot_cd, (self._ranking("hv", ALPHA),), {}))
-            except ValueError:  # fewer problems or optimisers than a ranking needs
-                pass
+            except ValueError as exc:  # fewer problems or optimisers than a ranking needs
+                asked.append(f"cd_hv: {exc}")
         return output.save_figures(specs, self.directory / "plots")
 
     # --- files ---------------------------------------------------------------------------------

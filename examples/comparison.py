@@ -69,7 +69,7 @@ def main(argv: list[str] | None = None) -> str:
     sets = results.reference_sets().items()
     refs = sorted({r.name if args.suite else f"{p}: {r.name}" for p, r in sets})
     print(f"reference sets: {', '.join(refs)}")
-    named = {_stem(title): rows for title, rows in parts}
+    named = {_stem(part.name): part.rows for part in parts}
     if args.csv is not None:
         args.csv.mkdir(parents=True, exist_ok=True)
         for stem, rows in named.items():
@@ -82,6 +82,8 @@ def main(argv: list[str] | None = None) -> str:
             if path.is_file():
                 with path.open(newline="") as f:
                     old[stem] = list(csv.reader(f))
+            else:
+                print(f"note: no earlier table {path} for {stem}: its verdicts are not compared")
         changes = verdict_changes(old, named)
         print(f"\nverdicts against {args.old}*.csv:\n")
         print(plain_markdown(changes))
@@ -102,9 +104,9 @@ def _changes_csv(changes: pd.DataFrame, path: Path) -> None:
         csv.writer(f, lineterminator="\n").writerows(rows)
 
 
-def _stem(title: str) -> str:
-    """A table's file stem from its title: ``**arm = panda** (…)`` → ``arm-panda``."""
-    return re.sub(r"[^a-z0-9]+", "-", title.split("**")[1].lower()).strip("-")
+def _stem(name: str) -> str:
+    """A table's file stem from its problem or group: ``arm = panda`` → ``arm-panda``."""
+    return re.sub(r"[^a-z0-9]+", "-", name.lower()).strip("-")
 
 
 if __name__ == "__main__":

@@ -74,7 +74,8 @@ def test_the_equal_time_side_is_the_timed_experiments_summary(
 
 def test_comparison_cells_and_markdown(pair: tuple[Results, Results]) -> None:
     table = comparison_table(*pair)
-    ((title, rows),) = comparison_cells(table)
+    ((name, title, rows),) = comparison_cells(table)
+    assert name == "zdt1"
     assert title == f"**zdt1** (time budget: {TIME_BUDGET:.2f} s)"
     assert len(rows) == 4 and rows[0][0] == "algorithm" and rows[1][0] == table.best.iloc[0]
     assert rows[1][2] == "best"
@@ -151,7 +152,7 @@ def test_the_printed_verdict_is_the_tables_and_a_change_is_named(
     pair: tuple[Results, Results],
 ) -> None:
     table = comparison_table(*pair)
-    ((_, rows),) = comparison_cells(table)
+    ((_, _, rows),) = comparison_cells(table)
     for side, prefix in (("equal evaluations", ""), ("equal time", "time_")):
         best, top = printed_verdict(rows, side)
         assert best == table[f"{prefix}best"].iloc[0]

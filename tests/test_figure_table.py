@@ -168,3 +168,14 @@ def test_problem_tags_come_from_the_registry(results: Results) -> None:
     data = figures.ProblemRuns(results, "zdt1")
     assert "test-suite" in data.tags and "robot" not in data.tags
     assert len(data.runs) == 4 and {r.config.problem.name for r in data.runs} == {"zdt1"}
+
+
+def test_a_figure_asked_for_and_not_drawn_says_why(
+    results: Results, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """One problem cannot be ranked across problems: `--figure cd` writes no diagram and
+    says so in one line, instead of nothing."""
+    capsys.readouterr()
+    assert _plot(results, "--figure", "cd") == set()
+    err = capsys.readouterr().err
+    assert "note: not drawn: cd_hv: a ranking across problems needs at least 2 problems" in err

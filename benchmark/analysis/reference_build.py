@@ -69,7 +69,9 @@ def campaign_record(
         "runs_per_algorithm": dict(sorted(per_algorithm.items())),
         # a time-budgeted run's evaluation budget is only its cap: its seconds say what it had
         "budgets": sorted({r.config.budget for r in runs if r.config.time_budget is None}),
-        "time_budgets": sorted({r.config.time_budget for r in runs if r.config.time_budget}),
+        "time_budgets": sorted(
+            {r.config.time_budget for r in runs if r.config.time_budget is not None}
+        ),
         "master_seeds": sorted({r.config.seed_master for r in runs}),
         "seed_indices": sorted({r.config.seed_index for r in runs}),
         "commits": sorted(

@@ -288,6 +288,22 @@ def summarise(
     return summary[SUMMARY_COLUMNS]
 
 
+def indicator_summary(
+    runs: list[StoredRun],
+    failed: Sequence[RunConfig] = (),
+    names: Sequence[str] = ("hv",),
+    *,
+    references: Sequence[Path | str] = (),
+    refs: dict[str, ReferenceSet] | None = None,
+) -> pd.DataFrame:
+    """The :func:`summarise` rows of the indicators ``names`` only (default the hypervolume),
+    against :func:`tidy_table`'s reference sets (``references``, or ``refs`` already made):
+    for readings that need no other indicator, which cost more (IGD+ against a large
+    reference set most)."""
+    tidy, made = tidy_table(runs, failed, references=references, refs=refs, names=names)
+    return summarise(tidy, failed, made)
+
+
 def current_keys(root: Path) -> list[str] | None:
     """Keys of the cells of the last ``bench run`` on this experiment (from experiment.json),
     or ``None`` if unknown (then every stored run is reported)."""

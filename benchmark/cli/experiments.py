@@ -286,7 +286,10 @@ def _plot(args: argparse.Namespace) -> int:
             )
         paths += results.save_plots(args.runs, tuple(args.pick or DEFAULT_PICKS), figures=chosen)
     if suite is None or suite:
-        paths += results.save_suite_plots(suite)
+        not_drawn: list[str] = []
+        paths += results.save_suite_plots(suite, not_drawn)
+        for line in not_drawn:  # asked for by --figure: say why there is no file
+            print(f"note: not drawn: {line}", file=sys.stderr)
     for path in paths:
         if path.suffix == ".png":
             print(path)

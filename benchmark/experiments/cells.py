@@ -137,10 +137,9 @@ def distinct_labels(configs: list[RunConfig]) -> list[RunConfig]:
         if len(seen[(cfg.problem.label, cfg.algorithm.label)]) > 1:
             entry = plugins.resolve("algorithms", cfg.algorithm.name)
             defaults = {k: v for k, v in entry.options.items() if k not in entry.execution_options}
-            resolved = dict(cfg.algorithm.resolved)
-            diff = {k: v for k, v in resolved.items() if jsonable(defaults.get(k)) != v}
             # pop_size tells them apart, so it is named even where it is the default
-            label = format_label(cfg.algorithm.name, diff | {"pop_size": resolved["pop_size"]})
+            defaults.pop("pop_size", None)
+            label = _label(cfg.algorithm.name, dict(cfg.algorithm.resolved), defaults)
             cfg = dataclasses.replace(
                 cfg, algorithm=dataclasses.replace(cfg.algorithm, label=label)
             )

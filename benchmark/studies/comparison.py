@@ -18,18 +18,20 @@ their values do not travel.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 import pandas as pd
 
 from ..analysis.ranking import PAIRWISE_TEST, rank_across_problems
+from ..analysis.report import indicator_summary, plain_markdown
 from ..analysis.statistics import ALPHA
 
 if TYPE_CHECKING:
     from ..results import Results
 
 __all__ = [
+    "Printed",
     "comparison_cells",
     "comparison_markdown",
     "comparison_table",
@@ -94,8 +96,9 @@ def timed_runs(timed: Results) -> pd.DataFrame:
 
 
 def _hv_rows(results: Results) -> pd.DataFrame:
-    summary = results.summary()
-    return summary[summary.indicator == "hv"]
+    """The summary's hypervolume rows, against the reference sets ``results`` uses (no other
+    indicator is computed: IGD+ against a large reference set costs the most)."""
+    return indicator_summary(results.runs, results.failed, ["hv"], refs=results.reference_sets())
 
 
 def comparison_table(
@@ -139,8 +142,17 @@ def comparison_table(
     )
 
 
-def comparison_cells(table: pd.DataFrame) -> list[tuple[str, list[list[str]]]]:
-    """The table of :func:`comparison_table` as printed, one (title, rows) per problem, the
+class Printed(NamedTuple):
+    """One table as printed: the problem or group it is of (``name``), its ``title`` line and
+    its ``rows`` of cells, the header first."""
+
+    name: str
+    title: str
+    rows: list[list[str]]
+
+
+def comparison_cells(table: pd.DataFrame) -> list[Printed]:
+    """The table of :func:`comparison_table` as printed, one :class:`Printed` per problem, the
     header row first: median (IQR), the Holm-corrected p-value against the best ("best" in
     its own row), the evaluations made in the time budget and the seconds per run."""
 
@@ -165,18 +177,15 @@ def comparison_cells(table: pd.DataFrame) -> list[tuple[str, list[list[str]]]]:
                 ]
             )
         title = f"**{problem}** (time budget: {float(block.seconds.iloc[0]):.2f} s)"
-        out.append((title, rows))
+        out.append(Printed(str(problem), title, rows))
     return out
 
 
-def markdown(parts: list[tuple[str, list[list[str]]]]) -> str:
-    """(title, rows) pairs as Markdown: each title, a blank line, its table, a blank line."""
+def markdown(parts: Sequence[Printed]) -> str:
+    """Printed tables as Markdown: each title, a blank line, its table, a blank line."""
     lines = []
-    for title, rows in parts:
-        lines += [title, "", "| " + " | ".join(rows[0]) + " |"]
-        lines.append("|" + "---|" * len(rows[0]))
-        lines += ["| " + " | ".join(r) + " |" for r in rows[1:]]
-        lines.append("")
+    for _, title, rows in parts:
+        lines += [title, "", plain_markdown(pd.DataFrame(rows[1:], columns=rows[0])), ""]
     return "\n".join(lines)
 
 
@@ -264,8 +273,8 @@ def suite_comparison_table(
     return table
 
 
-def suite_comparison_cells(table: pd.DataFrame) -> list[tuple[str, list[list[str]]]]:
-    """The table of :func:`suite_comparison_table` as printed, one (title, rows) per group,
+def suite_comparison_cells(table: pd.DataFrame) -> list[Printed]:
+    """The table of :func:`suite_comparison_table` as printed, one :class:`Printed` per group,
     the header row first: mean rank (a "*" marks the optimisers the pairwise tests do not
     separate from the first), instances won and the median hypervolume, at equal evaluations
     and at equal time, then the evaluations made in the time and the seconds per run."""
@@ -300,7 +309,7 @@ def suite_comparison_cells(table: pd.DataFrame) -> list[tuple[str, list[list[str
             f"{a.get(f'{group}: time_friedman_p', float('nan')):.2g} at equal time; * = not "
             f"separated from the first by {PAIRWISE_TEST})"
         )
-        out.append((title, rows))
+        out.append(Printed(str(group), title, rows))
     return out
 
 

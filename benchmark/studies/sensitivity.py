@@ -17,6 +17,7 @@ makes the same ones) written to a folder the caller names.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,7 +27,7 @@ import pandas as pd
 from ..analysis import references
 from ..analysis.ranking import rank_across_problems
 from ..analysis.reference_build import campaign_record, union_entries
-from ..analysis.report import summarise, tidy_table
+from ..analysis.report import indicator_summary
 from ..analysis.statistics import ALPHA
 from ..results import Results
 from ..store import StoredRun
@@ -53,8 +54,7 @@ def verdicts(results: Results, alpha: float = ALPHA, references: Sequence[Path] 
     """The :class:`Verdicts` of ``results`` by hypervolume at ``alpha``, normalised by the
     collection files ``references`` first (then as every report chooses). Only the final
     fronts' hypervolumes are computed: no other indicator, no runtime trace."""
-    tidy, refs = tidy_table(results.runs, results.failed, references=references, names=[INDICATOR])
-    rows = summarise(tidy, results.failed, refs)
+    rows = indicator_summary(results.runs, results.failed, [INDICATOR], references=references)
     best: dict[str, str] = {}
     top: dict[str, frozenset[str]] = {}
     for problem, part in rows.groupby("problem", sort=True):
@@ -63,27 +63,31 @@ def verdicts(results: Results, alpha: float = ALPHA, references: Sequence[Path] 
         kept = part[(part.algorithm == winner) | (part.p_holm >= alpha)]
         top[str(problem)] = frozenset(kept.algorithm.astype(str))
     try:
-        ranking = rank_across_problems(rows, INDICATOR, True, alpha).table()
+        ranking = rank_across_problems(rows, INDICATOR, True, alpha)
     except ValueError:  # fewer than 2 problems or 3 optimisers: no ranking to compare
         return Verdicts(best, top, None, frozenset())
-    names = list(ranking.algorithm)
-    separated = set()
-    for row in ranking.itertuples():
-        together = {n for n in str(row.not_separated_from).split(", ") if n}
-        for other in names:
-            if other != row.algorithm and other not in together:
-                a, b = sorted((str(row.algorithm), other))
-                separated.add((a, b))
-    return Verdicts(best, top, str(names[0]), frozenset(separated))
+    separated = {
+        (a, b)
+        for a, b in itertools.combinations(sorted(map(str, ranking.ranks.index)), 2)
+        if ranking.pairwise.at[a, b] < alpha
+    }
+    return Verdicts(best, top, str(ranking.ranks.index[0]), frozenset(separated))
 
 
 def reference_file(
     runs: Sequence[StoredRun], sources: Sequence[str], path: Path, without: Sequence[str] = ()
 ) -> Path:
     """Write the union collection of ``runs`` (from the experiments named ``sources``) minus
-    those of the labels ``without`` to ``path`` (uncompressed) and return it."""
+    those of the labels ``without`` to ``path`` (uncompressed) and return it. ``ValueError``
+    when a problem is left without a feasible point: its verdicts would fall back to another
+    reference, not be measured against this one."""
     kept = [r for r in runs if r.config.algorithm.label not in without]
-    entries, _ = union_entries(kept)
+    entries, left_out = union_entries(kept)
+    if left_out:
+        raise ValueError(
+            f"without {', '.join(without) or 'nothing'} no run of {', '.join(left_out)} has a "
+            "feasible point: there is no reference set to re-judge it against"
+        )
     made = campaign_record(kept, sources, without=without)
     path.write_text(references.render(path.stem, 1, made, entries))
     return path
@@ -105,12 +109,13 @@ def leave_one_out(
     one reference only), ``changes`` (the problems and how: ``label: a → b``). ``workdir``
     receives the collection files."""
     workdir.mkdir(parents=True, exist_ok=True)
-    folders = [*campaigns, *studies.values()]
-    unique = list({r.key: r for f in folders for r in Results(f).require_runs().runs}.values())
-    sources = [f.name for f in folders]
+    opened = {name: Results(folder).require_runs() for name, folder in studies.items()}
+    every = [r for f in campaigns for r in Results(f).require_runs().runs]
+    every += [r for results in opened.values() for r in results.runs]
+    unique = list({r.key: r for r in every}.values())
+    sources = [f.name for f in [*campaigns, *studies.values()]]
     labels = sorted({r.config.algorithm.label for r in unique})
     full = reference_file(unique, sources, workdir / "loo-all.json")
-    opened = {name: Results(folder).require_runs() for name, folder in studies.items()}
     baseline = {name: verdicts(r, alpha, [full]) for name, r in opened.items()}
     rows = []
     for label in labels:
