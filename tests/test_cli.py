@@ -47,7 +47,7 @@ def _heavy_imports(argv: list[str], heavy: tuple[str, ...] = HEAVY) -> list[str]
         ["--help"],
         [],
         ["run", "--help"],
-        ["reproduce", "--help"],
+        ["calibrate", "--help"],
         ["report", "--help"],
         ["plot", "--help"],
         ["run", "--seeds", "x"],  # an argument error
@@ -152,7 +152,7 @@ def test_every_command_has_its_arguments_in_the_full_parser(capsys) -> None:
     arguments; ``main`` adds only those of the command it runs."""
     from benchmark.cli.app import build_parser
 
-    for command, flag in (("run", "--budget"), ("reproduce", "--archive"), ("list", "--verbose")):
+    for command, flag in (("run", "--budget"), ("validate", "--normalise"), ("list", "--verbose")):
         with pytest.raises(SystemExit):
             build_parser().parse_args([command, "--help"])
         assert flag in capsys.readouterr().out

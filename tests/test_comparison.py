@@ -1,4 +1,4 @@
-"""The comparison at equal evaluations and at equal wall time (benchmark.studies.comparison):
+"""The comparison at equal evaluations and at equal wall time (benchmark.analysis.comparison):
 each side is the summary of its own experiment, the equal-time one run with a time budget
 (no optimiser sets the pace)."""
 
@@ -10,16 +10,18 @@ from typing import Any
 import pytest
 
 from benchmark import Experiment, run_experiment
-from benchmark.results import Results
-from benchmark.studies.comparison import (
-    comparison_cells,
-    comparison_markdown,
+from benchmark.analysis.comparison import (
     comparison_table,
-    printed_verdict,
     run_seconds,
-    suite_comparison_markdown,
     suite_comparison_table,
     timed_runs,
+)
+from benchmark.results import Results
+from studies.comparison import (
+    comparison_cells,
+    comparison_markdown,
+    printed_verdict,
+    suite_comparison_markdown,
     verdict_changes,
 )
 

@@ -2,9 +2,12 @@
 the layers hold (``algorithms/`` imports neither ``problems/`` nor ``benchmark/``;
 ``problems/`` may build on ``algorithms.core`` only, never on ``benchmark/``).
 
-Imports are read from the source (``ast``), every ``import`` statement at any depth except
-those under ``if TYPE_CHECKING:``, which never run. A function-level import counts too: a
-deferred import hides a cycle from the interpreter, not from the reader.
+Imports are read from the source (``ast``), every ``import`` statement at any depth, those
+under ``if TYPE_CHECKING:`` included: an annotation-only import never runs, but it is a
+dependency of the design all the same, and counting it keeps a cycle from hiding there. A
+function-level import counts too: a deferred import hides a cycle from the interpreter, not
+from the reader. Our studies (``studies/``) may use the product; the product (the installed
+packages) imports neither the studies nor the tests.
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-PACKAGES = ("algorithms", "problems", "benchmark")
+PACKAGES = ("algorithms", "problems", "benchmark", "studies", "tests")
 
 
 def _module_name(path: Path) -> str:
@@ -27,13 +30,6 @@ def _module_name(path: Path) -> str:
 
 def _modules() -> dict[str, Path]:
     return {_module_name(p): p for pkg in PACKAGES for p in sorted((ROOT / pkg).rglob("*.py"))}
-
-
-def _is_type_checking(node: ast.If) -> bool:
-    test = node.test
-    return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or (
-        isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING"
-    )
 
 
 def _imports(name: str, path: Path, modules: dict[str, Path]) -> tuple[set[str], set[str]]:
@@ -56,10 +52,6 @@ def _imports(name: str, path: Path, modules: dict[str, Path]) -> tuple[set[str],
 
     def visit(node: ast.AST, module_level: bool) -> None:
         for child in ast.iter_child_nodes(node):
-            if isinstance(child, ast.If) and _is_type_checking(child):
-                for other in child.orelse:
-                    visit(other, module_level)
-                continue
             level = module_level and not isinstance(
                 child, ast.FunctionDef | ast.AsyncFunctionDef | ast.Lambda
             )
@@ -120,7 +112,11 @@ def test_no_import_cycle(graph: dict[str, tuple[set[str], set[str]]]) -> None:
 
 @pytest.mark.parametrize(
     ("layer", "forbidden"),
-    [("algorithms", ("problems", "benchmark")), ("problems", ("benchmark",))],
+    [
+        ("algorithms", ("problems", "benchmark", "studies", "tests")),
+        ("problems", ("benchmark", "studies", "tests")),
+        ("benchmark", ("studies", "tests")),
+    ],
 )
 def test_layers_hold(
     graph: dict[str, tuple[set[str], set[str]]], layer: str, forbidden: tuple[str, ...]

@@ -12,7 +12,7 @@ from pymoo.optimize import minimize
 import algorithms
 import problems
 from benchmark.cli import main
-from benchmark.studies.validation import REFERENCE_PROTOCOL, default_algorithms, validate
+from benchmark.measure.validation import REFERENCE_PROTOCOL, default_algorithms, validate
 
 
 def test_validate_is_the_reference_protocol_computed_independently() -> None:
@@ -76,7 +76,7 @@ def test_validate_normalised_by_the_analytic_front(capsys: pytest.CaptureFixture
                  "--quiet"]) == 2  # fmt: skip
     assert "problem 'paper' has no analytic front" in capsys.readouterr().err
     # the CLI's choices are the study's (kept apart so that the CLI stays light)
-    from benchmark.studies.validation import NORMALISATIONS
+    from benchmark.measure.validation import NORMALISATIONS
 
     with pytest.raises(SystemExit) as exited:
         main(["validate", "--normalise", "sideways"])
@@ -86,7 +86,7 @@ def test_validate_normalised_by_the_analytic_front(capsys: pytest.CaptureFixture
 
 
 def test_smpso_validation_rows_carry_jmetalpy_beside_smpso() -> None:
-    from benchmark.studies.validation import JMETALPY_SMPSO, markdown_table, published_rows
+    from benchmark.measure.validation import JMETALPY_SMPSO, markdown_table, published_rows
 
     assert published_rows(["smpso"], ["zdt4"], "none") == {}
     assert published_rows(["nsga2"], ["zdt4"], "front") == {}
@@ -114,16 +114,18 @@ def test_perf_reports_every_path_and_their_bitwise_agreement(tmp_path: Path, cap
     import json
 
     from problems.planning import simd
+    from studies.cli import main as studies_main
 
     out = tmp_path / "perf.json"
     args = ["perf", "--steps", "24", "--pop", "37", "--repeats", "1", "--numpy-pop", "10"]
-    assert main([*args, "--json", str(out)]) == 0
+    assert studies_main([*args, "--json", str(out)]) == 0
     report = json.loads(out.read_text())
     names = {4: "avx2x4", 8: "avx512x8"}
     expected = ["scalar", *(names[w] for w in simd.cpu_lane_widths()), "vm"]
     assert [p["path"] for p in report["paths"]] == expected
     assert report["default_path"] == expected[1 if len(expected) > 2 else 0]
     assert all(p["identical_rows"] == 37 and p["per_s"] > 0 for p in report["paths"])
+    assert report["numpy_population"] == 10 and report["numpy_per_s"] > 0
     printed = capsys.readouterr().out
     assert printed.count("bit-identical") == len(expected)
     assert re.search(r"default path: \w+", printed)
@@ -131,9 +133,10 @@ def test_perf_reports_every_path_and_their_bitwise_agreement(tmp_path: Path, cap
 
 def test_perf_on_the_panda_says_where_the_time_goes(capsys) -> None:
     args = ["perf", "--problem", "panda", "--steps", "24", "--pop", "16", "--repeats", "1"]
-    assert main([*args, "--numpy-pop", "8"]) == 0
+    assert main(args) == 0
     printed = capsys.readouterr().out
     assert "problem panda" in printed
+    assert "NumPy: not run" in printed  # bench perf has no NumPy rollout; the studies' perf has
     shares = dict(re.findall(r"(clearance|RNEA and costs|forward kinematics) (\d+)%", printed))
     assert set(shares) == {"clearance", "RNEA and costs", "forward kinematics"}
     assert all(0 < int(v) < 100 for v in shares.values())

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from benchmark.studies.validation import validate
+from benchmark.measure.validation import validate
 
 
 @pytest.mark.slow

@@ -1,4 +1,4 @@
-"""Cross-checks of the independent NumPy rollout :mod:`benchmark.studies.numpy_rollout`.
+"""Cross-checks of the independent NumPy rollout :mod:`tests.numpy_rollout`.
 
 * F and G against the CasADi product path (:func:`problems.planning.rollout.build_rollout`,
   evaluated by CasADi's VM) on random decision vectors plus the "straight" path, both arms.
@@ -14,11 +14,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from benchmark.studies.numpy_rollout import inverse_dynamics, numpy_rollout
 from problems.planning.rollout import build_rollout
 from problems.planning.settings import PlanningSettings
 from problems.robot.arms import paper_arm
 from problems.robot.model import RobotModel
+from tests.numpy_rollout import inverse_dynamics, numpy_rollout
 from tests.pin_oracle import pinocchio_model
 
 VARIANTS = ("paper", "paper-tight")

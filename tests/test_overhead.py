@@ -17,7 +17,7 @@ import algorithms
 from algorithms.random_search import RandomSearch
 from benchmark.cli import main
 from benchmark.experiments import runner
-from benchmark.studies.overhead import algorithm_names, markdown_table, measure_algorithms
+from benchmark.measure.overhead import algorithm_names, markdown_table, measure_algorithms
 
 PLUGIN = "t-overhead-sleeper"
 SLEEP = 0.004  # seconds of the plug-in's own work per generation
@@ -88,7 +88,7 @@ def test_the_run_is_a_campaigns_run(monkeypatch: pytest.MonkeyPatch) -> None:
         seen.append((budget, seed, tuple(checkpoints)))
         return real(problem, algorithm, budget, seed, checkpoints)
 
-    monkeypatch.setattr("benchmark.studies.overhead.run_algorithm", spy)
+    monkeypatch.setattr("benchmark.measure.overhead.run_algorithm", spy)
     (row,) = measure_algorithms(["nsga2"], "zdt1", pop=20, budget=300, warm_up=False)
     from benchmark.experiments.cells import plan
     from benchmark.experiments.config import Experiment
@@ -149,7 +149,7 @@ def test_overhead_command_refuses_bad_input(
 
 
 def test_repeats_keep_the_fastest_run(monkeypatch: pytest.MonkeyPatch) -> None:
-    from benchmark.studies import overhead
+    from benchmark.measure import overhead
 
     walls = iter([3.0, 1.0, 2.0])
     real = overhead._measure_cell
@@ -165,7 +165,7 @@ def test_repeats_keep_the_fastest_run(monkeypatch: pytest.MonkeyPatch) -> None:
 
 
 def test_against_pymoo_times_both_loops_for_every_seed(capsys: pytest.CaptureFixture[str]) -> None:
-    from benchmark.studies.overhead import against_pymoo
+    from benchmark.measure.overhead import against_pymoo
 
     report = against_pymoo("nsga2", "zdt1", seeds=3, pop=20, budget=200)
     assert len(report.seeds) == 3 and len(set(report.seeds)) == 3

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 import problems
-from benchmark.studies.numpy_rollout import numpy_rollout
 from problems.planning.problem import TrajectoryProblem
 from problems.robot import arms
 from problems.scenes import PANDA_SETTINGS, PANDA_T_FINAL
+from tests.numpy_rollout import numpy_rollout
 from tests.test_collision import brute_force_clearance
 
 N_STEPS = 120
@@ -126,7 +126,8 @@ def test_bench_list_shows_the_panda_problems_with_their_options(capsys) -> None:
 
 def test_run_keys_pin_the_urdf_and_leave_the_paper_keys_alone() -> None:
     from benchmark.experiments.cells import resolve_cell
-    from benchmark.experiments.config import Component, Experiment
+    from benchmark.experiments.component import Component
+    from benchmark.experiments.config import Experiment
 
     exp = Experiment(problems=("panda", "paper"))
     panda = resolve_cell(exp, Component.of("panda"), Component.of("nsga2"), 0)

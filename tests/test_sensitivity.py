@@ -1,5 +1,5 @@
 """The leave-one-out sensitivity of a study's verdicts to its reference sets
-(benchmark/studies/sensitivity.py): one row per study and left-out algorithm, the same
+(studies/sensitivity.py): one row per study and left-out algorithm, the same
 references as `bench reference build --without-algo` makes, and no change where the left-out
 algorithm gave the union no point."""
 
@@ -15,7 +15,7 @@ from benchmark.cli import main
 from benchmark.experiments.campaign import run_campaign
 from benchmark.experiments.config import build_experiment
 from benchmark.results import Results
-from benchmark.studies.sensitivity import leave_one_out, verdicts
+from studies.sensitivity import leave_one_out, verdicts
 
 PROBLEMS = ["c3dtlz1", "zdt1"]
 

@@ -153,7 +153,7 @@ def test_invalid_options_name_the_value(options: dict[str, object], match: str) 
 @pytest.mark.slow
 @pytest.mark.parametrize("problem", ["zdt4", "dtlz1"])
 def test_smpso_matches_jmetalpy_and_beats_mopso(problem: str) -> None:
-    from benchmark.studies.validation import JMETALPY_SMPSO, validate
+    from benchmark.measure.validation import JMETALPY_SMPSO, validate
 
     hv = validate(["smpso", "mopso"], [problem], seeds=5, normalise="front")
     ours, mopso = hv[("smpso", problem)], hv[("mopso", problem)]

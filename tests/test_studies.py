@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from benchmark.studies.calibration import (
+from benchmark.measure.calibration import (
     PANDA_CALIBRATION,
     SPEC_CALIBRATION,
     calibrate,
-    convergence,
 )
+from studies.convergence import convergence
 
 
 @pytest.mark.slow

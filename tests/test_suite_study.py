@@ -6,7 +6,7 @@ import pandas as pd
 import pytest
 
 from benchmark.analysis.statistics import summary_table
-from benchmark.studies.suite_study import family_table, instance_of, instance_verdicts
+from studies.suite_study import family_table, instance_of, instance_verdicts
 
 
 def _tidy(values: dict[str, dict[str, float]], seeds: int = 8) -> pd.DataFrame:

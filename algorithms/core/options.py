@@ -43,7 +43,7 @@ Why dataclass field metadata, and not attrs or pydantic: the configurations are 
 dataclasses whose ``asdict`` feeds the run keys and whose ``dataclasses.replace`` users call,
 so staying a dataclass keeps both exactly as they were; metadata is the standard library's own
 place for per-field facts, adds no dependency and costs no import, which lets the command line
-read the declarations of ``bench run`` and ``bench reproduce`` without importing the
+read the declarations of ``bench run`` and ``python -m studies reproduce`` without importing the
 optimisers (pydantic alone takes longer to import than the whole ``bench --help`` budget, and
 either library would give the project a second way of writing a configuration class). The
 metadata is a plain mapping rather than an object of this module so that a declaring module

@@ -1,6 +1,7 @@
-"""The ``bench`` command line: a table of commands, each a parser and a handler side by side
-(:mod:`.experiments`: run, report, plot, list; :mod:`.measure`: reproduce, perf,
-calibrate, convergence, overhead, validate; :mod:`.references`: reference). Every handler raises :class:`UsageError` (or the
+"""The ``bench`` command line: a table of commands, each a parser and a handler side by side,
+in groups by kind (:mod:`.experiments`: run, report, plot, list, verify; :mod:`.measure`:
+perf, calibrate, scenes, overhead, validate; :mod:`.references`: reference). Every handler
+raises :class:`UsageError` (or the
 configuration, plug-in and store errors) for bad input; :func:`main` prints it on one line
 and exits 2.
 
@@ -18,9 +19,15 @@ import warnings
 from collections.abc import Sequence
 
 from . import experiments, measure, references
-from ._common import EXIT_USAGE, is_input_error
+from ._common import EXIT_USAGE, Command, is_input_error
 
-COMMANDS = experiments.COMMANDS + measure.COMMANDS + references.COMMANDS
+#: the commands by kind, in the order ``bench --help`` lists them
+GROUPS: tuple[tuple[str, tuple[Command, ...]], ...] = (
+    ("experiments", experiments.COMMANDS),
+    ("measurements", measure.COMMANDS),
+    ("reference sets", references.COMMANDS),
+)
+COMMANDS = tuple(cmd for _, group in GROUPS for cmd in group)
 
 _EPILOG = """examples:
   bench run --algo mopso --seeds 10            the paper problem, 10 seeds, into results/default
@@ -30,7 +37,6 @@ _EPILOG = """examples:
   bench report --name cmp --format markdown    indicators, statistics; tables in results/cmp/report
   bench report --name cmp --html               also one self-contained page, report/report.html
   bench plot --name cmp                        figures in results/cmp/plots
-  bench reproduce                              the paper's study -> docs/reproduction.md
   bench list -v                                problems, algorithms, indicators, with origins
   bench reference show                         the fixed reference sets indicators normalise by
 
@@ -48,24 +54,45 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_USAGE, f"bench: error: {message}\n")
 
 
-def build_parser(only: str | None = None) -> argparse.ArgumentParser:
-    """The ``bench`` parser; with ``only``, the other commands are listed (for ``--help`` and
-    the "invalid choice" error) but their arguments are not added."""
+_DESCRIPTION = (
+    "trajbench: compare multi-objective optimisers on obstacle-avoiding trajectory\n"
+    "planning for a 7-DOF arm (Liu et al., Mech. Sci. 13, 2022) and on ZDT/DTLZ."
+)
+
+
+def _grouped(groups: Sequence[tuple[str, Sequence[Command]]]) -> str:
+    """The commands listed under their kind, one line each (``bench --help``)."""
+    width = max(len(cmd.name) for _, group in groups for cmd in group) + 2
+    lines = []
+    for kind, group in groups:
+        lines += ["", f"{kind}:"] + [f"  {cmd.name:{width}s}{cmd.help}" for cmd in group]
+    return "\n".join(lines)
+
+
+def build_parser(
+    only: str | None = None,
+    groups: Sequence[tuple[str, Sequence[Command]]] = GROUPS,
+    prog: str = "bench",
+) -> argparse.ArgumentParser:
+    """The parser of ``groups``' commands; with ``only``, the other commands are listed (for
+    ``--help`` and the "invalid choice" error) but their arguments are not added."""
+    epilog = _EPILOG if groups is GROUPS else None
     parser = _Parser(
-        prog="bench",
+        prog=prog,
+        usage=f"{prog} [-h] COMMAND ...",
         formatter_class=argparse.RawDescriptionHelpFormatter,
-        description=(
-            "trajbench: compare multi-objective optimisers on obstacle-avoiding trajectory\n"
-            "planning for a 7-DOF arm (Liu et al., Mech. Sci. 13, 2022) and on ZDT/DTLZ."
-        ),
-        epilog=_EPILOG,
+        description=(_DESCRIPTION if groups is GROUPS else "") + "\n" + _grouped(groups),
+        epilog=epilog,
     )
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for cmd in COMMANDS:
-        p = sub.add_parser(cmd.name, help=cmd.help, description=cmd.description)
-        if only is None or cmd.name == only:
-            cmd.configure(p)
-        p.set_defaults(handler=cmd.handler)
+    sub = parser.add_subparsers(
+        dest="command", metavar="COMMAND", parser_class=_Parser, help=argparse.SUPPRESS
+    )
+    for _, group in groups:
+        for cmd in group:
+            p = sub.add_parser(cmd.name, description=cmd.description)
+            if only is None or cmd.name == only:
+                cmd.configure(p)
+            p.set_defaults(handler=cmd.handler)
     return parser
 
 
@@ -81,9 +108,14 @@ def _command_name(argv: Sequence[str]) -> str:
     return next((word for word in argv if not word.startswith("-")), "")
 
 
-def main(argv: Sequence[str] | None = None) -> int:
+def main(
+    argv: Sequence[str] | None = None,
+    commands: Sequence[tuple[str, Sequence[Command]]] = GROUPS,
+    prog: str = "bench",
+) -> int:
+    """Run one command of ``commands`` (by kind; ``bench``'s own by default) on ``argv``."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    parser = build_parser(only=_command_name(argv))
+    parser = build_parser(only=_command_name(argv), groups=commands, prog=prog)
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help()
@@ -97,7 +129,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Exception as exc:
         if not is_input_error(exc):
             raise
-        print(f"bench: error: {exc}", file=sys.stderr)
+        print(f"{prog}: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     finally:
         warnings.formatwarning = formatter

@@ -1,5 +1,5 @@
-"""``bench perf``, ``calibrate``, ``convergence``, ``overhead`` and ``validate``: the
-measurement commands behind docs/measurements.md."""
+"""``bench perf``, ``calibrate``, ``scenes``, ``overhead`` and ``validate``: measurements a
+user runs on their own problems and optimisers (docs/measurements.md)."""
 
 from __future__ import annotations
 
@@ -9,20 +9,19 @@ import json
 import os
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 from .. import atomic
 from ..experiments.options import ExperimentOptions
-from ..studies.reproduction_config import ReproductionConfig
+
+if TYPE_CHECKING:
+    from ..measure.perf import RolloutFn
+
 from ._common import (
     EXIT_OK,
     Command,
     UsageError,
-    add_declared_options,
-    add_store_options,
     check_writable_file,
-    declared_flag,
-    declared_values,
     positive_int,
     usage_errors,
 )
@@ -32,7 +31,9 @@ def _progress(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
-def _configure_perf(p: argparse.ArgumentParser) -> None:
+def configure_perf(p: argparse.ArgumentParser, numpy_baseline: bool = False) -> None:
+    """The arguments of ``bench perf``; with ``numpy_baseline`` also ``--numpy-pop`` (the
+    studies' ``python -m studies perf``, which has the NumPy oracle of the tests)."""
     p.add_argument("--problem", default="paper", help="robot problem (default: paper)")
     p.add_argument("--pop", type=positive_int, default=1000, help="population size (default 1000)")
     p.add_argument("--steps", type=positive_int, default=400, help="time steps N (default 400)")
@@ -40,9 +41,12 @@ def _configure_perf(p: argparse.ArgumentParser) -> None:
         "--repeats", type=positive_int, default=5, help="timed repeats, best kept (default 5)"
     )
     p.add_argument("--threads", type=positive_int, help="worker threads (default: all cores)")
-    p.add_argument(
-        "--numpy-pop", type=positive_int, help="rollouts for the NumPy baseline (default: --pop)"
-    )
+    if numpy_baseline:
+        p.add_argument(
+            "--numpy-pop",
+            type=positive_int,
+            help="rollouts for the NumPy baseline (default: --pop)",
+        )
     p.add_argument("--json", metavar="FILE", help="also write the figures to this JSON file")
     p.add_argument(
         "--suite",
@@ -51,8 +55,10 @@ def _configure_perf(p: argparse.ArgumentParser) -> None:
     )
 
 
-def _perf(args: argparse.Namespace) -> int:
-    from ..studies.perf import measure, suite_rate_lines, suite_rates, to_json
+def run_perf(args: argparse.Namespace, numpy_rollout: RolloutFn | None = None) -> int:
+    """``bench perf``; with ``numpy_rollout`` (``(robot, settings, x) -> (F, G)``) also the
+    rollouts/s of that implementation and its agreement with the compiled path."""
+    from ..measure.perf import measure, suite_rate_lines, suite_rates, to_json
 
     check_writable_file(args.json, "--json")
     common = {"population": args.pop, "repeats": args.repeats, "threads": args.threads}
@@ -65,7 +71,8 @@ def _perf(args: argparse.Namespace) -> int:
             report = measure(
                 args.problem,
                 n_steps=args.steps,
-                numpy_pop=args.numpy_pop,
+                numpy_pop=getattr(args, "numpy_pop", None),
+                numpy_rollout=numpy_rollout,
                 progress=_progress,
                 **common,
             )
@@ -106,7 +113,7 @@ def _configure_calibrate(p: argparse.ArgumentParser) -> None:
 
 
 def _calibrate(args: argparse.Namespace) -> int:
-    from ..studies.calibration import calibrate, suite_table
+    from ..measure.calibration import calibrate, suite_table
 
     if args.suite is None:
         if args.instance or args.remeasure:
@@ -172,29 +179,6 @@ def _scenes(args: argparse.Namespace) -> int:
             fig = family_figure(arm, family, picked)
             for path in save_figure(fig, out, f"{args.suite}_{arm}_{family}"):
                 print(path)
-    return EXIT_OK
-
-
-def _configure_convergence(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--problem", default="paper", help="robot problem (default paper)")
-    p.add_argument(
-        "--grids", default="100,200,400,800", help="comma list of N (default 100,200,400,800)"
-    )
-    p.add_argument("--samples", type=positive_int, default=300, help="random ξ (default 300)")
-    p.add_argument("--seed", type=int, default=0, help="seed (default 0)")
-
-
-def _convergence(args: argparse.Namespace) -> int:
-    from ..studies.calibration import convergence
-
-    try:
-        grids = tuple(int(v) for v in args.grids.split(","))
-    except ValueError:
-        raise UsageError(f"--grids {args.grids!r} must be a comma list of integers") from None
-    print(f"{args.problem}: {args.samples} uniform ξ (seed {args.seed}), each grid vs 10x finer")
-    with usage_errors():
-        for row in convergence(args.problem, grids=grids, n=args.samples, seed=args.seed):
-            print(row.line())
     return EXIT_OK
 
 
@@ -264,7 +248,7 @@ def _configure_overhead(p: argparse.ArgumentParser) -> None:
 
 
 def _overhead(args: argparse.Namespace) -> int:
-    from ..studies import overhead
+    from ..measure import overhead
 
     if args.against_pymoo is not None and args.algo is None:
         raise UsageError("--against-pymoo needs one --algo NAME")
@@ -314,7 +298,7 @@ def _overhead(args: argparse.Namespace) -> int:
 
 
 def _against_pymoo(args: argparse.Namespace) -> int:
-    from ..studies import overhead
+    from ..measure import overhead
 
     if args.markdown is not None or args.implementation != "default" or args.repeats != 1:
         raise UsageError(
@@ -369,7 +353,7 @@ def _configure_validate(p: argparse.ArgumentParser) -> None:
 
 def _validate(args: argparse.Namespace) -> int:
     from .. import plugins
-    from ..studies.validation import (
+    from ..measure.validation import (
         DEFAULT_PROBLEMS,
         default_algorithms,
         front_scale,
@@ -406,96 +390,15 @@ def _validate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _int_list(text: str) -> tuple[int, ...]:
-    """``"100,1000"`` -> ``(100, 1000)``."""
-    try:
-        return tuple(int(v) for v in text.split(",") if v.strip())
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: give integers like 100,1000") from None
-
-
-def _configure_reproduce(p: argparse.ArgumentParser) -> None:
-    add_store_options(p, "reproduction")
-    # the study's options, as declared in benchmark/studies/reproduction_config.py
-    add_declared_options(p, ReproductionConfig, with_defaults=True, nsga2_pops={"type": _int_list})
-    p.add_argument(
-        "--docs",
-        metavar="DIR",
-        help="where reproduction.md and its figures go (default: the project's docs/)",
-    )
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
-
-
-def _command_line(config: ReproductionConfig) -> str:
-    """``bench reproduce`` with the flags whose values differ from the declared defaults."""
-    words = ["bench reproduce"]
-    for f in dataclasses.fields(config):
-        value = getattr(config, f.name)
-        if f.metadata.get("cli", True) and f.name != "jobs" and value != f.default:
-            text = ",".join(map(str, value)) if isinstance(value, tuple) else str(value)
-            words.append(f"{declared_flag(f)} {text}")
-    return " ".join(words)
-
-
-def _reproduce(args: argparse.Namespace) -> int:
-    from ..paths import docs_dir, results_dir
-    from ..studies.reproduction import reproduce, write
-
-    with usage_errors():
-        values: dict[str, Any] = declared_values(args, ReproductionConfig)
-        values["out"] = Path(args.out) if args.out else results_dir()
-        config = ReproductionConfig(**values)
-        docs = Path(args.docs) if args.docs is not None else docs_dir()
-    try:
-        docs.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise UsageError(f"--docs {str(docs)!r} cannot be created ({exc.strerror})") from None
-    check_writable_file(str(docs / "reproduction.md"), "--docs")
-    config = dataclasses.replace(config, docs=docs)
-    with usage_errors():
-        rep = reproduce(config, None if args.quiet else _progress)
-    page = write(rep, _command_line(config))
-    for claim in rep.claims:
-        print(f"{claim.verdict:>22s}  {claim.claim}")
-    print(f"\n{page} written in {rep.seconds:.0f} s (figures in {page.parent / 'reproduction'})")
-    return EXIT_OK
-
-
-def _configure_report_speed(p: argparse.ArgumentParser) -> None:
-    add_store_options(p, "default")
-
-
-def _report_speed(args: argparse.Namespace) -> int:
-    from ..paths import results_dir
-    from ..studies import report_speed
-
-    out = Path(args.out) if args.out is not None else results_dir()
-    with usage_errors():
-        result = report_speed.measure(out / args.name)
-    print("\n".join(result.lines()))
-    return EXIT_OK
-
-
 COMMANDS = (
     Command(
-        "reproduce",
-        "reproduce the paper's study: Figs. 6-12, Table 2, its claims, and NSGA-II",
-        "Run (or reuse from the store) the paper's MOPSO study on `paper` (n_P = 1000, n_R = "
-        "1500, c1 = c2 = 2.05, 101,000 evaluations, 10 seeds, a checkpoint after every flight) "
-        "and NSGA-II at the same budget, and write docs/reproduction.md with the paper's "
-        "figures, Table 2 beside ours, a claims table with bootstrap intervals and verdicts, "
-        "and the comparison of the optimisers. Smaller --budget/--seeds make a quick check.",
-        _configure_reproduce,
-        _reproduce,
-    ),
-    Command(
         "perf",
-        "measure rollouts/s of the compiled, VM and NumPy evaluators",
-        "Measure, in one process, the rollouts per second of the compiled CasADi path, of "
-        "CasADi's virtual machine and of a plain NumPy implementation vectorised over the "
-        "population, the one-time compile time and the peak memory.",
-        _configure_perf,
-        _perf,
+        "measure rollouts/s of the compiled evaluators against CasADi's virtual machine",
+        "Measure, in one process, the rollouts per second of every compiled CasADi path and "
+        "of CasADi's virtual machine, their bitwise agreement, the one-time compile time and "
+        "the peak memory.",
+        configure_perf,
+        run_perf,
     ),
     Command(
         "calibrate",
@@ -516,14 +419,6 @@ COMMANDS = (
         _scenes,
     ),
     Command(
-        "convergence",
-        "grid-convergence study that justifies the default number of steps (docs/spec.md §4)",
-        "For each grid N, the share of random ξ whose f1, f3 are within 1%% and f2 within 2%% of "
-        "the grid 10x finer, and how many feasibility verdicts change.",
-        _configure_convergence,
-        _convergence,
-    ),
-    Command(
         "overhead",
         "the optimisers' own time per generation against the evaluations",
         "With --algo: run each algorithm once as a campaign's cell runs it and split its wall "
@@ -533,15 +428,6 @@ COMMANDS = (
         "1000, n_R = 1500) per iteration on a robot problem and its repository's worst case.",
         _configure_overhead,
         _overhead,
-    ),
-    Command(
-        "report-speed",
-        "time every suite-level table and figure of a stored experiment, from cold",
-        "Open the stored experiment, compute every run's runtimes from its archive log, write "
-        "the suite-level tables (report/suite) and figures (plots/: ECDFs, feasibility, CD "
-        "diagram), timing each stage in one process (docs/runtimes.md).",
-        _configure_report_speed,
-        _report_speed,
     ),
     Command(
         "validate",

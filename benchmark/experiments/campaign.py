@@ -256,7 +256,7 @@ def instances(exp: Experiment, cells: list[Cell]) -> list[dict[str, Any]]:
     import problems
 
     from .. import plugins
-    from .config import Component
+    from .component import Component
 
     suite_of = dict(exp.problem_origins)
     member_of: dict[Component, str] = {}

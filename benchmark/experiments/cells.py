@@ -20,7 +20,8 @@ import problems
 
 from .. import plugins
 from ..store import ComponentConfig, RunConfig, format_label, jsonable
-from .config import Component, Experiment, run_seed
+from .component import Component
+from .config import Experiment, run_seed
 from .runner import checkpoint_schedule
 
 

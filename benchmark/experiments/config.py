@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import json
 import re
 import tomllib
 from collections.abc import Callable, Mapping, Sequence
@@ -45,7 +44,7 @@ from algorithms.population import check_pop_size
 
 from .. import plugins
 from ..paths import results_dir
-from ..store import as_tuples, format_label, jsonable
+from .component import Component
 from .options import (
     DEFAULT_BUDGET,
     DEFAULT_SEEDS,
@@ -56,39 +55,9 @@ from .options import (
     ExperimentOptions,
 )
 
-
-@dataclass(frozen=True)
-class Component:
-    """A problem or algorithm by registry name with user options, kept as canonical JSON so
-    that components are hashable whatever the option values (lists, tables)."""
-
-    name: str
-    options_json: str = "{}"
-
-    @classmethod
-    def of(cls, name: str, options: Mapping[str, Any] | None = None) -> Component:
-        return cls(name, json.dumps(jsonable(dict(options or {})), sort_keys=True))
-
-    @property
-    def options(self) -> dict[str, Any]:
-        """The options as JSON values (lists, not tuples)."""
-        return dict(json.loads(self.options_json))
-
-    @property
-    def options_dict(self) -> dict[str, Any]:
-        """The options as the registries take them (tuples)."""
-        return {k: as_tuples(v) for k, v in self.options.items()}
-
-    def label(self) -> str:
-        return format_label(self.name, self.options)
-
-
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
 
 _DECLARED = {f.name: f for f in dataclasses.fields(ExperimentOptions)}
-
-ComponentSpec = str | tuple[str, Mapping[str, Any]] | Mapping[str, Any] | Component
-
 
 @dataclass(frozen=True)
 class Experiment(ExperimentOptions):

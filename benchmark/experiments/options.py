@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from .config import ComponentSpec
+    from .component import ComponentSpec
 
 
 class ConfigError(ValueError):

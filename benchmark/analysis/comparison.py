@@ -17,33 +17,19 @@ their values do not travel.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from typing import TYPE_CHECKING, NamedTuple
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
-import numpy as np
 import pandas as pd
 
-from ..analysis.ranking import PAIRWISE_TEST, rank_across_problems
-from ..analysis.report import indicator_summary, plain_markdown
-from ..analysis.statistics import ALPHA
+from .ranking import rank_across_problems
+from .report import indicator_summary
+from .statistics import ALPHA
 
 if TYPE_CHECKING:
     from ..results import Results
 
-__all__ = [
-    "Printed",
-    "comparison_cells",
-    "comparison_markdown",
-    "comparison_table",
-    "markdown",
-    "printed_verdict",
-    "run_seconds",
-    "suite_comparison_cells",
-    "suite_comparison_markdown",
-    "suite_comparison_table",
-    "timed_runs",
-    "verdict_changes",
-]
+__all__ = ["comparison_table", "run_seconds", "suite_comparison_table", "timed_runs"]
 
 
 def run_seconds(results: Results) -> pd.DataFrame:
@@ -142,58 +128,6 @@ def comparison_table(
     )
 
 
-class Printed(NamedTuple):
-    """One table as printed: the problem or group it is of (``name``), its ``title`` line and
-    its ``rows`` of cells, the header first."""
-
-    name: str
-    title: str
-    rows: list[list[str]]
-
-
-def comparison_cells(table: pd.DataFrame) -> list[Printed]:
-    """The table of :func:`comparison_table` as printed, one :class:`Printed` per problem, the
-    header row first: median (IQR), the Holm-corrected p-value against the best ("best" in
-    its own row), the evaluations made in the time budget and the seconds per run."""
-
-    def p(value: float, best: bool) -> str:
-        return "best" if best else ("–" if np.isnan(value) else f"{value:.2g}")
-
-    header = ["algorithm", "hv at equal evaluations", "p (Holm)", "hv at equal time", "p (Holm)"]
-    header += ["evaluations in the time", "seconds per run at equal evaluations"]
-    out = []
-    for problem, block in table.groupby("problem", sort=True):
-        rows = [header]
-        for row in block.itertuples(index=False):
-            rows.append(
-                [
-                    str(row.algorithm),
-                    f"{row.hv:.3f} ({row.hv_iqr:.3f})",
-                    p(row.p_holm, row.algorithm == row.best),
-                    f"{row.time_hv:.3f} ({row.time_iqr:.3f})",
-                    p(row.time_p_holm, row.algorithm == row.time_best),
-                    f"{row.time_evaluations:,.0f}",
-                    f"{row.run_seconds:.2f}",
-                ]
-            )
-        title = f"**{problem}** (time budget: {float(block.seconds.iloc[0]):.2f} s)"
-        out.append(Printed(str(problem), title, rows))
-    return out
-
-
-def markdown(parts: Sequence[Printed]) -> str:
-    """Printed tables as Markdown: each title, a blank line, its table, a blank line."""
-    lines = []
-    for _, title, rows in parts:
-        lines += [title, "", plain_markdown(pd.DataFrame(rows[1:], columns=rows[0])), ""]
-    return "\n".join(lines)
-
-
-def comparison_markdown(table: pd.DataFrame) -> str:
-    """:func:`comparison_cells` in Markdown."""
-    return markdown(comparison_cells(table))
-
-
 def suite_comparison_table(
     results: Results,
     timed: Results,
@@ -271,103 +205,3 @@ def suite_comparison_table(
     table = table[order].sort_values(["group", "rank"], kind="stable").reset_index(drop=True)
     table.attrs.update(attrs, alpha=alpha, time_budget=float(clock.time_budget.max()))
     return table
-
-
-def suite_comparison_cells(table: pd.DataFrame) -> list[Printed]:
-    """The table of :func:`suite_comparison_table` as printed, one :class:`Printed` per group,
-    the header row first: mean rank (a "*" marks the optimisers the pairwise tests do not
-    separate from the first), instances won and the median hypervolume, at equal evaluations
-    and at equal time, then the evaluations made in the time and the seconds per run."""
-
-    def mark(rank: float, together: bool) -> str:
-        return f"{rank:.2f}{' *' if together else ''}"
-
-    header = ["algorithm", "mean rank, equal evaluations", "instances won", "median hv"]
-    header += ["mean rank, equal time", "instances won", "median hv", "evaluations in the time"]
-    header += ["seconds per run at equal evaluations"]
-    out = []
-    a = table.attrs
-    for group, block in table.groupby("group", sort=False):
-        rows = [header]
-        for row in block.itertuples(index=False):
-            rows.append(
-                [
-                    str(row.algorithm),
-                    mark(row.rank, row.not_separated),
-                    f"{row.wins:.1f}",
-                    f"{row.hv:.3f}",
-                    mark(row.time_rank, row.time_not_separated),
-                    f"{row.time_wins:.1f}",
-                    f"{row.time_hv:.3f}",
-                    f"{row.time_evaluations:,.0f}",
-                    f"{row.run_seconds:.2f}",
-                ]
-            )
-        title = (
-            f"**{group}** ({int(block.instances.iloc[0])} instances; Friedman p = "
-            f"{a.get(f'{group}: friedman_p', float('nan')):.2g} at equal evaluations, "
-            f"{a.get(f'{group}: time_friedman_p', float('nan')):.2g} at equal time; * = not "
-            f"separated from the first by {PAIRWISE_TEST})"
-        )
-        out.append(Printed(str(group), title, rows))
-    return out
-
-
-def suite_comparison_markdown(table: pd.DataFrame) -> str:
-    """:func:`suite_comparison_cells` in Markdown."""
-    return markdown(suite_comparison_cells(table))
-
-
-#: the printed columns that carry a verdict, per side: (the p column of a scene's table, the
-#: rank column of a suite group's table)
-SIDES = {
-    "equal evaluations": ("hv at equal evaluations", "mean rank, equal evaluations"),
-    "equal time": ("hv at equal time", "mean rank, equal time"),
-}
-
-
-def printed_verdict(rows: list[list[str]], side: str, alpha: float = ALPHA) -> tuple[str, str]:
-    """The verdict a printed table (header row first, as :func:`comparison_cells` or
-    :func:`suite_comparison_cells` make, or a CSV of docs/data/) states on one ``side`` of
-    :data:`SIDES`: the best optimiser and the top group (it and every optimiser not separated
-    from it, sorted, comma-joined). A scene's table names the best in the p column after the
-    side's hypervolume and separates by Holm p < ``alpha``; a suite group's table ranks by the
-    side's mean-rank column (best: the lowest) and marks the top group with "*"."""
-    header, body = rows[0], rows[1:]
-    scene, suite = SIDES[side]
-    if scene in header:
-        p = header.index(scene) + 1
-        best = next(r[0] for r in body if r[p] == "best")
-        top = [r[0] for r in body if r[p] == "best" or (r[p] != "–" and float(r[p]) >= alpha)]
-    else:
-        k = header.index(suite)
-        ranks = {r[0]: float(r[k].rstrip(" *")) for r in body}
-        best = min(ranks, key=ranks.__getitem__)
-        top = [r[0] for r in body if r[k].endswith("*")]
-    return best, ", ".join(sorted(top))
-
-
-def verdict_changes(
-    old: Mapping[str, list[list[str]]], new: Mapping[str, list[list[str]]], alpha: float = ALPHA
-) -> pd.DataFrame:
-    """Per table name in both ``old`` and ``new`` (printed rows) and per side: ``table``,
-    ``side``, ``old_best``, ``new_best``, ``old_top``, ``new_top`` and ``changed`` (``"best"``,
-    ``"top group"``, both joined by ``", "``, or ``""``)."""
-    rows = []
-    for name in [n for n in old if n in new]:
-        for side in SIDES:
-            ob, ot = printed_verdict(old[name], side, alpha)
-            nb, nt = printed_verdict(new[name], side, alpha)
-            what = [w for w, same in (("best", ob == nb), ("top group", ot == nt)) if not same]
-            rows.append(
-                {
-                    "table": name,
-                    "side": side,
-                    "old_best": ob,
-                    "new_best": nb,
-                    "old_top": ot,
-                    "new_top": nt,
-                    "changed": ", ".join(what),
-                }
-            )
-    return pd.DataFrame(rows)

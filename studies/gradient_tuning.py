@@ -1,7 +1,7 @@
 """The tuning table of docs/gradient.md from the stored grid (examples/gradient_tuning.toml).
 
     bench run --config examples/gradient_tuning.toml --jobs 2
-    python examples/gradient_tuning.py [--out DIR] [--csv FILE]
+    python -m studies.gradient_tuning [--out DIR] [--csv FILE]
 
 Prints, per setting (starts per round, IPOPT iterations per start), the median (IQR)
 hypervolume over the tuning seeds and the mean Friedman rank over them; the best median

@@ -1,4 +1,4 @@
-"""How long the suite-level report takes: ``bench report-speed`` (issue target: every
+"""How long the suite-level report takes: ``python -m studies report-speed`` (issue target: every
 suite-level table and figure of 1,500 stored runs in at most 20 s on the project's 2-core
 machine).
 
@@ -51,7 +51,7 @@ class ReportSpeed:
 def measure(directory: Path | str) -> ReportSpeed:
     """Build every suite-level table and figure of the experiment in ``directory`` from cold,
     timing each stage (see the module docstring)."""
-    from ..results import Results
+    from benchmark.results import Results
 
     report = ReportSpeed(Path(directory))
     clock = time.perf_counter()

@@ -1,6 +1,6 @@
 """The figures of Liu et al. (2022), Sect. 6, drawn from our runs: functions of data that
-return a matplotlib ``Figure`` (``bench reproduce`` saves them; see
-:mod:`benchmark.studies.reproduction`).
+return a matplotlib ``Figure`` (``python -m studies reproduce`` saves them; see
+:mod:`studies.reproduction`).
 
 * :func:`min_objectives_over_flights` — Fig. 6, the minimum of each objective per iteration,
   median and interquartile band over seeds;
@@ -24,9 +24,8 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from benchmark.figures.objectives import front_range
 from problems.planning.problem import Simulation
-
-from .objectives import front_range
 
 #: the paper's colours of Fig. 7: feasible (obstacle avoided) red, colliding blue
 FEASIBLE_COLOR, COLLIDING_COLOR = "tab:red", "tab:blue"

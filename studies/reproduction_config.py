@@ -1,6 +1,6 @@
-"""What ``bench reproduce`` runs, declared once (:mod:`algorithms.core.options`): the
+"""What ``python -m studies reproduce`` runs, declared once (:mod:`algorithms.core.options`): the
 dataclass, the command's flags with their defaults in ``--help`` and the command line the page
-echoes all come from these fields. Light (standard library only), so ``bench reproduce
+echoes all come from these fields. Light (standard library only), so ``python -m studies reproduce
 --help`` imports none of the study."""
 
 from __future__ import annotations
@@ -9,10 +9,10 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ..experiments.options import ExperimentOptions
+from benchmark.experiments.options import ExperimentOptions
 
 if TYPE_CHECKING:
-    from ..experiments.config import Experiment
+    from benchmark.experiments.config import Experiment
 
 _COUNT = (1, 10_000_000)
 #: the rules of an experiment's options, which the study's seeds and budget are
@@ -21,7 +21,7 @@ _EXPERIMENT = {f.name: f.metadata for f in fields(ExperimentOptions)}
 
 @dataclass(frozen=True)
 class ReproductionConfig:
-    """What ``bench reproduce`` runs; the defaults are the paper's study."""
+    """What ``python -m studies reproduce`` runs; the defaults are the paper's study."""
 
     seeds: int = field(default=10, metadata={"help": "seeds", "int": _EXPERIMENT["seeds"]["int"]})
     budget: int = field(
@@ -60,7 +60,7 @@ class ReproductionConfig:
             raise ValueError(f"nsga2_pops={self.nsga2_pops!r}: populations must be integers >= 1")
 
     def experiment(self) -> Experiment:
-        from ..experiments.config import Experiment
+        from benchmark.experiments.config import Experiment
 
         problem = "paper" if self.n_steps == 400 else ("paper", {"n_steps": self.n_steps})
         algs: list[Any] = [("mopso", {"archive_size": self.archive, "c1": 2.05, "c2": 2.05})]

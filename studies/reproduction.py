@@ -1,16 +1,16 @@
-"""``bench reproduce``: the study of Liu et al. (2022), Sect. 6, on our reconstruction.
+"""``python -m studies reproduce``: the study of Liu et al. (2022), Sect. 6, on our reconstruction.
 
 One experiment (stored like any other, so a second call reuses every finished run): the
 paper's MOPSO (n_P = 1000, n_R = 1500, c1 = c2 = 2.05, 101,000 evaluations = the initial swarm
 and 100 flights, an archive checkpoint after every flight) and NSGA-II at the same budget with
 populations 100 (its default) and 1000, 10 seeds each, on ``paper``. From it:
 
-* the paper's Figs. 6–12 (:mod:`benchmark.figures.paper`; Fig. 9 is
+* the paper's Figs. 6–12 (:mod:`studies.paper_figures`; Fig. 9 is
   :func:`benchmark.figures.robot.arm_figure`);
 * S2 and S3 as the paper chooses them — the feasible non-dominated solutions with minimum f2
   and minimum f3 — taken from the union of the MOPSO's fronts over all seeds (each seed's own
   S2/S3 enter the claims table, as medians over seeds), beside the paper's Table 2;
-* a claims table (:data:`benchmark.studies.claims.CLAIMS`): each qualitative claim of Sect. 6
+* a claims table (:data:`studies.claims.CLAIMS`): each qualitative claim of Sect. 6
   as a measurable statement, the measured
   outcome with a bootstrap 95 % interval over seeds, and a verdict;
 * the comparison with NSGA-II by the statistics of ``bench report``;
@@ -35,20 +35,19 @@ import pandas as pd
 from matplotlib.figure import Figure
 from moocore import is_nondominated
 
+from benchmark import atomic
+from benchmark.analysis.report import algorithm_label
+from benchmark.api import run_experiment
+from benchmark.figures import objectives, robot
+from benchmark.measure.perf import cpu_model
+from benchmark.paths import docs_dir
+from benchmark.results import Results
+from benchmark.store import StoredRun
+from benchmark.store.runs import environment
 from problems.planning.problem import Simulation, TrajectoryProblem
-
-from .. import atomic
-from ..analysis.report import algorithm_label
-from ..api import run_experiment
-from ..figures import objectives, robot
-from ..figures import paper as paper_figures
-from ..paths import docs_dir
-from ..results import Results
-from ..store import StoredRun
-from ..store.runs import environment
-from .claims import Claim, Evidence, assess
-from .perf import cpu_model
-from .reproduction_config import ReproductionConfig
+from studies import paper_figures
+from studies.claims import Claim, Evidence, assess
+from studies.reproduction_config import ReproductionConfig
 
 #: The paper's reported values (Table 2 and the text of Sect. 6).
 PAPER_TABLE2 = {
@@ -345,7 +344,7 @@ def _trajectories(rep: Reproduction, image_dir: str) -> list[str]:
 
 
 def _claims(rep: Reproduction, image_dir: str) -> list[str]:
-    """One row per claim of :data:`~benchmark.studies.claims.CLAIMS`, as measured."""
+    """One row per claim of :data:`~studies.claims.CLAIMS`, as measured."""
     return [
         "## Claims of Sect. 6",
         "",

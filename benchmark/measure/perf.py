@@ -10,8 +10,9 @@ trajectory problem it measures:
    repeats interleaved across paths (so drift of the machine's speed hits all alike), best kept,
    with NumPy's BLAS limited to one thread so its idle threads cannot steal the cores;
 3. rollouts per second of CasADi's virtual machine on the same function;
-4. rollouts per second of the plain NumPy implementation vectorised over the population
-   (:mod:`benchmark.studies.numpy_rollout`), on a subset if ``numpy_pop`` is smaller;
+4. with a ``numpy_rollout`` (the tests' independent NumPy implementation, which
+   ``python -m studies perf`` passes), its rollouts per second vectorised over the population,
+   on a subset if ``numpy_pop`` is smaller;
 5. whether each path's F and G are bit-identical to the scalar C path's (rows compared; NaN
    equals NaN), the NumPy implementation's agreement, the default path and peak memory;
 6. where one time step's arithmetic goes (SX instruction counts of kinematics, Jacobian,
@@ -50,8 +51,6 @@ from problems.planning.problem import TrajectoryProblem
 from problems.planning.rollout import build_rollout
 from problems.planning.settings import CapsuleObstacle, PlanningSettings, Sphere
 from problems.robot.model import RobotModel
-
-from .numpy_rollout import numpy_rollout
 
 
 @dataclass(frozen=True)
@@ -114,7 +113,9 @@ class PerfReport:
             f"{r.threads} thread(s); CPU: {r.cpu}",
             f"  default path: {r.default_path} (warm-cache load {r.load_seconds:.3f} s)",
             f"  {'path':10s} {'compile':>8s} {f'{r.threads} thr/s':>11s} {'1 thr/s':>9s} "
-            f"{'vs scalar':>9s} {'vs NumPy':>9s}  F, G vs scalar C",
+            f"{'vs scalar':>9s}"
+            + (f" {'vs NumPy':>9s}" if r.numpy_population else "")
+            + "  F, G vs scalar C",
         ]
         for p in r.paths:
             compile_s = f"{p.compile_seconds:7.2f}s" if p.path != "vm" else "      –"
@@ -125,7 +126,9 @@ class PerfReport:
             )
             out.append(
                 f"  {p.path:10s} {compile_s:>8s} {p.per_s:11,.0f} {p.per_s_1thread:9,.0f} "
-                f"{p.per_s / scalar.per_s:8.2f}x {p.per_s / r.numpy_per_s:8.1f}x  {same}"
+                f"{p.per_s / scalar.per_s:8.2f}x"
+                + (f" {p.per_s / r.numpy_per_s:8.1f}x" if r.numpy_population else "")
+                + f"  {same}"
             )
         out += (
             [
@@ -135,7 +138,7 @@ class PerfReport:
                 f"({r.rows_left_out_numpy} diverged/chaotic rows left out)",
             ]
             if r.numpy_population
-            else ["  NumPy: not run (the scene has capsule obstacles; it handles spheres only)"]
+            else ["  NumPy: not run (no NumPy rollout given, or the scene has capsule obstacles)"]
         )
         out += [
             f"  peak resident memory {r.peak_rss_mb:.0f} MB",
@@ -205,6 +208,9 @@ def _identical_rows(a: list[np.ndarray], b: list[np.ndarray]) -> int:
     return int(same.sum())
 
 
+#: an independent rollout: ``(robot, settings, x (m, n_var)) -> (F (m, n_obj), G (m, n_constr))``
+RolloutFn = Callable[[RobotModel, PlanningSettings, np.ndarray], tuple[np.ndarray, np.ndarray]]
+
 #: the timed evaluators of one compiled path: at ``threads`` threads and at one thread
 Pair = tuple[BatchEvaluator, BatchEvaluator]
 
@@ -216,6 +222,7 @@ def measure(
     repeats: int = 5,
     threads: int | None = None,
     numpy_pop: int | None = None,
+    numpy_rollout: RolloutFn | None = None,
     seed: int = 0,
     progress: Callable[[str], None] | None = None,
 ) -> PerfReport:
@@ -247,10 +254,10 @@ def measure(
         outputs["vm"], vm_rates = _time_vm(fast, x, threads)
 
     m = population if numpy_pop is None else min(numpy_pop, population)
-    if all(isinstance(obs, Sphere) for obs in settings.obstacles):
+    if numpy_rollout is not None and all(isinstance(obs, Sphere) for obs in settings.obstacles):
         say(f"timing the NumPy implementation on {m} rollouts ...")
-        f_numpy, rate_numpy = _time_numpy(robot, settings, x[:m])
-    else:  # the NumPy reference handles spheres only: no baseline for capsule scenes
+        f_numpy, rate_numpy = _time_numpy(numpy_rollout, robot, settings, x[:m])
+    else:  # none given, or capsules (the NumPy reference handles spheres only)
         m, f_numpy, rate_numpy = 0, np.empty((0, 3)), float("nan")
 
     scalar = outputs["scalar"]
@@ -401,7 +408,7 @@ def _time_vm(
 
 
 def _time_numpy(
-    robot: RobotModel, settings: PlanningSettings, x: np.ndarray
+    numpy_rollout: RolloutFn, robot: RobotModel, settings: PlanningSettings, x: np.ndarray
 ) -> tuple[np.ndarray, float]:
     """F (m, n_obj) of the NumPy implementation for ``x`` (m, n_var) and its rollouts/s,
     after a warm-up on the first 20 rows."""

@@ -13,24 +13,40 @@ against them, and its verdicts are compared with those under the full reference:
 
 The rebuilt references are ordinary collection files (``bench reference build --without-algo``
 makes the same ones) written to a folder the caller names.
+
+Run from a checkout's root (the command prints the table):
+
+The leave-one-out sensitivity of the studies' verdicts to their reference sets
+(docs/references.md): every algorithm of the reference union left out in turn.
+
+    python -m studies.sensitivity --campaign reference-campaign-v2-robot \
+        --campaign reference-campaign-v2-suite --study comparison --study suite-comparison \
+        --study suite-study [--out DIR] [--csv FILE]
+
+Prints, in Markdown, one row per study and left-out algorithm: on how many problems the best
+optimiser or the top group changed, whether the leader across problems changed, how many
+pairwise decisions flipped, and which. ``--csv`` also writes the table as printed (docs/data/comparison/sensitivity.csv).
 """
 
 from __future__ import annotations
 
+import argparse
 import itertools
+import tempfile
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
 
-from ..analysis import references
-from ..analysis.ranking import rank_across_problems
-from ..analysis.reference_build import campaign_record, union_entries
-from ..analysis.report import indicator_summary
-from ..analysis.statistics import ALPHA
-from ..results import Results
-from ..store import StoredRun
+from benchmark.analysis import references
+from benchmark.analysis.ranking import rank_across_problems
+from benchmark.analysis.reference_build import campaign_record, union_entries
+from benchmark.analysis.report import indicator_summary, plain_markdown
+from benchmark.analysis.statistics import ALPHA
+from benchmark.paths import results_dir
+from benchmark.results import Results
+from benchmark.store import StoredRun
 
 __all__ = ["Verdicts", "leave_one_out", "reference_file", "verdicts"]
 
@@ -155,3 +171,43 @@ def _compare(study: str, label: str, old: Verdicts, new: Verdicts) -> dict[str, 
 
 def _group(names: frozenset[str]) -> str:
     return "{" + ", ".join(sorted(names)) + "}"
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=None, help="results folder")
+    parser.add_argument("--campaign", action="append", required=True, help="a reference campaign")
+    parser.add_argument("--study", action="append", required=True, help="a study to re-judge")
+    parser.add_argument("--csv", type=Path, default=None, help="also write the table here")
+    args = parser.parse_args(argv)
+    out = args.out if args.out is not None else results_dir()
+    with tempfile.TemporaryDirectory() as work:
+        table = leave_one_out(
+            {name: out / name for name in args.study},
+            [out / name for name in args.campaign],
+            Path(work),
+            progress=lambda msg: print(f"  {msg}", flush=True),
+        )
+    printed = printed_table(table)
+    print(plain_markdown(printed))
+    if args.csv is not None:
+        printed.to_csv(args.csv, index=False)
+
+
+def printed_table(table: pd.DataFrame) -> pd.DataFrame:
+    """The table as docs/comparison.md shows it (docs/data/comparison/sensitivity.csv)."""
+    return pd.DataFrame(
+        {
+            "study": table.study,
+            "reference without": table.left_out,
+            "best changed": table.best_changed.astype(str),
+            "top group changed": table.top_changed.astype(str),
+            "leader changed": table.leader_changed.map({True: "yes", False: "no"}),
+            "pairs flipped": table.pairs_flipped.astype(str),
+            "what changed": table.changes.replace("", "–"),
+        }
+    )
+
+
+if __name__ == "__main__":
+    main()

@@ -17,10 +17,9 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+from benchmark.analysis.statistics import ALPHA
+from benchmark.store import StoredRun
 from problems.planning.problem import Simulation
-
-from ..analysis.statistics import ALPHA
-from ..store import StoredRun
 
 __all__ = [
     "CLAIMS",

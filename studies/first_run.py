@@ -1,6 +1,6 @@
 """Does a fresh process charge one-time costs to its first run? (docs/experiments.md)
 
-    python examples/first_run.py [--algo agemoea] [--problem paper] [--seeds 4] [--budget 5000]
+    python -m studies.first_run [--algo agemoea] [--problem paper] [--seeds 4] [--budget 5000]
 
 Runs ``--seeds`` cells of one optimiser one after the other in this process, as a worker of
 ``bench run`` does, twice: in a fresh subprocess with the set-up's warm-up (the default), and

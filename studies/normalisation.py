@@ -1,6 +1,6 @@
 """What COCO's normalisation changes, per instance of a suite (docs/runtimes.md).
 
-    python examples/normalisation.py [--suite trajectory-v1] [--out DIR] [--jobs 2]
+    python -m studies.normalisation [--suite trajectory-v1] [--out DIR] [--jobs 2]
 
 Runs random search for one generation (``--pop`` evaluations, seed 0) on every member of the
 suite, into ``<out>/normalisation-<suite>``, and prints per instance, in Markdown: the
@@ -45,13 +45,17 @@ def main(argv: list[str] | None = None) -> None:
     results = open_results(out, name)
     refs = results.reference_sets()
     order = {m.label: i for i, m in enumerate(problems.suite_members(args.suite))}
-    rows = []
+    rows: list[tuple[str, str, float, float, int | str, int | str]] = []
     for run in sorted(results.runs, key=lambda r: order.get(r.config.problem.label, -1)):
         label = run.config.problem.label
         ref = refs[label]
         old_ref = reference_hv(ref.points, ref.ideal, ref.nadir, LEGACY_NORMALISATION)
         new_ref = reference_hv(ref.points, ref.ideal, ref.nadir)
-        entered, _, f = run.archive_arrays()
+        arrays = run.archive_arrays()
+        if arrays is None:  # a run stored before archive logs: no first point to place
+            rows.append((label, ref.name, old_ref, new_ref, "no archive log", ""))
+            continue
+        entered, _, f = arrays
         if not len(entered):
             rows.append((label, ref.name, old_ref, new_ref, "no feasible point", ""))
             continue
