@@ -8,7 +8,7 @@ The Python API (the ``bench`` command calls the same functions)::
                      seeds=5, budget=5000)
     results = run_experiment(exp, jobs=2)
     results.summary()                 # pandas: median, IQR, tests, ranks per indicator
-    results.plot_fronts()             # a matplotlib Figure
+    views.fronts(results)             # a matplotlib Figure (from benchmark.figures import views)
 
 Plug-ins: :func:`algorithms.register`, :func:`problems.register`,
 :func:`benchmark.indicators.register`, entry points (``trajbench.algorithms``,

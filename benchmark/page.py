@@ -171,7 +171,7 @@ def comparison_cells(
     summary: pd.DataFrame, label: str, by_indicator: dict[str, pd.DataFrame] | None = None
 ) -> pd.DataFrame:
     """The paper table's cells of problem ``label``: rows = optimisers best first (by median
-    hypervolume, as ``Results.ranked_algorithms``), columns = the summary's indicators, values =
+    hypervolume, as :func:`benchmark.analysis.selection.ranked_algorithms`), columns = the summary's indicators, values =
     :class:`tables.Cell` (or ``None``). ``by_indicator``: :func:`comparisons` of ``summary``
     when already at hand."""
     by_indicator = comparisons(summary) if by_indicator is None else by_indicator

@@ -4,7 +4,7 @@ With at least two problems and three optimisers the verdict is the ranking acros
 problems (Friedman, then pairwise Wilcoxon signed-rank tests with Holm's correction,
 :meth:`Results.ranking <benchmark.results.Results.ranking>`, with its critical-difference
 diagram); with two problems or more, the runtime ECDF of the whole experiment and the area
-under it (:meth:`Results.plot_ecdf`, :meth:`Results.auc`), the ECDF per group of problems
+under it (:func:`benchmark.figures.views.ecdf`, :meth:`Results.auc`), the ECDF per group of problems
 where the suites' members are grouped (by suite, arm, family, tier:
 ``Results.problem_groups()``; folded), a paragraph when the area and the final hypervolume
 put different optimisers first (saying whose gap leads at the smallest and the largest
@@ -26,7 +26,9 @@ from typing import TYPE_CHECKING, Any, TypeVar
 
 import pandas as pd
 
+from .analysis import aggregates
 from .analysis.statistics import ALPHA, test_label
+from .figures import views
 from .page_html import figure_html, note, table
 
 if TYPE_CHECKING:
@@ -189,7 +191,7 @@ def _ranking(results: Results, alpha: float) -> list[str]:
     )
     cells = [f'<div class="cell">{table(ranking, "ranking", digits="short")}</div>']
     lead = "<h3>Ranking across the problems</h3>" + lead
-    fig, why = optional("critical-difference diagram", lambda: results.plot_cd(alpha=alpha))
+    fig, why = optional("critical-difference diagram", lambda: views.cd(results, alpha=alpha))
     cells.append(
         note(why)
         if fig is None
@@ -200,10 +202,10 @@ def _ranking(results: Results, alpha: float) -> list[str]:
 
 def _runtimes(results: Any) -> list[str]:
     """The runtime ECDF of the experiment and the areas under it (or notes saying why not).
-    ``results`` is a :class:`Results`, typed ``Any`` because a trajbench without
-    ``plot_ecdf``/``auc`` still draws the page (a note stands in for them)."""
+    ``results`` is a :class:`Results`, typed ``Any`` because results without runtimes or
+    ``auc`` still draw the page (a note stands in for them)."""
     cells = []
-    fig, why = optional("runtime ECDF", lambda: results.plot_ecdf())
+    fig, why = optional("runtime ECDF", lambda: views.ecdf(results))
     cells.append(
         note(why)
         if fig is None
@@ -227,7 +229,7 @@ def _grouped_ecdfs(results: Any) -> list[str]:
         values = sorted({str(v) for v in groups[column] if str(v)})
         if column == "problem" or len(values) < 2:
             continue
-        draw = functools.partial(results.plot_ecdf, by=column)
+        draw = functools.partial(views.ecdf, results, by=column)
         fig, why = optional(f"runtime ECDF per {column}", draw)
         inner = (
             note(why)
@@ -303,7 +305,7 @@ def _agreement(results: Any, summary: pd.DataFrame, labels: list[str], alpha: fl
     final = _final_leader(results, summary, labels, alpha)
     if not final or final == by_area:
         return []
-    budgets, _ = optional("budgets", lambda: results.default_budgets())
+    budgets, _ = optional("budgets", lambda: aggregates.default_budgets(results.budget()))
     gaps = None
     if budgets:
         ends = [budgets[0], budgets[-1]]

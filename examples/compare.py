@@ -13,6 +13,7 @@ import argparse
 from pathlib import Path
 
 from benchmark import Experiment, run_experiment
+from benchmark.figures import views
 
 
 def main(argv: list[str] | None = None) -> Path:
@@ -40,7 +41,7 @@ def main(argv: list[str] | None = None) -> Path:
 
     summary = results.summary()
     summary.to_csv(results.directory / "summary.csv", index=False)
-    figure = results.plot_fronts()
+    figure = views.fronts(results)
     figure.savefig(results.directory / "fronts.png", dpi=120, bbox_inches="tight")
 
     hv = summary[summary.indicator == "hv"]

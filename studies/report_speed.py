@@ -25,6 +25,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from benchmark import reporting
+
 
 @dataclass
 class ReportSpeed:
@@ -67,9 +69,9 @@ def measure(directory: Path | str) -> ReportSpeed:
     lap("open")
     results.runtimes()
     lap("runtimes")
-    written = results.write_suite_tables()
+    written = reporting.write_suite_tables(results)
     lap("tables")
-    written += results.save_suite_plots()
+    written += reporting.save_suite_plots(results)
     lap("figures")
     report.files = len(written)
     return report

@@ -36,9 +36,10 @@ from matplotlib.figure import Figure
 from moocore import is_nondominated
 
 from benchmark import atomic
+from benchmark.analysis import selection
 from benchmark.analysis.report import algorithm_label
 from benchmark.api import run_experiment
-from benchmark.figures import objectives, robot
+from benchmark.figures import objectives, robot, views
 from benchmark.measure.perf import cpu_model
 from benchmark.paths import docs_dir
 from benchmark.results import Results
@@ -165,7 +166,7 @@ def _figures(
 ) -> dict[str, Figure]:
     labels = objectives.objective_labels(mopso_runs[0], 3)
     sims = {name: sel.sim for name, sel in rep.selected.items()}
-    median = rep.results.best_median_runs().get(rep.mopso, mopso_runs[0])
+    median = selection.best_median_runs(rep.results).get(rep.mopso, mopso_runs[0])
     swarm = median.last_batch
     swarm_f = swarm_collides = None
     if swarm is not None:
@@ -192,7 +193,7 @@ def _figures(
     }
     for name, sel in rep.selected.items():
         figs[f"fig9_arm_{name}"] = robot.arm_figure(problem, sel.x, f"{name}", sim=sel.sim)
-    figs["anytime_hv"] = rep.results.plot_anytime()
+    figs["anytime_hv"] = views.anytime(rep.results)
     return figs
 
 

@@ -42,6 +42,7 @@ import problems
 from benchmark import open_results
 from benchmark.analysis.report import plain_markdown
 from benchmark.analysis.statistics import ALPHA
+from benchmark.figures import views
 
 #: the optimisers of the study (docs/suite.md)
 STUDY_ALGORITHMS = ("mopso", "mopso-hv", "nsga2", "moead", "smsemoa", "agemoea", "random")
@@ -192,8 +193,8 @@ def main(argv: list[str] | None = None) -> None:
             _printed(table).to_csv(args.csv / f"{args.name}-{stem}.csv", index=False)
     if args.figures is not None:
         args.figures.mkdir(parents=True, exist_ok=True)
-        results.plot_ecdf("arm").savefig(args.figures / "suite_ecdf_arm.png", dpi=110)
-        results.plot_cd().savefig(args.figures / "suite_cd_hv.png", dpi=110)
+        views.ecdf(results, "arm").savefig(args.figures / "suite_ecdf_arm.png", dpi=110)
+        views.cd(results).savefig(args.figures / "suite_cd_hv.png", dpi=110)
 
 
 def _printed(table: pd.DataFrame) -> pd.DataFrame:

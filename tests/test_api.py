@@ -13,8 +13,10 @@ import pandas as pd
 import pytest
 from matplotlib.figure import Figure
 
-from benchmark import ConfigError, Experiment, open_results, run_experiment
+from benchmark import ConfigError, Experiment, open_results, reporting, run_experiment
+from benchmark.analysis import selection
 from benchmark.cli import main
+from benchmark.figures import views
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -104,16 +106,16 @@ def test_figures_are_returned_and_bench_plot_saves_the_same_set(results) -> None
 
     before = plt.get_fignums()
     for fig in (
-        results.plot_fronts("zdt1"),
-        results.plot_anytime("zdt1"),
-        results.plot_min_objectives("zdt1"),
-        results.plot_boxes("zdt1"),
+        views.fronts(results, "zdt1"),
+        views.anytime(results, "zdt1"),
+        views.min_objectives(results, "zdt1"),
+        views.boxes(results, "zdt1"),
     ):
         assert isinstance(fig, Figure) and fig.axes
     assert plt.get_fignums() == before  # pyplot's global state is untouched
     with pytest.raises(ValueError, match="choose a problem: one of"):
-        results.plot_fronts()
-    paths = results.save_plots()
+        views.fronts(results)
+    paths = reporting.save_plots(results)
     assert {p.name for p in paths} >= {"fronts_zdt1.png", "box_dtlz2.pdf"}
 
 
@@ -144,5 +146,44 @@ def test_plots_and_tables_read_the_same_runs_after_a_reconfiguration(tmp_path: P
     assert main(["report", "--out", str(tmp_path), "--name", "re", "--format", "csv"]) == 0
     tidy = pd.read_csv(tmp_path / "re" / "report" / "indicators.csv")
     assert sorted(set(tidy.seed)) == [0, 1] and len(tidy) == 2 * tidy.indicator.nunique()
-    drawn = {r.key for r in opened.best_median_runs().values()}
+    drawn = {r.key for r in selection.best_median_runs(opened).values()}
     assert drawn <= set(current.keys)
+
+
+def test_results_are_data_and_open_without_the_figures_stack(results) -> None:  # type: ignore[no-untyped-def]
+    """``Results`` returns tables; the figures, selections and writers are functions beside
+    it. Opening and summarising a ZDT experiment in a fresh interpreter imports neither
+    CasADi nor matplotlib."""
+    from benchmark.results import Results
+
+    public = [n for n in dir(Results) if not n.startswith("_")]
+    assert len(public) <= 25, public
+    assert not [n for n in public if n.startswith(("plot_", "save_", "write_"))], public
+    source = ROOT / "benchmark" / "results.py"
+    assert len(source.read_text().splitlines()) <= 400
+    code = (
+        "import sys\n"
+        "from benchmark import open_results\n"
+        f"r = open_results({str(results.directory.parent)!r}, {results.directory.name!r})\n"
+        "assert len(r.summary()) and len(r.runtimes())\n"
+        "print(sorted({m.split('.')[0] for m in sys.modules} & {'casadi', 'matplotlib'}))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=300, cwd=ROOT
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]"
+
+
+def test_the_moved_members_forward_with_a_warning(results) -> None:  # type: ignore[no-untyped-def]
+    """For one release the old ``Results`` members still work, and say where they went."""
+    with pytest.warns(DeprecationWarning, match=r"use benchmark\.figures\.views\.fronts"):
+        fig = results.plot_fronts("zdt1")
+    assert isinstance(fig, Figure) and fig.axes
+    with pytest.warns(DeprecationWarning, match="benchmark.analysis.selection.best_median_runs"):
+        old = results.best_median_runs("zdt1")
+    assert old == selection.best_median_runs(results, "zdt1")
+    with pytest.warns(DeprecationWarning, match="benchmark._moved.default_budgets"):
+        assert results.default_budgets() == [6, 60, 600]  # 600 / 1000 < 1: left out
+    with pytest.raises(AttributeError, match="has no attribute 'plot_nothing'"):
+        results.plot_nothing  # noqa: B018

@@ -12,9 +12,11 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from benchmark import Experiment, run_experiment
+from benchmark import Experiment, reporting, run_experiment
 from benchmark.analysis import attainment as at
+from benchmark.analysis import selection
 from benchmark.figures import attainment as eaf_plots
+from benchmark.figures import views
 from benchmark.results import Results
 
 EMPTY = np.empty((0, 2))
@@ -191,12 +193,12 @@ def results(tmp_path_factory: pytest.TempPathFactory) -> Results:
 
 def test_results_draw_the_eaf_figures(results: Results) -> None:
     before = plt.get_fignums()
-    runs = results.eaf_runs("zdt1")
+    runs = selection.eaf_runs(results, "zdt1")
     assert sorted(runs) == ["mopso", "nsga2"] and all(len(r) == 2 for r in runs.values())
-    fig = results.plot_eaf("zdt1")
+    fig = views.eaf(results, "zdt1")
     assert len(fig.axes) == 2 and fig.axes[0].get_title() == "mopso"
-    assert len(results.plot_eaf("dtlz2").axes) == 3 * 2  # a row per objective pair
-    diff = results.plot_eaf_diff("dtlz2", a="nsga2")
+    assert len(views.eaf(results, "dtlz2").axes) == 3 * 2  # a row per objective pair
+    diff = views.eaf_diff(results, "dtlz2", a="nsga2")
     assert len(diff.axes) == 3 * 2 + 3  # two panels and a colour bar per pair
     assert diff.axes[0].get_title().startswith("nsga2 attains more often than mopso")
     assert plt.get_fignums() == before
@@ -206,7 +208,7 @@ def test_save_plots_writes_the_eaf_figures(results: Results) -> None:
     zdt1 = Results(
         results.directory, keys=[r.key for r in results.runs if r.config.problem.name == "zdt1"]
     )  # one problem keeps the test short; save_plots draws every figure of bench plot
-    paths = zdt1.save_plots()
+    paths = reporting.save_plots(zdt1)
     names = {p.name for p in paths}
     assert {"eaf_zdt1.png", "eaf_zdt1.pdf", "eafdiff_zdt1_mopso_vs_nsga2.png"} <= names
     assert all(p.parent == results.directory / "plots" and p.stat().st_size for p in paths)
@@ -214,18 +216,18 @@ def test_save_plots_writes_the_eaf_figures(results: Results) -> None:
 
 def test_results_eaf_errors_name_the_valid_algorithms(results: Results) -> None:
     with pytest.raises(ValueError, match=r"algorithm 'nsga3' has no runs on zdt1; one of mopso, "):
-        results.plot_eaf_diff("zdt1", a="nsga3")
+        views.eaf_diff(results, "zdt1", a="nsga3")
     with pytest.raises(ValueError, match="choose two different algorithms"):
-        results.plot_eaf_diff("zdt1", a="nsga2", b="nsga2")
+        views.eaf_diff(results, "zdt1", a="nsga2", b="nsga2")
     only = Results(
         results.directory, keys=[r.key for r in results.runs if r.config.algorithm.name == "nsga2"]
     )
     with pytest.raises(ValueError, match="compares two algorithms; zdt1 has runs of nsga2 only"):
-        only.plot_eaf_diff("zdt1")
+        views.eaf_diff(only, "zdt1")
     # a run that raised counts as an empty run: it lowers every level
     failed = Results(results.directory)
     failed.failed = [dataclasses.replace(only.runs[0].config, seed_index=9)]
-    counted = failed.eaf_runs(only.runs[0].config.problem.label)["nsga2"]
+    counted = selection.eaf_runs(failed, only.runs[0].config.problem.label)["nsga2"]
     assert [len(f) > 0 for f in counted] == [True, True, False]
 
 
@@ -240,7 +242,7 @@ def test_many_algorithms_get_the_best_against_its_runners_up(
     )
     hv = zdt1.summary().query("indicator == 'hv'").sort_values("median", ascending=False)
     best, rival = list(hv.algorithm)
-    paths = zdt1.save_plots(figures=["eafdiff"])
+    paths = reporting.save_plots(zdt1, figures=["eafdiff"])
     assert {p.name for p in paths} == {
         f"eafdiff_zdt1_{best}_vs_{rival}.png",
         f"eafdiff_zdt1_{best}_vs_{rival}.pdf",

@@ -147,7 +147,7 @@ def test_problems_use_only_the_core_of_algorithms(
 
 def test_the_graph_sees_real_imports(graph: dict[str, tuple[set[str], set[str]]]) -> None:
     # the reader must find imports it is meant to police, or every check above passes vacuously
-    assert "benchmark.store" in graph["benchmark.experiments.config"][0]
+    assert "benchmark.store" in graph["benchmark.experiments.component"][0]
     assert "problems" in graph["benchmark.experiments.config"][0]
     assert any(m.startswith("problems.planning") for m in graph["problems._builtins"][0])
 

@@ -324,10 +324,10 @@ def test_one_problem_the_verdict_is_its_best_optimiser_and_whether_it_is_signifi
 def test_a_part_the_results_cannot_give_becomes_a_one_line_note() -> None:
     from benchmark.page_verdict import optional
 
-    class Old:  # a trajbench without the method
+    class Old:  # results of a trajbench without the method
         pass
 
-    assert optional("runtime ECDF", lambda: Old().plot_ecdf())[1] == (  # type: ignore[attr-defined]
+    assert optional("runtime ECDF", lambda: Old().ecdf())[1] == (  # type: ignore[attr-defined]
         "runtime ECDF: not available in this version of trajbench"
     )
 
@@ -421,12 +421,17 @@ def test_nothing_is_wider_than_the_window(page, tmp_path: Path, width: int, colu
     assert got["columns"] == [columns, columns], got
 
 
-def test_the_runtime_ecdf_and_its_areas_are_shown_when_the_results_have_them() -> None:
-    """The verdict draws what ``Results.plot_ecdf()`` and ``Results.auc()`` return (here a
-    stand-in for them), and a note in the place of each one that refuses."""
+def test_the_runtime_ecdf_and_its_areas_are_shown_when_the_results_have_them(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The verdict draws what ``views.ecdf(results)`` and ``results.auc()`` return (here
+    stand-ins for them), and a note in the place of each one that refuses."""
     from matplotlib.figure import Figure
 
+    from benchmark.figures import views
     from benchmark.page_verdict import _runtimes
+
+    monkeypatch.setattr(views, "ecdf", lambda results, **kw: results.plot_ecdf(**kw))
 
     class WithRuntimes:
         def plot_ecdf(self) -> Figure:
@@ -546,13 +551,13 @@ def test_the_verdict_says_why_the_area_and_the_final_hypervolume_disagree() -> N
 
     gaps = pd.DataFrame(
         [(p, a, b, g) for p in ("p1", "p2")
-         for a, b, g in (("a", 10, 0.3), ("b", 10, 0.5), ("a", 1000, 0.2), ("b", 1000, 0.05))],
+         for a, b, g in (("a", 10, 0.3), ("b", 10, 0.5), ("a", 10_000, 0.2), ("b", 10_000, 0.05))],
         columns=["problem", "algorithm", "budget", "median"],
     )  # fmt: skip
     fake = types.SimpleNamespace(
         auc=lambda: pd.DataFrame({"algorithm": ["a", "b"], "auc": [0.6, 0.4]}),
         ranking=ranking,
-        default_budgets=lambda: [10, 100, 1000],
+        budget=lambda: 10_000,  # default budgets 10, 100, 1000, 10000: ends 10 and 10000
         fixed_budget=lambda budgets: gaps[gaps.budget.isin(budgets)],
     )
     (text,) = _agreement(fake, summary, ["p1", "p2"], 0.05)

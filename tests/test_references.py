@@ -22,10 +22,11 @@ import pytest
 import problems
 from benchmark.analysis import last_bits, references
 from benchmark.analysis.reference_build import analytic_members, union_entries
-from benchmark.analysis.report import reference_set, summarise, tidy_table, write_report
+from benchmark.analysis.report import reference_set, summarise, tidy_table
 from benchmark.cli import main
 from benchmark.experiments.campaign import run_campaign
 from benchmark.experiments.config import build_experiment
+from benchmark.reporting import write_report_files as write_report
 from benchmark.results import Results
 
 #: a cheap problem without an analytic front (every point feasible): its reference is the

@@ -14,10 +14,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from benchmark import indicators
+from benchmark import indicators, reporting
 from benchmark.analysis import aggregates
 from benchmark.analysis.runtimes import ReferenceScale, gap_trace
 from benchmark.analysis.targets import TARGETS, reference_hypervolume, target_label
+from benchmark.figures import views
 from benchmark.figures.table import NotDrawn
 
 # --- a synthetic run: a sequence of evaluations, its archive log built here ----------------
@@ -507,32 +508,34 @@ def test_results_tables_have_their_documented_columns(results) -> None:  # type:
     auc = results.auc(n_boot=50)
     assert set(auc.algorithm) == {"nsga2", "random"} and auc.auc.between(0, 1).all()
     fb = results.fixed_budget()
-    assert sorted(set(fb.budget)) == results.default_budgets() == [4, 40, 400]
+    assert sorted(set(fb.budget)) == aggregates.default_budgets(results.budget()) == [4, 40, 400]
     assert set(results.feasibility().columns) == {"algorithm", "x", "fraction", "runs"}
     groups = results.problem_groups().set_index("problem")
     assert list(groups.columns) == ["suite", "family", "tier"]
     assert groups.loc["dtlz2"].tolist() == ["test-runtimes", "dtlz", "easy"]
-    assert results.group_columns() == ["family"]  # one tier only: nothing to split
+    assert aggregates.group_columns(results.problem_groups()) == [
+        "family"
+    ]  # one tier only: nothing to split
     by_family = results.auc("family", n_boot=20)
     assert set(by_family.family) == {"zdt", "dtlz"} and (by_family.instances == 1).all()
-    stacked = results.auc_by_groups(n_boot=20)
+    stacked = reporting.auc_by_groups(results, n_boot=20)
     assert set(stacked.group) == {"all", "family = zdt", "family = dtlz"}
-    for fig in (results.plot_ecdf(), results.plot_ecdf("problem"), results.plot_feasibility()):
+    for fig in (views.ecdf(results), views.ecdf(results, "problem"), views.feasibility(results)):
         assert fig.axes
     # the evaluation axis starts at the first generation, where the area under it starts
     pops = {r.record["details"]["effective_pop_size"] for r in results.runs}
-    assert results.first_generation() == min(pops) > 1
-    (line, *_) = results.plot_ecdf().axes[0].get_lines()
-    assert line.get_xdata()[0] == results.first_generation()
+    assert aggregates.first_generation(results.runtimes()) == min(pops) > 1
+    (line, *_) = views.ecdf(results).axes[0].get_lines()
+    assert line.get_xdata()[0] == aggregates.first_generation(results.runtimes())
     if np.isfinite(results.runtimes().seconds).any():
-        assert results.plot_ecdf("problem", axis="seconds").axes
+        assert views.ecdf(results, "problem", axis="seconds").axes
     else:
         with pytest.raises(NotDrawn, match="seconds"):
-            results.plot_ecdf(axis="seconds")
+            views.ecdf(results, axis="seconds")
 
 
 def test_suite_tables_and_figures_are_written(results, monkeypatch) -> None:  # type: ignore[no-untyped-def]
-    written = results.write_suite_tables()
+    written = reporting.write_suite_tables(results)
     names = {p.name for p in written}
     for stem in ("auc", "ert", "fixed_budget", "feasibility"):
         assert {f"{stem}.csv", f"{stem}.md", f"{stem}.tex"} <= names
@@ -546,12 +549,12 @@ def test_suite_tables_and_figures_are_written(results, monkeypatch) -> None:  # 
     )
     ranked.attrs.update(n_problems=4, friedman_p=0.3, pairwise_test="some test", alpha=0.05)
     monkeypatch.setattr(type(results), "ranking", lambda self, *a, **k: ranked)
-    assert "ranking.tex" in {p.name for p in results.write_suite_tables()}
+    assert "ranking.tex" in {p.name for p in reporting.write_suite_tables(results)}
     md = (results.directory / "report" / "suite" / "ranking.md").read_text()
     assert "| nsga2 | 1.25 | random |" in md and "by some test at α = 0.05" in md
     tex = (results.directory / "report" / "suite" / "auc.tex").read_text()
     assert "\\toprule" in tex and "\\bottomrule" in tex
-    paths = results.save_suite_plots()
+    paths = reporting.save_suite_plots(results)
     stems = {p.stem for p in paths}
     assert {"ecdf_evaluations", "feasibility"} <= stems
     timed = getattr(results.runs[0], "batches", None) is not None
@@ -668,7 +671,7 @@ def test_old_format_runs_report_from_their_checkpoints_marked_coarser(
     reached = np.isfinite(coarse.evaluations)
     assert reached.any() and coarse.seconds[reached].isna().all()
     assert set(old.fixed_budget().resolution) == {"checkpoints"}
-    assert {p.name for p in old.write_suite_tables()} >= {"auc.csv", "ert.tex"}
+    assert {p.name for p in reporting.write_suite_tables(old)} >= {"auc.csv", "ert.tex"}
 
 
 def test_fixed_time_is_the_gap_after_the_batches_finished_by_then(results) -> None:  # type: ignore[no-untyped-def]

@@ -374,3 +374,22 @@ def feasibility_at(first: pd.DataFrame, budgets: Sequence[int]) -> pd.DataFrame:
         for b in budgets:
             rows.append((problem, algorithm, int(b), float((values <= b).mean()), len(values)))
     return pd.DataFrame(rows, columns=["problem", "algorithm", "budget", "fraction", "runs"])
+
+
+def default_budgets(budget: int) -> list[int]:
+    """The fixed budgets read by default: ``budget`` and its tenth, hundredth and thousandth
+    (those of at least one evaluation)."""
+    return sorted({max(1, round(budget / 10**k)) for k in range(4) if budget / 10**k >= 1})
+
+
+def first_generation(runtimes: pd.DataFrame) -> float:
+    """The smallest first generation of the runs of a runtimes table (their optimisers'
+    population; 1 for none): where the evaluation axis of the ECDFs and their areas start."""
+    values = runtimes["first_generation"].dropna()
+    return max(1.0, float(values.min())) if len(values) else 1.0
+
+
+def group_columns(groups: pd.DataFrame) -> list[str]:
+    """The columns of a problem-groups table worth splitting by: ``suite`` and every tag
+    with more than one value."""
+    return [c for c in groups.columns[1:] if groups[c].nunique() > 1]

@@ -24,7 +24,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-from matplotlib.figure import Figure
 from scipy import stats
 
 from .statistics import ALPHA, holm, paired_p
@@ -128,20 +127,3 @@ def rank_across_problems(
         alpha=alpha,
         scores=scores,
     )
-
-
-def plot_cd(ranking: Ranking) -> Figure:
-    """The critical-difference diagram of ``ranking``: mean ranks on an axis, bars joining
-    the optimisers the pairwise Wilcoxon–Holm tests do not separate."""
-    import scikit_posthocs as sp
-
-    fig = Figure(figsize=(7.0, 0.5 + 0.35 * len(ranking.ranks)), layout="constrained")
-    ax = fig.add_subplot()
-    sp.critical_difference_diagram(ranking.ranks, ranking.pairwise, alpha=ranking.alpha, ax=ax)
-    ax.set_title(
-        f"{ranking.indicator}: mean rank over {ranking.n_problems} problems (Friedman p = "
-        f"{ranking.p_value:.2g}); bars: not separated by {PAIRWISE_TEST} at "
-        f"α = {ranking.alpha:g}",
-        fontsize=8,
-    )
-    return fig

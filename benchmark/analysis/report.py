@@ -18,21 +18,19 @@ Per problem configuration of an experiment:
 from __future__ import annotations
 
 import collections
-import json
 import math
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pandas as pd
 
 import problems
 
-from .. import atomic, indicators, plugins
-from ..store import ComponentConfig, RunConfig, StoredRun, StoreError, as_tuples
+from .. import indicators, plugins
+from ..store import ComponentConfig, RunConfig, StoredRun, as_tuples
 from .references import find, identity_key, nondominated_union, points_sha256, reference_hv
 from .statistics import ALPHA, COLUMNS, summary_table
 
@@ -302,76 +300,6 @@ def indicator_summary(
     reference set most)."""
     tidy, made = tidy_table(runs, failed, references=references, refs=refs, names=names)
     return summarise(tidy, failed, made)
-
-
-def current_keys(root: Path) -> list[str] | None:
-    """Keys of the cells of the last ``bench run`` on this experiment (from experiment.json),
-    or ``None`` if unknown (then every stored run is reported)."""
-    path = root / "experiment.json"
-    try:
-        text = path.read_text()
-    except OSError:
-        return None
-    try:
-        data = json.loads(text)
-    except ValueError:
-        data = None
-    if not isinstance(data, dict):  # damaged: reading every stored run could mix budgets
-        raise StoreError(
-            f"{str(path)!r} is damaged, so which runs belong to the experiment is unknown; "
-            "run its `bench run` command again (stored runs are kept) to rewrite it"
-        )
-    cells = data.get("cells")
-    return list(cells) if isinstance(cells, list) else None
-
-
-def write_report(
-    root: Path,
-    tidy: pd.DataFrame,
-    summary: pd.DataFrame,
-    refs: dict[str, ReferenceSet],
-    skipped_damaged: Sequence[str] = (),
-) -> Path:
-    """Write indicators.csv, summary.csv, reference_<i>.csv and reference.json under root/report
-    (per problem: the normalisation's name, kind, source, the points' SHA-256 and normalised
-    hypervolume, ideal, nadir).
-    ``skipped_damaged``: keys of damaged runs left out (recorded in reference.json, whose union
-    reference sets were computed without them)."""
-    out = root / "report"
-    out.mkdir(parents=True, exist_ok=True)
-    _atomic_csv(tidy, out / "indicators.csv")
-    _atomic_csv(summary, out / "summary.csv")
-    meta: dict[str, Any] = {}
-    for i, (label, ref) in enumerate(sorted(refs.items())):
-        name = f"reference_{i}.csv"
-        _atomic_csv(
-            pd.DataFrame(ref.points, columns=[f"f{j}" for j in range(ref.points.shape[1])]),
-            out / name,
-        )
-        meta[label] = {
-            "reference": ref.name,
-            "kind": ref.kind,
-            "source": ref.source,
-            "sha256": ref.sha256,
-            "hv": ref.hv,
-            "points": len(ref.points),
-            "file": name,
-            "ideal": ref.ideal.tolist(),
-            "nadir": ref.nadir.tolist(),
-            "hv_reference_point": indicators.REF_POINT,
-            "normalisation": indicators.NORMALISATION,
-        }
-    if skipped_damaged:
-        meta["skipped_damaged_runs"] = {
-            "keys": list(skipped_damaged),
-            "note": "damaged runs left out of every table and of the union reference sets",
-        }
-    atomic.write_text(out / "reference.json", json.dumps(meta, indent=2))
-    return out
-
-
-def _atomic_csv(frame: pd.DataFrame, path: Path) -> None:
-    atomic.write_text(path, frame.to_csv(index=False))
 
 
 def summary_indicators(summary: pd.DataFrame) -> list[tuple[str, bool]]:

@@ -175,7 +175,7 @@ def _configure_report(p: argparse.ArgumentParser) -> None:
 
 
 def _report(args: argparse.Namespace) -> int:
-    from .. import indicators
+    from .. import indicators, reporting
     from ..analysis.report import render
     from ..api import open_results
 
@@ -190,19 +190,17 @@ def _report(args: argparse.Namespace) -> int:
         with usage_errors():  # e.g. a ranking of one problem: refused before anything is written
             text = render(summary, args.format)
     try:
-        where = results.write_report()
+        where = reporting.write_report(results)
     except OSError as exc:
         raise UsageError(
             f"cannot write the report under {str(results.directory)!r}: {exc.strerror}"
         ) from None
     if args.suite_tables:
         with usage_errors():
-            tables = results.write_suite_tables()
+            tables = reporting.write_suite_tables(results)
         print(f"suite tables: {tables[0].parent} ({len(tables)} files)", file=sys.stderr)
     if args.html:
-        from ..page import write_page
-
-        page = write_page(results)
+        page = reporting.write_page(results)
         print(f"page: {page}", file=sys.stderr)
     if args.format == "csv":
         sys.stdout.write(results.tidy().to_csv(index=False))
@@ -266,6 +264,7 @@ def _configure_plot(p: argparse.ArgumentParser) -> None:
 
 
 def _plot(args: argparse.Namespace) -> int:
+    from .. import reporting
     from ..api import open_results
     from ..figures.table import DEFAULT_PICKS, select_for
 
@@ -284,10 +283,11 @@ def _plot(args: argparse.Namespace) -> int:
             chosen = (
                 None if per_problem is None else [e.name for e in select_for(results, per_problem)]
             )
-        paths += results.save_plots(args.runs, tuple(args.pick or DEFAULT_PICKS), figures=chosen)
+        picks = tuple(args.pick or DEFAULT_PICKS)
+        paths += reporting.save_plots(results, args.runs, picks, figures=chosen)
     if suite is None or suite:
         not_drawn: list[str] = []
-        paths += results.save_suite_plots(suite, not_drawn)
+        paths += reporting.save_suite_plots(results, suite, not_drawn)
         for line in not_drawn:  # asked for by --figure: say why there is no file
             print(f"note: not drawn: {line}", file=sys.stderr)
     for path in paths:

@@ -59,6 +59,7 @@ _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
 
 _DECLARED = {f.name: f for f in dataclasses.fields(ExperimentOptions)}
 
+
 @dataclass(frozen=True)
 class Experiment(ExperimentOptions):
     """Everything that defines a campaign, validated at construction.

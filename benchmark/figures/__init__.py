@@ -1,10 +1,12 @@
 """Figures drawn from stored runs, and the one table of them that ``bench plot``,
-:meth:`benchmark.results.Results.save_plots` and the HTML page read.
+:func:`benchmark.reporting.save_plots` and the HTML page read; the figures of an
+experiment's results are the functions of :mod:`.views`.
 
 Add a figure to all three with :func:`register` (see ``docs/extending/figures.md``). The
 figure functions live by job: :mod:`.output` (saving), :mod:`.objectives` (fronts, anytime
 curves, boxes), :mod:`.attainment` (EAFs), :mod:`.robot` (trajectories, the arm) and
-:mod:`.paper` (the paper's Figs. 6-12); importing this package imports none of them.
+:mod:`.ecdf` (runtime ECDFs, feasibility), :mod:`.ranking` (the CD diagram) and :mod:`.views`
+(each of them drawn from a ``Results``); importing this package imports none of them.
 """
 
 from .builtin import register_builtins

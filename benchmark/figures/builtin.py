@@ -13,20 +13,29 @@ imported), in the order ``bench plot`` and the page draw them; per problem ``<p>
   pick of each algorithm's best-median run, best algorithm (by median hypervolume) first;
   the page shows those of the three best (it asks for the knee only).
 
-Every drawing function composes the public ``Results.plot_*`` methods, so a notebook draws
-the same pictures.
+Every drawing function is a figure of :mod:`.views` (functions of a ``Results``), so a
+notebook draws the same pictures.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterator
+from types import ModuleType
 
 from .table import Drawn, NotDrawn, ProblemRuns, register
 
 
+def _views() -> ModuleType:
+    # the views import pandas and the analysis: only when a figure is drawn, so that the
+    # command line can read the table's names at once
+    from . import views
+
+    return views
+
+
 def _fronts(data: ProblemRuns) -> list[Drawn]:
     which = "best-median run" if data.options.runs == "best" else "all runs"
-    fig = data.results.plot_fronts(data.problem, runs=data.options.runs)
+    fig = _views().fronts(data.results, data.problem, runs=data.options.runs)
     return [Drawn(fig, caption=f"{data.problem}: feasible fronts ({which})")]
 
 
@@ -35,16 +44,16 @@ def _eaf_diffs(data: ProblemRuns) -> Iterator[Drawn]:
     from .output import slug
 
     results, label = data.results, data.problem
-    groups = results.eaf_runs(label)
+    groups = selection.eaf_runs(results, label)
     if not any(len(f) for runs in groups.values() for f in runs):
         raise NotDrawn(f"no run on {label} has a feasible point: no attainment to draw")
-    ranked = results.ranked_algorithms(label)
+    ranked = selection.ranked_algorithms(results, label)
     duels = selection.eaf_duels(sorted(groups), ranked)
     if data.page:  # the page shows the duels that matter: the best against the others
         duels = [pair for pair in duels if ranked and ranked[0] in pair]
     for a, b in duels:
         yield Drawn(
-            results.plot_eaf_diff(label, a, b),
+            _views().eaf_diff(results, label, a, b),
             f"{slug(a)}_vs_{slug(b)}",
             f"{label}: EAF differences, {a} vs {b} (where each attains more often)",
         )
@@ -55,8 +64,9 @@ def _solutions(data: ProblemRuns) -> Iterator[tuple[str, int, str]]:
     best-median run with a feasible point, best algorithm first."""
     from ..analysis import selection
 
-    best = data.results.best_median_runs(data.problem)
-    for alg in selection.ranked(list(best), data.results.ranked_algorithms(data.problem)):
+    best = selection.best_median_runs(data.results, data.problem)
+    by_rank = selection.ranked_algorithms(data.results, data.problem)
+    for alg in selection.ranked(list(best), by_rank):
         run = best[alg]
         if len(run.front):
             for pick in data.options.picks:
@@ -67,7 +77,7 @@ def _trajectories(data: ProblemRuns) -> Iterator[Drawn]:
     from .output import slug
 
     for alg, seed, pick in _solutions(data):
-        fig = data.results.plot_trajectory(data.problem, alg, seed=seed, pick=pick)
+        fig = _views().trajectory(data.results, data.problem, alg, seed=seed, pick=pick)
         caption = f"{data.problem}, {alg} seed {seed}: trajectory of the {pick} solution"
         yield Drawn(fig, f"{slug(alg)}_{pick}", caption)
 
@@ -76,7 +86,7 @@ def _arms(data: ProblemRuns) -> Iterator[Drawn]:
     from .output import slug
 
     for alg, seed, pick in _solutions(data):
-        fig = data.results.plot_arm(data.problem, alg, seed=seed, pick=pick)
+        fig = _views().arm(data.results, data.problem, alg, seed=seed, pick=pick)
         caption = f"{data.problem}, {alg} seed {seed}: the arm along the {pick} solution"
         yield Drawn(fig, f"{slug(alg)}_{pick}", caption)
 
@@ -86,22 +96,22 @@ def register_builtins() -> None:
     register("fronts", _fronts)
     register(
         "anytime",
-        lambda d: d.results.plot_anytime(d.problem),
+        lambda d: _views().anytime(d.results, d.problem),
         caption="{problem}: hypervolume against evaluations",
     )
     register(
         "minobj",
-        lambda d: d.results.plot_min_objectives(d.problem),
+        lambda d: _views().min_objectives(d.results, d.problem),
         caption="{problem}: minimum objectives in the archive",
     )
     register(
         "box",
-        lambda d: d.results.plot_boxes(d.problem),
+        lambda d: _views().boxes(d.results, d.problem),
         caption="{problem}: indicators over seeds",
     )
     register(
         "eaf",
-        lambda d: d.results.plot_eaf(d.problem),
+        lambda d: _views().eaf(d.results, d.problem),
         caption="{problem}: empirical attainment surfaces (best, median, worst)",
     )
     # on the page, the duels that matter and no more: the best against its three runners-up

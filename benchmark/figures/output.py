@@ -1,5 +1,5 @@
 """Writing figures to files: :func:`save_figure` writes one ``Figure`` as a PNG and a PDF
-cropped to the drawing (what ``bench plot`` and ``Results.save_plots`` write), and
+cropped to the drawing (what ``bench plot`` and ``benchmark.reporting.save_plots`` write), and
 :func:`slug` turns a label into a file-name stem."""
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
-"""The table of figures: every figure ``bench plot``, :meth:`Results.save_plots
-<benchmark.results.Results.save_plots>` and the HTML page (``bench report --html``) draw,
+"""The table of figures: every figure ``bench plot``, :func:`benchmark.reporting.save_plots`
+and the HTML page (``bench report --html``) draw,
 registered once with :func:`register`.
 
 An entry says what the figure is called (its file stems start with the name), which problems
@@ -24,18 +24,13 @@ from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
+from ..analysis.picks import DEFAULT_PICKS, PICKS
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
     from ..results import Results
     from ..store import StoredRun
-
-#: the solutions a front can be asked for (:func:`benchmark.analysis.selection.pick_solution`):
-#: the knee (closest to the ideal point after normalisation) or the minimum of one objective
-#: (the paper's S2, S3 are min-f2, min-f3); here, light, because the command line offers them
-PICKS = ("knee", "min-f1", "min-f2", "min-f3")
-#: the solutions ``bench plot`` decodes by default
-DEFAULT_PICKS = ("knee", "min-f2", "min-f3")
 
 
 class NotDrawn(ValueError):
@@ -175,7 +170,8 @@ def register(
     on_page: bool = True,
     page_limit: int | None = None,
 ) -> FigureEntry:
-    """Add a figure to ``bench plot``, :meth:`Results.save_plots` and the HTML page.
+    """Add a figure to ``bench plot``, :func:`benchmark.reporting.save_plots` and the HTML
+    page.
 
     ``name`` starts each file stem (``<name>_<problem>[_<suffix>]``; letters, digits, ``-``
     and ``_``); ``draw(data: ProblemRuns)`` returns a ``Figure`` or an iterable of

@@ -1,0 +1,7 @@
+"""The solutions a front can be asked for, as names (light: the command line offers them)."""
+
+#: the knee (closest to the ideal point after normalisation) or the minimum of one objective
+#: (the paper's S2, S3 are min-f2, min-f3): :func:`benchmark.analysis.selection.pick_solution`
+PICKS = ("knee", "min-f1", "min-f2", "min-f3")
+#: the solutions ``bench plot`` decodes by default
+DEFAULT_PICKS = ("knee", "min-f2", "min-f3")
