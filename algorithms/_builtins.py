@@ -17,6 +17,7 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 from ._registry import register
+from .core.options import check_int
 from .core.registry import WARM_UP
 from .mopso.config import MOPSOConfig
 from .population import check_pop_size
@@ -108,8 +109,7 @@ def nsga3(*, pop_size: int = 100) -> Algorithm:
 def _moead(
     native: bool, *, pop_size: int, n_neighbors: int, prob_neighbor_mating: float
 ) -> Algorithm:
-    if isinstance(n_neighbors, bool) or not isinstance(n_neighbors, int) or n_neighbors < 2:
-        raise ValueError(f"n_neighbors={n_neighbors!r} must be an integer >= 2")
+    n_neighbors = check_int("n_neighbors", n_neighbors, 2)
     if not 0.0 <= float(prob_neighbor_mating) <= 1.0:
         raise ValueError(f"prob_neighbor_mating={prob_neighbor_mating!r} must lie in [0, 1]")
     size, p_nb = _pop(pop_size), float(prob_neighbor_mating)

@@ -14,6 +14,7 @@ from pymoo.core.population import Population
 from pymoo.util.optimum import filter_optimum
 
 from ._adapters import remaining_budget
+from .population import check_pop_size
 
 
 class RandomSearch(Algorithm):
@@ -21,9 +22,7 @@ class RandomSearch(Algorithm):
 
     def __init__(self, pop_size: int = 100, **kwargs: Any) -> None:
         super().__init__(**kwargs)
-        if isinstance(pop_size, bool) or not isinstance(pop_size, int) or pop_size < 1:
-            raise ValueError(f"pop_size={pop_size!r} must be a positive integer")
-        self.pop_size = pop_size
+        self.pop_size = check_pop_size(pop_size)
         self.front = Population.empty()
 
     def _draw(self) -> Population:

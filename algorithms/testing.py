@@ -57,6 +57,8 @@ from pymoo.problems import get_problem as pymoo_problem
 
 from ._registry import create, describe
 from .bounds import outside_bounds
+from .core.options import check_int
+from .population import check_pop_size
 
 __all__ = [
     "DEFAULT_PROBLEMS",
@@ -408,9 +410,9 @@ def _check_run(
 
 
 def _check_arguments(budget: int, pop_size: int, seed: int) -> None:
-    for what, value, low in (("budget", budget, 1), ("pop_size", pop_size, 1), ("seed", seed, 0)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < low:
-            raise ValueError(f"{what}={value!r} must be an integer >= {low}")
+    check_int("budget", budget)
+    check_pop_size(pop_size)
+    check_int("seed", seed, 0)
 
 
 def _resolve_problem(problem: str | Problem) -> tuple[Problem, str]:

@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 import problems
+from algorithms.core.options import check_int
 
 from . import plugins
 from .experiments.campaign import run_campaign
@@ -36,8 +37,7 @@ def run_experiment(
     Raises ``ValueError`` for ``jobs < 1`` and :class:`~benchmark.store.StoreError` for an
     output folder that cannot be written.
     """
-    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
-        raise ValueError(f"jobs={jobs!r} must be an integer >= 1")
+    check_int("jobs", jobs)
     summary = run_campaign(experiment, jobs=jobs, scheduler=scheduler, progress=progress)
     return Results(experiment.directory, campaign=summary)
 

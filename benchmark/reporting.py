@@ -247,3 +247,43 @@ def write_report_files(
 
 def _atomic_csv(frame: pd.DataFrame, path: Path) -> None:
     atomic.write_text(path, frame.to_csv(index=False))
+
+
+def closing_lines(results: Results, command_name: str, most: int = 4) -> list[str]:
+    """What ``bench run`` says after its last cell: the median hypervolume of each algorithm
+    per problem (with more than ``most`` problems: the median over the problems of those
+    medians, and on how many problems each is best), the runs that failed, and the command
+    to type next (``command_name``: the experiment's ``--name``, with ``--out`` when needed)."""
+    from .analysis.report import indicator_summary
+
+    failed = len(results.failed)
+    tail = [
+        f"failed: {failed} run(s), each recorded with its traceback (bench report lists them; "
+        "the next bench run retries them)"
+        if failed
+        else "failed: none",
+        f"next: bench report {command_name} --html",
+    ]
+    if not results.keys:
+        return ["hv: no finished run", *tail]
+    hv = indicator_summary(results.runs, results.failed, refs=results.reference_sets())
+    medians = hv.pivot_table(index="problem", columns="algorithm", values="median", dropna=False)
+
+    def value(v: float) -> str:  # a median of failed runs (the worst value) is no number
+        return f"{v:.3f}" if np.isfinite(v) else "–"
+
+    if len(medians) <= most:
+        parts = [
+            f"{problem}: "
+            + ", ".join(f"{a} {value(v)}" for a, v in row.dropna().sort_values()[::-1].items())
+            for problem, row in medians.iterrows()
+        ]
+        head = "hv (median over seeds): " + " | ".join(parts)
+    else:
+        overall = medians.median().sort_values()[::-1]
+        wins = medians.idxmax(axis=1).value_counts()
+        head = (
+            f"hv over {len(medians)} problems (median of the per-problem medians; best on): "
+            + ", ".join(f"{a} {v:.3f} ({int(wins.get(a, 0))})" for a, v in overall.items())
+        )
+    return [head, *tail]

@@ -40,6 +40,8 @@ import numpy as np
 from moocore import is_nondominated
 from pymoo.core.problem import Problem
 
+from algorithms.core.options import check_int
+
 from ._registry import describe, get_problem
 
 __all__ = ["check_entry", "check_problem"]
@@ -121,9 +123,8 @@ def _check_problem(
 ) -> None:
     if not callable(factory):
         raise ValueError(f"factory {factory!r} is not callable")
-    for what, value, low in (("n", n, 1), ("seed", seed, 0)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < low:
-            raise ValueError(f"{what}={value!r} must be an integer >= {low}")
+    check_int("n", n)
+    check_int("seed", seed, 0)
     opts = dict(options or {})
     shown = _call_text(opts)
 

@@ -257,7 +257,7 @@ def test_the_kit_catches_a_broken_optimiser(factory: Any, problem: str, message:
 
 def test_the_kit_passes_a_sound_optimiser_and_validates_its_own_arguments() -> None:
     check_algorithm(RandomSearch, problems=["tnk"])
-    with pytest.raises(ValueError, match=r"budget=0 must be an integer >= 1"):
+    with pytest.raises(ValueError, match=r"budget=0 is out of range; it must be an integer >= 1"):
         check_algorithm(RandomSearch, budget=0)
     with pytest.raises(ValueError, match=r"neither a pymoo problem name nor a pymoo Problem"):
         check_algorithm(RandomSearch, problems=[3])

@@ -169,3 +169,13 @@ def test_the_printed_verdict_is_the_tables_and_a_change_is_named(
     assert changes.loc["equal evaluations", "new_best"] == runner_up
     assert changes.loc["equal evaluations", "changed"].startswith("best")
     assert changes.loc["equal time", "changed"] == ""
+
+
+def test_the_old_module_forwards_its_tables_with_a_warning() -> None:
+    import importlib
+    import sys
+
+    sys.modules.pop("benchmark.studies.comparison", None)
+    with pytest.warns(DeprecationWarning, match="import benchmark.analysis.comparison"):
+        old = importlib.import_module("benchmark.studies.comparison")
+    assert old.comparison_table is comparison_table and old.timed_runs is timed_runs

@@ -142,7 +142,10 @@ def test_registrations_are_validated(registered: list[str]) -> None:
         figures.register("fronts", _hv_bars)
     with pytest.raises(ValueError, match=r"figure name 'a b': use letters, digits"):
         figures.register("a b", _hv_bars)
-    with pytest.raises(ValueError, match="page_limit=-1: a count >= 0"):
+    with pytest.raises(
+        ValueError,
+        match="page_limit=-1 is out of range; it must be an integer >= 0; or None for all",
+    ):
         figures.register("neg", _hv_bars, page_limit=-1)
     with pytest.raises(ValueError, match="applies_to=3: a problem tag"):
         figures.register("tag", _hv_bars, applies_to=3)  # type: ignore[arg-type]

@@ -179,9 +179,14 @@ def test_a_problem_without_a_graph_is_refused(tmp_path, capsys) -> None:
 
 
 def test_bad_options_name_the_value() -> None:
-    with pytest.raises(ValueError, match=r"jacobian_cost=0 must be a positive integer"):
+    with pytest.raises(
+        ValueError,
+        match=r"jacobian_cost=0 is out of range; it must be an integer >= 1; function-eval",
+    ):
         algorithms.create("ipopt-ms", jacobian_cost=0)
-    with pytest.raises(ValueError, match=r"max_iter=-1 must be a positive integer"):
+    with pytest.raises(
+        ValueError, match=r"max_iter=-1 is out of range; it must be an integer >= 1"
+    ):
         algorithms.create("ipopt-ms", max_iter=-1)
 
 
@@ -191,7 +196,9 @@ def test_the_archiving_wrapper_forwards_the_graph_only_when_there_is_one(paper) 
     assert wrapped.casadi_jacobian == paper.casadi_jacobian
     plain = ArchivingProblem(problems.get_problem("zdt1"), np.array([10]))
     assert getattr(plain, "casadi_function", None) is None
-    with pytest.raises(ValueError, match=r"n=0 must be a positive integer"):
+    with pytest.raises(
+        ValueError, match=r"n=0 is out of range; it must be an integer >= 1; a count of evaluation"
+    ):
         wrapped.charge_evaluations(0, 0.0)
     wrapped.charge_evaluations(12, 0.5)
     assert wrapped.n_eval == 12 and wrapped.batches[-1][1:] == (0.5, 12)

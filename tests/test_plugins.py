@@ -19,7 +19,7 @@ import pytest
 
 import algorithms
 import problems
-from benchmark import Experiment, PluginError, indicators, run_experiment
+from benchmark import Experiment, PluginError, indicators, open_results, run_experiment
 from benchmark.experiments.backends.dask import check_worker_versions, installed_version
 from benchmark.experiments.cells import Cell, plan
 from benchmark.store import RunConfig, RunStore
@@ -240,6 +240,13 @@ def test_a_plugin_that_raises_during_a_run_is_recorded_and_the_campaign_goes_on(
             "--budget", "200", "--pop", "20", "--out", str(tmp_path), "--quiet"]  # fmt: skip
     out = _bench(args, tmp_path)
     assert out.returncode == 1 and "4 run(s) done (2 error(s))" in out.stdout
+    # the end of the run: the hypervolume of what finished, the failures, the next command
+    *_, hv, failed, after = out.stdout.strip().splitlines()
+    summary = open_results(tmp_path, "default").summary().query("indicator == 'hv'")
+    median = float(summary.set_index("algorithm").loc["random", "median"])
+    assert hv == f"hv (median over seeds): zdt1: random {median:.3f}, my_algo:explodes –", hv
+    assert failed.startswith("failed: 2 run(s), each recorded with its traceback"), failed
+    assert after == f"next: bench report --name default --out {tmp_path} --html"
     errors = RunStore(tmp_path / "default").errors()
     assert len(errors) == 2 and all("plug-in exploded mid-run" in e["error"] for e in errors)
 

@@ -124,7 +124,7 @@ def rule(meta: Mapping[str, Any], *, with_none: bool = True) -> str:
     text = ""
     if "int" in meta:
         lo, hi = meta["int"]
-        text = f"an integer in [{lo}, {hi}]"
+        text = f"an integer >= {lo}" if hi is None else f"an integer in [{lo}, {hi}]"
     elif "number" in meta or "above" in meta:
         lo, hi = meta.get("number", (None, None))
         parts = [f"> {meta['above']:g}"] if "above" in meta else []
@@ -154,6 +154,19 @@ def check_value(name: str, value: Any, meta: Mapping[str, Any]) -> Any:
     )
 
 
+def check_int(
+    name: str, value: Any, low: int = 1, high: int | None = None, remedy: str = ""
+) -> int:
+    """``value`` as an ``int`` if it is an integer (NumPy's too, never ``bool``) in
+    ``[low, high]`` (``high=None``: unbounded), else the ``ValueError`` of
+    :func:`check_value` ("n=0 is out of range; it must be an integer >= 1; remedy"): every
+    count an option or an argument takes is checked here."""
+    meta: dict[str, Any] = {"int": (low, high)}
+    if remedy:
+        meta["remedy"] = remedy
+    return int(check_value(name, value, meta))
+
+
 def check(obj: Any, skip: tuple[str, ...] = ()) -> None:
     """Check every declared option of the dataclass instance ``obj`` (but those in ``skip``);
     the first that breaks its rule raises ``ValueError``."""
@@ -168,7 +181,7 @@ def _problem(value: Any, meta: Mapping[str, Any]) -> str | None:
         if isinstance(value, bool) or not isinstance(value, numbers.Integral):
             return "is not an integer"
         lo, hi = meta["int"]
-        return None if lo <= value <= hi else "is out of range"
+        return None if lo <= value and (hi is None or value <= hi) else "is out of range"
     if "number" in meta or "above" in meta:
         if isinstance(value, bool) or not isinstance(value, numbers.Real):
             return "is not a number"

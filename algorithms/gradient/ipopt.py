@@ -43,11 +43,14 @@ from pymoo.core.algorithm import Algorithm
 from pymoo.core.population import Population
 
 from .._adapters import das_dennis, feasible_nondominated, remaining_budget
+from ..core.options import check_int
+from ..core.penalty import NONFINITE_PENALTY
+from ..population import check_pop_size
 from .seam import GRAPH_REQUIRED, has_graph, problem_label
 
-#: A value at or above this (the robot problems' NONFINITE_PENALTY, 1e20) marks a failed
-#: evaluation for the tuned variant.
-FAILED = 1e20
+#: A value at or above this (the problems' non-finite penalty) marks a failed evaluation for
+#: the tuned variant.
+FAILED = NONFINITE_PENALTY
 
 
 class IpoptMultiStart(Algorithm):
@@ -70,15 +73,12 @@ class IpoptMultiStart(Algorithm):
         **kwargs: Any,
     ) -> None:
         super().__init__(**kwargs)
-        for name, value in (("pop_size", pop_size), ("max_iter", max_iter)):
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name}={value!r} must be a positive integer")
-        cost = jacobian_cost
-        if isinstance(cost, bool) or not isinstance(cost, int) or cost < 1:
-            raise ValueError(
-                f"jacobian_cost={jacobian_cost!r} must be a positive integer (function-evaluation "
-                "equivalents per Jacobian; 16 measured on paper, docs/gradient.md)"
-            )
+        check_pop_size(pop_size)
+        check_int("max_iter", max_iter)
+        remedy = (
+            "function-evaluation equivalents per Jacobian; 16 measured on paper (docs/gradient.md)"
+        )
+        check_int("jacobian_cost", jacobian_cost, remedy=remedy)
         if not isinstance(tuned, bool):
             raise ValueError(f"tuned={tuned!r} must be True or False")
         self.pop_size = pop_size

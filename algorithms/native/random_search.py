@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 from moocore import is_nondominated
 
+from ..population import check_pop_size
 from .ga import ArrayGA, ArraySurvival
 from .pop import Pop
 
@@ -29,9 +30,9 @@ class RandomSearch(ArrayGA):
     nothing is feasible."""
 
     def __init__(self, pop_size: int = 100, **kwargs: Any) -> None:
-        if isinstance(pop_size, bool) or not isinstance(pop_size, int) or pop_size < 1:
-            raise ValueError(f"pop_size={pop_size!r} must be a positive integer")
-        super().__init__(pop_size, _NoSurvival(), eliminate_duplicates=False, **kwargs)
+        super().__init__(
+            check_pop_size(pop_size), _NoSurvival(), eliminate_duplicates=False, **kwargs
+        )
         self.front: Pop | None = None
 
     def _reported_source(self) -> Pop | None:

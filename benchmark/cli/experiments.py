@@ -114,7 +114,20 @@ def _run(args: argparse.Namespace) -> int:
     builds = s.builds.line()
     if builds is not None:
         print(builds)
+    _closing(results, exp, args)
     return EXIT_RUN_ERRORS if s.errors else EXIT_OK
+
+
+def _closing(results: Any, exp: Any, args: argparse.Namespace) -> None:
+    """The end of ``bench run``: the median hypervolumes, the failures, the next command."""
+    from .. import reporting
+
+    where = f"--name {exp.name}" + (f" --out {args.out}" if args.out else "")
+    try:
+        lines = reporting.closing_lines(results, where)
+    except ValueError as exc:  # e.g. no reference set for a problem: the runs are stored
+        lines = [f"hv: not summarised here ({exc})", f"next: bench report {where}"]
+    print("\n".join(lines))
 
 
 def _warn_broken_plugins() -> None:

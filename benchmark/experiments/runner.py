@@ -26,6 +26,7 @@ from threadpoolctl import threadpool_limits
 
 import algorithms
 import problems
+from algorithms.core.options import check_int
 from algorithms.core.registry import WARM_UP
 
 from .. import plugins
@@ -209,8 +210,7 @@ class ArchivingProblem(Problem):
         evaluation of ``algorithms.gradient``), taking ``seconds``: they advance ``n_eval``,
         the snapshots and the archive log's ``entered`` indices like evaluations, and enter
         the batch log as a batch of ``n`` rows (so batches.parquet's ``n_eval`` agrees)."""
-        if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
-            raise ValueError(f"n={n!r} must be a positive integer of evaluation equivalents")
+        n = check_int("n", n, remedy="a count of evaluation equivalents")
         start = time.perf_counter()
         self.n_eval += int(n)
         while self._next < len(self.checkpoints) and self.n_eval >= self.checkpoints[self._next]:

@@ -16,6 +16,8 @@ from typing import Literal
 import casadi as ca
 import numpy as np
 
+from algorithms.core.options import check_int
+
 from . import simd
 from .toolchain import CompiledLibrary, CompilerUnavailable, compile_function, warn_once
 
@@ -141,9 +143,7 @@ def check_threads(threads: int | None) -> int:
             return max(1, len(os.sched_getaffinity(0)))
         except AttributeError:  # pragma: no cover - non-Linux
             return max(1, os.cpu_count() or 1)
-    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
-        raise ValueError(f"threads={threads!r} must be a positive integer (or None for all cores)")
-    return threads
+    return check_int("threads", threads, remedy="or None for all cores")
 
 
 class BoundEvaluator:

@@ -22,6 +22,7 @@ import numpy as np
 from pymoo.core.problem import Problem
 
 from algorithms.core.options import declared
+from algorithms.core.penalty import NONFINITE_PENALTY
 
 from ..robot.model import RobotModel
 from .settings import CapsuleObstacle, PlanningSettings, Sphere
@@ -52,9 +53,6 @@ ROBOT_OBJECTIVES = (
     "f3: Σ∫(q̇τ)² dt (W² s)",
 )
 
-#: Value given to every objective and constraint of a rollout that produced a non-finite
-#: number (singular Jacobian, blown-up cosine denominator): finite, worse than any real value.
-NONFINITE_PENALTY = 1e20
 VARIABLE_NAMES: tuple[str, ...] = tuple(
     [f"T_{c}" for c in ("x", "y", "z", "alpha", "beta", "gamma")]
     + [f"phi_{c}" for c in ("x", "y", "z", "alpha", "beta", "gamma")]
