@@ -27,15 +27,32 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from ._builtins import register_builtins
-from ._registry import AlgorithmEntry, create, create_reference, describe, names, register
+from ._builtins import FAMILIES, register_builtins
+from ._registry import (
+    AlgorithmEntry,
+    create,
+    create_reference,
+    describe,
+    names,
+    register,
+    unregister,
+)
 from .core.lazy import lazy_exports
 from .mopso.config import PAPER, MOPSOConfig
+
+
+def family(name: str) -> str | None:
+    """The family of optimiser ``name`` (one of :data:`FAMILIES`, read from its registry tags),
+    or ``None`` for a plug-in that states none."""
+    tags = describe(name).tags
+    return next((f for f in FAMILIES if f in tags), None)
+
 
 if TYPE_CHECKING:
     from .mopso.algorithm import MOPSO
 
 __all__ = [
+    "FAMILIES",
     "MOPSO",
     "PAPER",
     "AlgorithmEntry",
@@ -43,8 +60,10 @@ __all__ = [
     "create",
     "create_reference",
     "describe",
+    "family",
     "names",
     "register",
+    "unregister",
 ]
 
 register_builtins()

@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 from ._registry import register
 from .core.options import check_int
 from .core.registry import WARM_UP
-from .mopso.config import MOPSOConfig
+from .mopso.config import PAPER, MOPSOConfig
 from .population import check_pop_size
 from .smpso.config import SMPSOConfig
 
@@ -146,28 +146,46 @@ def mopso_cd(*, pop_size: int = 100, archive_size: int | None = None) -> Algorit
     return _mopso_cd(True, pop_size=pop_size, archive_size=archive_size)
 
 
+#: the families of optimisers, each a registry tag: what a study groups by (an optimiser
+#: from another library has the tag ``outside`` instead, a derivative-based one ``gradient``)
+FAMILIES = ("generational", "decomposition", "swarm", "random-search", "outside", "gradient")
+#: the family of each built-in optimiser of this module
+_FAMILY = {
+    "mopso": "swarm", "mopso-hv": "swarm", "mopso-paper": "swarm", "smpso": "swarm",
+    "mopso-cd": "swarm", "cmopso": "swarm", "nsga2": "generational", "nsga3": "generational",
+    "smsemoa": "generational", "spea2": "generational", "agemoea": "generational",
+    "moead": "decomposition", "random": "random-search",
+}  # fmt: skip
+
+
+def _register(name: str, factory: Any, *, tags: tuple[str, ...] = (), **facts: Any) -> None:
+    """``register`` with the entry's family among its tags."""
+    register(name, factory, tags=(*tags, _FAMILY[name]), **facts)
+
+
 def register_builtins() -> None:
     """Register the built-in optimisers (called once, when the package is imported)."""
-    register(
+    _register(
         "mopso",
         mopso,
         description="the paper's MOPSO (docs/spec.md §7): constriction, adaptive-grid repository, roulette leaders",
         constraints=_MOPSO_CONSTRAINTS,
     )
-    register(
+    _register(
         "mopso-hv",
         functools.partial(mopso, truncation="hypervolume", leaders="hypervolume"),
         description="our MOPSO with hypervolume-contribution repository truncation and leader roulette (SMPSOhv-like)",
         constraints=_MOPSO_CONSTRAINTS,
     )
-    register(
+    _register(
         "mopso-paper",
-        functools.partial(mopso, pop_size=1000, archive_size=1500),
-        description="our MOPSO at the paper's scale: n_P = 1000 particles, n_R = 1500 repository",
+        functools.partial(mopso, pop_size=PAPER.pop_size, archive_size=PAPER.archive_size),
+        description=f"our MOPSO at the paper's scale: n_P = {PAPER.pop_size} particles, "
+        f"n_R = {PAPER.archive_size} repository",
         constraints=_MOPSO_CONSTRAINTS,
         tags=("paper-scale",),
     )
-    register(
+    _register(
         "smpso",
         smpso,
         description="SMPSO (Nebro et al. 2009): constricted velocities (c1, c2 ~ U[1.5, 2.5], w = 0.1) "
@@ -175,59 +193,59 @@ def register_builtins() -> None:
         "leader archive (100) with binary-tournament leaders",
         constraints="constrained dominance for personal bests and the leader archive",
     )
-    register(
+    _register(
         "nsga2",
         **_entry("native.nsga2:NSGA2", "_peers:NSGA2"),
         description="NSGA-II (pymoo defaults: SBX η=15, PM η=20), on arrays",
         constraints="constrained domination in survival and tournaments",
     )
-    register(
+    _register(
         "nsga3",
         nsga3,
         description="NSGA-III with the largest Das–Dennis lattice of at most pop_size directions, on arrays",
         constraints="constrained domination (feasible first) in survival",
         reference=functools.partial(_nsga3, False),
     )
-    register(
+    _register(
         "moead",
         moead,
         description="batched MOEA/D (one offspring per weight, one evaluate call per generation), 15 neighbours, p_nb = 0.7",
         constraints="Deb's feasibility rules in the neighbour replacement (our addition)",
         reference=functools.partial(_moead, False),
     )
-    register(
+    _register(
         "smsemoa",
         **_entry("native.smsemoa:SMSEMOA", "_peers:SMSEMOA"),
         description="SMS-EMOA, generational: pop_size offspring per generation, on arrays",
         constraints="constrained domination in survival",
     )
-    register(
+    _register(
         "spea2",
         **_entry("native.spea2:SPEA2", "_peers:SPEA2"),
         description="SPEA2 (archive = population), on arrays",
         constraints="infeasible solutions filtered first in survival",
     )
-    register(
+    _register(
         "agemoea",
         **_entry("native.agemoea:AGEMOEA", "_peers:AGEMOEA"),
         description="AGE-MOEA (adaptive geometry estimation), on arrays",
         constraints="constrained domination in survival",
         tags=(WARM_UP,),  # pymoo's numba kernels compile on the first survival
     )
-    register(
+    _register(
         "mopso-cd",
         mopso_cd,
         description="pymoo's MOPSO with a crowding-distance archive, on arrays",
         constraints="none during search (Pareto dominance on F only); the reported front is filtered to feasible points",
         reference=functools.partial(_mopso_cd, False),
     )
-    register(
+    _register(
         "cmopso",
         **_entry("native.cmopso:CMOPSO", "_peers:CMOPSO"),
         description="pymoo's competitive-mechanism MOPSO (Zhang et al. 2018), on arrays",
         constraints="SPEA2 survival with infeasible solutions filtered first",
     )
-    register(
+    _register(
         "random",
         **_entry("native.random_search:RandomSearch", "random_search:RandomSearch"),
         description="uniform random search in the bounds (the floor)",

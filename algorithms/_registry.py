@@ -108,6 +108,12 @@ def register(
     return REGISTRY.add(entry, replace=replace)
 
 
+def unregister(name: str) -> AlgorithmEntry:
+    """Take optimiser ``name`` out of the registry and return its entry (``ValueError`` for an
+    unknown name): for tests and plug-in authors who register one for a while."""
+    return REGISTRY.remove(name)
+
+
 def names() -> list[str]:
     """Registered algorithm names: the built-ins in registration order, then the plug-ins
     sorted (the rule of :mod:`algorithms.core.registry`)."""

@@ -60,6 +60,7 @@ __all__ = [
     "register",
     "spacing",
     "spread",
+    "unregister",
 ]
 
 #: hypervolume reference point in every normalised objective: the reference set's nadir
@@ -127,6 +128,12 @@ def register(
         origin=origin,
     )
     return REGISTRY.add(entry, replace=replace)
+
+
+def unregister(name: str) -> IndicatorEntry:
+    """Take indicator ``name`` out of the table and return its entry (``ValueError`` for an
+    unknown name): for tests and plug-in authors who register one for a while."""
+    return REGISTRY.remove(name)
 
 
 def names() -> list[str]:

@@ -10,7 +10,7 @@ plug-in's own tests can call.
 """
 
 from ._builtins import register_builtins
-from ._registry import ProblemEntry, describe, get_problem, names, register
+from ._registry import ProblemEntry, describe, get_problem, names, register, unregister
 from ._suite_registry import (
     SuiteEntry,
     SuiteMember,
@@ -32,6 +32,7 @@ __all__ = [
     "register_suite",
     "suite_members",
     "suite_names",
+    "unregister",
 ]
 
 register_builtins()

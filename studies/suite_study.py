@@ -46,10 +46,19 @@ from benchmark.figures import views
 
 #: the optimisers of the study (docs/suite.md)
 STUDY_ALGORITHMS = ("mopso", "mopso-hv", "nsga2", "moead", "smsemoa", "agemoea", "random")
-#: generational MOEAs: the "top" of the README's verdict
-GENERATIONAL = frozenset({"nsga2", "nsga3", "smsemoa", "spea2", "agemoea"})
-#: particle swarms: what the verdict says the MOEAs beat
-SWARMS = frozenset({"mopso", "mopso-hv", "mopso-paper", "mopso-cd", "cmopso"})
+
+
+def _of_family(name: str, family: str) -> bool:
+    """Whether optimiser label ``name`` is registered with the family tag ``family``
+    (``generational``: the "top" of the README's verdict; ``swarm``: what it says the MOEAs
+    beat); a label that is no registered name (an option grid's) belongs to no family."""
+    import algorithms
+
+    try:
+        return algorithms.family(name) == family
+    except ValueError:
+        return False
+
 
 _INSTANCE = re.compile(r'instance="([^"]+)"')
 
@@ -90,11 +99,12 @@ def instance_verdicts(
         best = str(part["best"].iloc[0])  # the summary names the best on every row
         p = part["p_holm"].fillna(1.0)  # the best has no test against itself
         top = sorted(a for a in part.index if a == best or p[a] >= alpha)
-        swarms = [a for a in part.index if a in SWARMS]
-        verdict = best in GENERATIONAL and bool(swarms) and all(p[a] < alpha for a in swarms)
-        moeas = [a for a in part.index if a in GENERATIONAL]
+        swarms = [a for a in part.index if _of_family(a, "swarm")]
+        generational = _of_family(best, "generational")
+        verdict = generational and bool(swarms) and all(p[a] < alpha for a in swarms)
+        moeas = [a for a in part.index if _of_family(a, "generational")]
         medians = (
-            best in GENERATIONAL
+            generational
             and bool(swarms)
             and _better(
                 part.loc[moeas, "median"].min() if higher else part.loc[moeas, "median"].max(),

@@ -9,7 +9,6 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-import catalogue
 import numpy as np
 import pytest
 
@@ -46,7 +45,7 @@ def plugin() -> Iterator[str]:
     algorithms.register(PLUGIN, make, description="test: sleeps", reference=make_reference)
     yield PLUGIN
     # other tests list every registered algorithm
-    catalogue._remove(("trajbench", "algorithms", PLUGIN))
+    algorithms.unregister(PLUGIN)
 
 
 def test_a_plugins_own_time_is_reported_as_a_builtins(plugin: str) -> None:

@@ -197,3 +197,50 @@ def test_signature_options_read_keyword_parameters_and_refuse_the_rest() -> None
         reg.signature_options("w", lambda a=1, /, b=2: None)
     with pytest.raises(TypeError, match="has no inspectable signature"):
         reg.signature_options("w", max)  # no signature in its C code
+
+
+@pytest.mark.parametrize(
+    ("entry", "config"),
+    [
+        ("mopso", "algorithms.mopso.config:MOPSOConfig"),
+        ("smpso", "algorithms.smpso.config:SMPSOConfig"),
+    ],
+)
+def test_a_factory_signature_states_its_config_dataclass_defaults(entry: str, config: str) -> None:
+    """The swarms' options are declared once, on their configuration dataclass; the factory's
+    keyword defaults (what ``bench list`` and the run keys read) must say the same, option
+    for option (``archive_size=None`` on the MOPSO means "the swarm's size", its config's
+    resolved default)."""
+    import dataclasses
+    import importlib
+
+    import algorithms
+
+    module, name = config.split(":")
+    fields = {
+        f.name: f.default
+        for f in dataclasses.fields(getattr(importlib.import_module(module), name))
+    }
+    options = dict(algorithms.describe(entry).options)
+    assert set(options) <= set(fields), set(options) - set(fields)
+    differ = {k: (v, fields[k]) for k, v in options.items() if v != fields[k] and v is not None}
+    assert not differ, differ
+
+
+def test_an_entry_registered_for_a_while_is_taken_out_again() -> None:
+    import algorithms
+    import problems
+    from benchmark import indicators
+
+    facts = {indicators: {"higher_is_better": True, "pareto_compliant": False}}
+    for module, factory in (
+        (algorithms, lambda pop_size=10: None),
+        (problems, lambda: None),
+        (indicators, lambda front, reference: 0.0),
+    ):
+        module.register("test-for-a-while", factory, **facts.get(module, {}))
+        assert "test-for-a-while" in module.names()
+        entry = module.unregister("test-for-a-while")
+        assert entry.name == "test-for-a-while" and "test-for-a-while" not in module.names()
+        with pytest.raises(ValueError, match=r"unknown \w+ 'test-for-a-while'"):
+            module.unregister("test-for-a-while")

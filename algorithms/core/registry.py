@@ -121,6 +121,13 @@ class Registry(Generic[E]):
         self._store.register(entry.name, func=entry)
         return entry
 
+    def remove(self, name: str) -> E:
+        """Take entry ``name`` out and return it (``ValueError`` for an unknown name, as
+        :meth:`describe`): for tests and plug-in authors who register an entry for a while."""
+        entry = self.describe(name)
+        catalogue._remove((*self._store.namespace, name))
+        return entry
+
     def names(self) -> list[str]:
         """Every registered name: built-ins in registration order, then the others sorted
         (the module's ordering rule)."""

@@ -53,12 +53,12 @@ def register_entries() -> None:
         "each charged jacobian_cost evaluations) on Tchebycheff weights; tuned: NaN guard, "
         "degenerate constraints left out, theta_max_fact 0.1 (docs/gradient.md)",
         constraints=constraints,
-        tags=(NEEDS_GRAPH,),
+        tags=(NEEDS_GRAPH, "gradient"),
     )
     register(
         "ipopt-ms-defaults",
         functools.partial(ipopt_ms, pop_size=100, tuned=False),
         description="ipopt-ms with IPOPT's defaults and every constraint (the untuned baseline)",
         constraints="g(x) <= 0 as NLP inequality constraints (IPOPT's filter line search)",
-        tags=(NEEDS_GRAPH,),
+        tags=(NEEDS_GRAPH, "gradient"),
     )

@@ -143,3 +143,6 @@ class MOPSOConfig:
 
 #: Liu et al. (2022): n_P = 1000 particles, n_R = 1500 repository, C1 = C2 = 2.05.
 PAPER = MOPSOConfig(pop_size=1000, archive_size=1500, c1=2.05, c2=2.05)
+#: flights of the swarm at the paper's scale: the paper gives no iteration count, 100 is our
+#: choice (so a run is n_P × (1 + 100) evaluations, the first flight being the initial swarm)
+PAPER_FLIGHTS = 100

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from ..experiments.options import ExperimentOptions
+from ..experiments.options import DEFAULT_BUDGET, DEFAULT_SEEDS, ExperimentOptions
 from ._common import (
     EXIT_OK,
     EXIT_RUN_ERRORS,
@@ -425,8 +425,9 @@ COMMANDS = (
         "under OUT/NAME/runs/. Finished runs are skipped, so re-running the same command after a "
         "crash completes the experiment. --suite NAME runs every member of a suite as a problem "
         "(`bench list` shows the suites). Defaults: problem paper (none with --suite), "
-        "algorithm mopso, 10 seeds, "
-        "budget 20000 evaluations, each algorithm's default population (100 for most). A name may be an "
+        f"algorithm mopso, {DEFAULT_SEEDS} seeds, "
+        f"budget {DEFAULT_BUDGET} evaluations, each algorithm's default population (100 for most). "
+        "A name may be an "
         "import path module:callable (the current folder is on the path).",
         _configure_run,
         _run,

@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from .. import atomic
-from ..experiments.options import ExperimentOptions
+from ..experiments.options import DEFAULT_BUDGET, ExperimentOptions
 
 if TYPE_CHECKING:
     from ..measure.perf import RolloutFn
@@ -36,7 +36,9 @@ def configure_perf(p: argparse.ArgumentParser, numpy_baseline: bool = False) -> 
     studies' ``python -m studies perf``, which has the NumPy oracle of the tests)."""
     p.add_argument("--problem", default="paper", help="robot problem (default: paper)")
     p.add_argument("--pop", type=positive_int, default=1000, help="population size (default 1000)")
-    p.add_argument("--steps", type=positive_int, default=400, help="time steps N (default 400)")
+    p.add_argument(
+        "--steps", type=positive_int, help="time steps N (default: the problem's own grid)"
+    )
     p.add_argument(
         "--repeats", type=positive_int, default=5, help="timed repeats, best kept (default 5)"
     )
@@ -196,7 +198,10 @@ def _configure_overhead(p: argparse.ArgumentParser) -> None:
         help="pop_size of every algorithm (default 100; a paper-scale entry keeps its own)",
     )
     p.add_argument(
-        "--budget", type=positive_int, default=20_000, help="evaluations per run (default 20000)"
+        "--budget",
+        type=positive_int,
+        default=DEFAULT_BUDGET,
+        help=f"evaluations per run (default {DEFAULT_BUDGET})",
     )
     p.add_argument("--seed", type=int, default=0, help="the campaign's seed index (default 0)")
     default = ExperimentOptions.checkpoints
@@ -291,9 +296,10 @@ def _overhead(args: argparse.Namespace) -> int:
             atomic.write_text(args.markdown, table + "\n")
     if "mopso-paper" in names:
         update, leaders = overhead.repository_worst_case(args.seed)
-        print("mopso-paper's repository, worst case: 1500 members + 1000 mutually non-dominated")
+        n_p, n_r = overhead.N_P, overhead.N_R
+        print(f"mopso-paper's repository, worst case: {n_r} members + {n_p} mutually non-dominated")
         print(f"  candidates (3 objectives): update {update * 1e3:.1f} ms, leader selection")
-        print(f"  for 1000 particles {leaders * 1e3:.1f} ms")
+        print(f"  for {n_p} particles {leaders * 1e3:.1f} ms")
     return EXIT_OK
 
 

@@ -48,7 +48,7 @@ from .component import Component
 from .options import (
     DEFAULT_BUDGET,
     DEFAULT_SEEDS,
-    PRESETS,
+    PRESET_NAMES,
     TOML_KEYS,
     UNCAPPED_BUDGET,
     ConfigError,
@@ -58,6 +58,27 @@ from .options import (
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
 
 _DECLARED = {f.name: f for f in dataclasses.fields(ExperimentOptions)}
+
+
+def preset_values(name: str | None) -> dict[str, Any]:
+    """What preset ``name`` sets (``None``: nothing): for ``"paper"``, the population and the
+    repository of the ``mopso-paper`` entry, for every MOPSO with a repository, and a budget
+    of that swarm for :data:`~algorithms.mopso.config.PAPER_FLIGHTS` flights after the first."""
+    if name is None:
+        return {}
+    if name not in PRESET_NAMES:  # _checked refused it already; kept for direct callers
+        raise ConfigError(f"preset={name!r} is not allowed; use one of {', '.join(PRESET_NAMES)}")
+    from algorithms.mopso.config import PAPER_FLIGHTS
+
+    scale = algorithms.describe("mopso-paper").options
+    pop, archive = int(scale["pop_size"]), int(scale["archive_size"])
+    return {
+        "pop": pop,
+        "budget": pop * (1 + PAPER_FLIGHTS),
+        "algorithm_options": {
+            name: {"archive_size": archive} for name in ("mopso", "mopso-hv", "mopso-cd")
+        },
+    }
 
 
 @dataclass(frozen=True)
@@ -83,7 +104,7 @@ class Experiment(ExperimentOptions):
 
     def __post_init__(self) -> None:
         put = functools.partial(object.__setattr__, self)
-        pre = PRESETS.get(_checked("preset", self.preset) or "", {})
+        pre = preset_values(_checked("preset", self.preset))
         if not isinstance(self.name, str) or not _NAME.match(self.name):
             raise ConfigError(f"name={self.name!r} is not allowed; {_meta('name')['remedy']}")
         put("out", results_dir() if self.out is None else Path(self.out))

@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     from .component import ComponentSpec
@@ -20,17 +20,9 @@ class ConfigError(ValueError):
     """Invalid experiment configuration (the message names the value and the fix)."""
 
 
-#: ``--preset paper``: the paper's scale (n_P = 1000, n_R = 1500); the paper gives no iteration
-#: count, 100 flights of the swarm are our choice.
-PRESETS: dict[str, dict[str, Any]] = {
-    "paper": {
-        "pop": 1000,
-        "budget": 101_000,
-        "algorithm_options": {
-            name: {"archive_size": 1500} for name in ("mopso", "mopso-hv", "mopso-cd")
-        },
-    },
-}
+#: the presets by name; their values come from the optimisers' registry when an experiment is
+#: built (:func:`benchmark.experiments.config.preset_values`), so this module stays light
+PRESET_NAMES = ("paper",)
 
 #: what ``budget`` and ``seeds`` are when neither the file, the flags nor the preset say
 DEFAULT_BUDGET, DEFAULT_SEEDS = 20_000, 10
@@ -128,8 +120,9 @@ class ExperimentOptions:
     preset: str | None = field(
         default=None,
         metadata={
-            "help": "'paper': the paper's scale (pop 1000, repository 1500, 101000 evaluations)",
-            "choices": tuple(PRESETS),
+            "help": "'paper': the scale of the mopso-paper entry (its swarm and repository; "
+            "bench list -v) for 100 flights",
+            "choices": PRESET_NAMES,
             "none": True,
             "default_text": "none",
         },

@@ -140,12 +140,13 @@ class Calibration:
 
 
 def calibrate(
-    variant: str = "paper", n: int = 400, seed: int = 0, n_steps: int = 400
+    variant: str = "paper", n: int = 400, seed: int = 0, n_steps: int | None = None
 ) -> Calibration:
     """Measure the calibration figures of robot problem ``variant`` on ``n`` uniform random ξ
     (docs/spec.md §9; the paper's S2 and S3 only on the paper's arm, g4/g5 only with actuator
     limits)."""
-    problem = problems.get_problem(variant, n_steps=n_steps)
+    steps = {} if n_steps is None else {"n_steps": n_steps}  # None: the problem's own grid
+    problem = problems.get_problem(variant, **steps)
     assert isinstance(problem, TrajectoryProblem)
     x = uniform_sample(problem, n, seed)
     f, g = problem.evaluate(x, return_values_of=["F", "G"])

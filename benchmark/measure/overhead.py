@@ -34,12 +34,12 @@ import numpy as np
 from pymoo.optimize import minimize
 
 import algorithms
-from algorithms.mopso import Repository
+from algorithms.mopso import PAPER, Repository
 
 from .. import plugins
 from ..experiments.cells import Cell, plan
 from ..experiments.config import Experiment
-from ..experiments.options import ExperimentOptions
+from ..experiments.options import DEFAULT_BUDGET, ExperimentOptions
 from ..experiments.runner import (
     build_algorithm,
     build_problem,
@@ -53,10 +53,13 @@ from ..store import RunConfig, RunStore
 #: ``bench overhead``'s defaults: problem, population, budget, seed index
 DEFAULT_PROBLEM = "paper"
 DEFAULT_POP = 100
-DEFAULT_BUDGET = 20_000
 #: the experiments' default number of archive snapshots per run
 DEFAULT_CHECKPOINTS: int = ExperimentOptions.checkpoints
 IMPLEMENTATIONS = ("default", "reference", "both")
+
+
+#: the paper's swarm and repository (the ``mopso-paper`` entry's scale)
+N_P, N_R = PAPER.pop_size, PAPER.archive_size
 
 
 @dataclass(frozen=True)
@@ -74,7 +77,7 @@ class OverheadReport:
 
     def lines(self) -> list[str]:
         return [
-            f"mopso-paper (n_P = 1000, n_R = 1500) on {self.problem}, {self.iterations} iterations:",
+            f"mopso-paper (n_P = {N_P}, n_R = {N_R}) on {self.problem}, {self.iterations} iterations:",
             f"  evaluation of the swarm     {self.eval_ms:8.1f} ms per iteration (median)",
             f"  algorithm's own work        {self.overhead_ms_median:8.1f} ms median, {self.overhead_ms_max:.1f} ms max "
             f"({self.overhead_ms_median / self.eval_ms:.1%} of an evaluation)",
@@ -82,9 +85,9 @@ class OverheadReport:
             f"    of which the harness      {self.harness_ms:8.1f} ms (the run's archive, its snapshots, the evaluate interface);",
             "    the rest is pymoo's Population/Individual bookkeeping around every evaluation",
             f"  repository at the end       {self.repository_size} members",
-            "worst case, 1500 members + 1000 mutually non-dominated candidates (3 objectives):",
+            f"worst case, {N_R} members + {N_P} mutually non-dominated candidates (3 objectives):",
             f"  repository update           {self.worst_update_ms:8.1f} ms",
-            f"  leader selection (1000)     {self.worst_leaders_ms:8.1f} ms",
+            f"  leader selection ({N_P})     {self.worst_leaders_ms:8.1f} ms",
         ]
 
 
@@ -96,7 +99,7 @@ def measure(problem_name: str = "paper", iterations: int = 20, seed: int = 0) ->
         problems=[problem_name],
         algorithms=["mopso-paper"],
         seed_list=[seed],
-        budget=1000 * (iterations + 1),
+        budget=N_P * (iterations + 1),
         checkpoints=1,
     )
     cell = plan(exp)[0]
@@ -126,24 +129,25 @@ def measure(problem_name: str = "paper", iterations: int = 20, seed: int = 0) ->
 
 
 def repository_worst_case(seed: int = 0) -> tuple[float, float]:
-    """Seconds of one repository update of 1500 members with 1000 candidates, all mutually
-    non-dominated (3 objectives), and of one leader selection for 1000 particles."""
+    """Seconds of one repository update of n_R members with n_P candidates, all mutually
+    non-dominated (3 objectives), and of one leader selection for n_P particles (the paper's
+    scale: :data:`algorithms.mopso.config.PAPER`)."""
     rng = np.random.default_rng(seed)
-    pts = np.abs(rng.normal(size=(2500, 3)))
+    pts = np.abs(rng.normal(size=(N_R + N_P, 3)))
     pts /= np.linalg.norm(pts, axis=1, keepdims=True)
-    repo = Repository(1500, 30)
-    repo.update(pts[:1500], pts[:1500], np.zeros((1500, 1)), np.zeros(1500), rng)
+    repo = Repository(N_R, 30)
+    repo.update(pts[:N_R], pts[:N_R], np.zeros((N_R, 1)), np.zeros(N_R), rng)
     start = time.perf_counter()
     for _ in range(5):
-        fresh = Repository(1500, 30)
+        fresh = Repository(N_R, 30)
         fresh.x, fresh.f, fresh.g, fresh.cv = repo.x, repo.f, repo.g, repo.cv
         fresh.payload = repo.payload
         fresh.lower, fresh.upper = repo.lower, repo.upper
-        fresh.update(pts[1500:], pts[1500:], np.zeros((1000, 1)), np.zeros(1000), rng)
+        fresh.update(pts[N_R:], pts[N_R:], np.zeros((N_P, 1)), np.zeros(N_P), rng)
     worst_update = (time.perf_counter() - start) / 5
     start = time.perf_counter()
     for _ in range(5):
-        repo.select_leaders(1000, rng)
+        repo.select_leaders(N_P, rng)
     worst_leaders = (time.perf_counter() - start) / 5
     return worst_update, worst_leaders
 

@@ -218,7 +218,7 @@ Pair = tuple[BatchEvaluator, BatchEvaluator]
 def measure(
     problem_name: str = "paper",
     population: int = 1000,
-    n_steps: int = 400,
+    n_steps: int | None = None,
     repeats: int = 5,
     threads: int | None = None,
     numpy_pop: int | None = None,
@@ -228,7 +228,8 @@ def measure(
 ) -> PerfReport:
     """Run the measurements described in the module docstring."""
     say = progress or (lambda _msg: None)
-    problem = problems.get_problem(problem_name, n_steps=n_steps, threads=threads)
+    steps = {} if n_steps is None else {"n_steps": n_steps}  # None: the problem's own grid
+    problem = problems.get_problem(problem_name, threads=threads, **steps)
     if not isinstance(problem, TrajectoryProblem):
         raise ValueError(f"bench perf needs a robot problem; {problem_name!r} is not one")
     rng = np.random.default_rng(seed)
@@ -275,7 +276,7 @@ def measure(
     diff_numpy, left_out = _rel_diff(scalar[0][:m], f_numpy)
     return PerfReport(
         problem=problem_name,
-        n_steps=n_steps,
+        n_steps=problem.settings.n_steps,
         population=population,
         threads=default.threads,
         cpu=cpu_model(),
