@@ -54,6 +54,10 @@ nav:
   - Getting started:
       - Installation: install.md
       - Experiments: experiments.md
+  - Guides:
+      - Your optimiser against the field: guide-own-optimiser.md
+      - "Your arm in your cell: which optimiser?": guide-own-arm.md
+      - A big study on a cluster: guide-cluster.md
   - The problem:
       - Specification: spec.md
       - The robot problems: robot-problem.md
@@ -68,7 +72,6 @@ nav:
       - Indicators and statistics: indicators.md
       - Reference sets: references.md
       - Runtimes, ECDFs and ERT: runtimes.md
-      - Measurements: measurements.md
       - The paper's study: reproduction.md
       - Reference values: reference-values.md
   - Extending:
@@ -83,4 +86,6 @@ nav:
       - Layout of the code: architecture.md
       - Tests: testing.md
       - API reference: api.md
+  - Development notes:
+      - Measurements (performance history): measurements.md
       - Changelog: changelog.md

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from ._adapters import BudgetedGA
 from ._builtins import FAMILIES, register_builtins
 from ._registry import (
     AlgorithmEntry,
@@ -56,6 +57,7 @@ __all__ = [
     "MOPSO",
     "PAPER",
     "AlgorithmEntry",
+    "BudgetedGA",
     "MOPSOConfig",
     "create",
     "create_reference",

@@ -66,7 +66,10 @@ class FeasibleFront:
 
 
 class BudgetedGA:
-    """Mixin for pymoo algorithms that produce ``self.n_offsprings`` per generation."""
+    """Mixin for pymoo algorithms that produce ``self.n_offsprings`` per generation: the last
+    generation is cut to the evaluations the ``("n_eval", B)`` budget has left, so a run never
+    evaluates past it (the contract of :mod:`algorithms.testing`). Put it first among the
+    bases: ``class MyNSGA2(BudgetedGA, NSGA2): ...``."""
 
     def _infill(self) -> Any:
         full = self.n_offsprings  # type: ignore[has-type]

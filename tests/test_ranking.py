@@ -11,8 +11,9 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from benchmark.analysis.ranking import plot_cd, rank_across_problems
+from benchmark.analysis.ranking import rank_across_problems
 from benchmark.analysis.statistics import holm, summary_table
+from benchmark.figures.ranking import cd_figure as plot_cd
 
 
 def _summary(n_problems: int = 12, seed: int = 0) -> pd.DataFrame:

@@ -120,8 +120,11 @@ def _calibrate(args: argparse.Namespace) -> int:
     if args.suite is None:
         if args.instance or args.remeasure:
             raise UsageError("--instance and --remeasure need --suite (e.g. --suite trajectory-v1)")
+        from .. import plugins
+
         for name in args.problem or ["paper", "paper-tight"]:
             with usage_errors():
+                plugins.resolve("problems", name)  # a module:callable problem is registered here
                 print("\n".join(calibrate(name, n=args.samples, seed=args.seed).lines()))
         return EXIT_OK
     if args.problem:
