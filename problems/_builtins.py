@@ -12,8 +12,8 @@ from .planning.problem import (
     TrajectoryProblem,
     default_options,
     evaluator_options,
-    settings_from_options,
 )
+from .planning.settings_io import settings_from_options
 from .scenes import SCENES, Scene
 from .suites import HAS_FRONT, suite_definitions, suite_entries
 

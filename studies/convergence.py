@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 import problems
-from benchmark.measure.calibration import uniform_sample
+from problems.measure.calibration import uniform_sample
 from problems.planning.problem import TrajectoryProblem
 
 

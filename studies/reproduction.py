@@ -40,11 +40,11 @@ from benchmark.analysis import selection
 from benchmark.analysis.report import algorithm_label
 from benchmark.api import run_experiment
 from benchmark.figures import objectives, robot, views
-from benchmark.measure.perf import cpu_model
 from benchmark.paths import docs_dir
 from benchmark.results import Results
 from benchmark.store import StoredRun
 from benchmark.store.runs import environment
+from problems.measure.perf import cpu_model
 from problems.planning.problem import Simulation, TrajectoryProblem
 from studies import paper_figures
 from studies.claims import Claim, Evidence, assess

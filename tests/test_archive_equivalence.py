@@ -17,8 +17,9 @@ from pymoo.optimize import minimize
 
 import algorithms
 import problems
-from benchmark.experiments import runner
-from benchmark.experiments.runner import ArchivingProblem, checkpoint_schedule
+from benchmark.experiments import archiving
+from benchmark.experiments.archiving import ArchivingProblem
+from benchmark.experiments.runner import checkpoint_schedule
 
 
 class OldArchivingProblem(Problem):
@@ -130,7 +131,7 @@ def test_random_batches_give_the_old_archive_exactly(
     """Reading the archive brings it up to date, so reading it only at the end (and at the
     snapshots) lets queued batches be merged together, several times with a short queue."""
     if read.endswith("short queue"):
-        monkeypatch.setattr(runner, "_PENDING_ROWS", 7)
+        monkeypatch.setattr(archiving, "_PENDING_ROWS", 7)
     rng = np.random.default_rng(1000 * seed + 10 * n_obj + n_ieq)
     batches = random_batches(rng, n_obj, n_ieq, nan=seed % 2 == 1)
     n_var = 3

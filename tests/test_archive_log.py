@@ -17,9 +17,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from benchmark.experiments import runner
+from benchmark.experiments import archiving
 from benchmark.experiments.archive_log import ArchiveLog, weakly_dominated_by
-from benchmark.experiments.runner import ArchivingProblem
+from benchmark.experiments.archiving import ArchivingProblem
 from benchmark.store.archive import ALIVE, alive_at
 from tests.test_archive_equivalence import Replay, random_batches
 
@@ -54,7 +54,7 @@ def test_the_log_is_the_archive_after_every_single_evaluation(
 ) -> None:
     """Grid-valued batches (ties, duplicates inside and across batches, rows infeasible, an
     all-infeasible batch, an infinite objective), merged a batch at a time or several at once."""
-    monkeypatch.setattr(runner, "_PENDING_ROWS", queue)
+    monkeypatch.setattr(archiving, "_PENDING_ROWS", queue)
     batches = finite_batches(100 * seed + 10 * n_obj + n_ieq, n_obj, n_ieq)
     n_var = 2
     rng = np.random.default_rng(seed)

@@ -12,15 +12,14 @@ from scipy.spatial.transform import Rotation
 
 import problems
 from algorithms.core.options import declared
-from problems.planning import problem as problem_module
-from problems.planning import simd, toolchain
+from problems.planning import builds, simd, toolchain
 from problems.planning.problem import (
     NONFINITE_PENALTY,
     TrajectoryProblem,
     evaluator_options,
-    settings_from_options,
 )
 from problems.planning.settings import PlanningSettings, Sphere
+from problems.planning.settings_io import settings_from_options
 from problems.robot.kinematics import kinematics_function
 
 N_STEPS = 120  # a coarse grid keeps the default test run fast; conventions do not depend on N
@@ -230,7 +229,7 @@ def test_no_compiler_falls_back_with_one_warning(monkeypatch: pytest.MonkeyPatch
     monkeypatch.setattr(simd, "find_cxx_compiler", lambda: None)  # no compiler at all
     monkeypatch.setattr(toolchain, "_WARNED", set())
     # the evaluators this process built with a compiler would be reused: start without them
-    monkeypatch.setattr(problem_module, "_BUILT", {})
+    monkeypatch.setattr(builds, "_BUILT", {})
     x = random_x(problems.get_problem("paper"), 5, seed=8)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import problems
-from benchmark.measure.calibration import straight_path
+from problems.measure.calibration import straight_path
 from problems.planning import toolchain
 from problems.planning.compiled import BatchEvaluator
 from problems.planning.problem import TrajectoryProblem, evaluator_options

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from benchmark.measure.calibration import (
+from problems.measure.calibration import (
     PANDA_CALIBRATION,
     SPEC_CALIBRATION,
     calibrate,

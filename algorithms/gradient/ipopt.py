@@ -43,6 +43,7 @@ from pymoo.core.algorithm import Algorithm
 from pymoo.core.population import Population
 
 from .._adapters import das_dennis, feasible_nondominated, remaining_budget
+from ..core.hooks import ChargesEvaluations
 from ..core.options import check_int
 from ..core.penalty import NONFINITE_PENALTY
 from ..population import check_pop_size
@@ -394,9 +395,8 @@ class _Session:
         jac = np.array(parts["jacobian"](x), dtype=float)
         seconds = time.perf_counter() - started
         alg.evaluator.n_eval += alg.jacobian_cost
-        charge = getattr(alg.problem, "charge_evaluations", None)
-        if callable(charge):
-            charge(alg.jacobian_cost, seconds)
+        if isinstance(alg.problem, ChargesEvaluations):
+            alg.problem.charge_evaluations(alg.jacobian_cost, seconds)
         self.jacobians += 1
         if alg.tuned:
             jac[~np.isfinite(jac)] = 0.0

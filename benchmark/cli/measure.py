@@ -15,7 +15,7 @@ from .. import atomic
 from ..experiments.options import DEFAULT_BUDGET, ExperimentOptions
 
 if TYPE_CHECKING:
-    from ..measure.perf import RolloutFn
+    from problems.measure.perf import RolloutFn
 
 from ._common import (
     EXIT_OK,
@@ -60,7 +60,7 @@ def configure_perf(p: argparse.ArgumentParser, numpy_baseline: bool = False) -> 
 def run_perf(args: argparse.Namespace, numpy_rollout: RolloutFn | None = None) -> int:
     """``bench perf``; with ``numpy_rollout`` (``(robot, settings, x) -> (F, G)``) also the
     rollouts/s of that implementation and its agreement with the compiled path."""
-    from ..measure.perf import measure, suite_rate_lines, suite_rates, to_json
+    from problems.measure.perf import measure, suite_rate_lines, suite_rates, to_json
 
     check_writable_file(args.json, "--json")
     common = {"population": args.pop, "repeats": args.repeats, "threads": args.threads}
@@ -115,7 +115,7 @@ def _configure_calibrate(p: argparse.ArgumentParser) -> None:
 
 
 def _calibrate(args: argparse.Namespace) -> int:
-    from ..measure.calibration import calibrate, suite_table
+    from problems.measure.calibration import calibrate, suite_table
 
     if args.suite is None:
         if args.instance or args.remeasure:

@@ -1,2 +1,3 @@
-"""Measurements a user runs on their own problems and optimisers (``bench perf``,
-``calibrate``, ``overhead``, ``validate``): each returns figures; the commands print them."""
+"""Measurements a user runs on their own optimisers (``bench overhead``, ``validate``); those
+of the problems (``bench perf``, ``calibrate``) are :mod:`problems.measure`'s. Each returns
+figures; the commands print them."""

@@ -59,7 +59,7 @@ def spec_of(
 
 def settings_of(spec: Mapping[str, Any]) -> PlanningSettings:
     """The :class:`PlanningSettings` of a specification (every field given)."""
-    from ..planning.problem import settings_from_options
+    from ..planning.settings_io import settings_from_options
 
     return settings_from_options(dict(spec["settings"]))
 

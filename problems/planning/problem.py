@@ -12,11 +12,9 @@ from __future__ import annotations
 import hashlib
 import inspect
 from collections.abc import Mapping
-from dataclasses import dataclass, replace
-from functools import cache
+from dataclasses import dataclass
 from pathlib import Path
-from types import UnionType
-from typing import TYPE_CHECKING, Any, get_args, get_origin, get_type_hints
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from pymoo.core.problem import Problem
@@ -25,7 +23,7 @@ from algorithms.core.options import declared
 from algorithms.core.penalty import NONFINITE_PENALTY
 
 from ..robot.model import RobotModel
-from .settings import CapsuleObstacle, PlanningSettings, Sphere
+from .settings import PlanningSettings
 
 if TYPE_CHECKING:
     import casadi as ca
@@ -41,10 +39,6 @@ if TYPE_CHECKING:
 SCENE_FIELDS = frozenset(
     ("obstacles", "start_position", "start_rpy_deg", "goal_position", "goal_rpy_deg", "q_init_deg")
 )
-
-#: This process's built evaluators and trace functions, by graph and evaluator options
-#: (:meth:`TrajectoryProblem._built`): a new scene of a known signature costs no build.
-_BUILT: dict[tuple[Any, ...], Any] = {}
 
 #: Axis labels of the objectives (docs/spec.md §6), minimised, with their units.
 ROBOT_OBJECTIVES = (
@@ -225,26 +219,14 @@ class TrajectoryProblem(Problem):
     def _built(self, trace: bool) -> Any:
         """The evaluator (or, with ``trace``, the trace function) of this problem's graph,
         from this process's memo when a problem of the same graph built it before."""
-        key = (*self._graph_key(), trace)
-        if not trace:
-            key += (self.backend_requested, self.threads, self.cache_dir, self.lanes)
-        built = _BUILT.get(key)
-        if built is None:
-            from .compiled import BatchEvaluator
-            from .rollout import build_rollout
+        from . import builds
 
-            function = build_rollout(
-                self.robot, self.settings, trace=trace, scene=self.scene_layout
-            ).function
-            built = (
-                function
-                if trace
-                else BatchEvaluator(
-                    function, self.backend_requested, self.threads, self.cache_dir, self.lanes
-                )
-            )
-            _BUILT[key] = built
-        return built
+        options = (self.backend_requested, self.threads, self.cache_dir, self.lanes)
+        key = (*self._graph_key(), trace, *(() if trace else options))
+        return builds.memo(
+            key,
+            lambda: builds.evaluator(self.robot, self.settings, self.scene_layout, trace, *options),
+        )
 
     def casadi_function(self) -> ca.Function:
         """This problem's rollout as a CasADi graph: ``x (12×1) -> F (3×1), G (m×1)`` with the
@@ -281,51 +263,34 @@ class TrajectoryProblem(Problem):
 
     def _graph(self) -> ca.Function:
         """The rollout ``xp (12 + n_p) -> F, G`` of this problem's graph (process memo)."""
-        key = (*self._graph_key(), "graph")
-        built = _BUILT.get(key)
-        if built is None:
-            from .rollout import build_rollout
+        from . import builds
 
-            built = build_rollout(self.robot, self.settings, scene=self.scene_layout).function
-            _BUILT[key] = built
-        return built
+        return builds.memo(
+            (*self._graph_key(), "graph"),
+            lambda: builds.graph(self.robot, self.settings, self.scene_layout),
+        )
 
     def _built_jacobian(self) -> ca.Function:
         """``xp (12 + n_p) -> J ((3+m)×12)``: compiled (cached on disk) or the VM's."""
+        from . import builds
+
         key = (*self._graph_key(), "jacobian", self.backend_requested, self.cache_dir)
-        built = _BUILT.get(key)
-        if built is None:
-            import casadi as ca
+        return builds.memo(
+            key,
+            lambda: builds.jacobian(
+                self._graph(), self.scene_values.size, self.backend_requested, self.cache_dir
+            ),
+        )
 
-            from .rollout import N_VAR
-            from .toolchain import CompilerUnavailable, compile_function, warn_once
-
-            n_p = self.scene_values.size
-            x, p = ca.MX.sym("x", N_VAR), ca.MX.sym("p", n_p)
-            # ad_weight 1: reverse mode, measured 13.6x one F,G in the VM against 21x forward
-            inner = ca.Function(
-                "fg", [x, p], [ca.vertcat(*self._graph()(ca.vertcat(x, p)))],
-                {"ad_weight": 1, "ad_weight_sp": 1},
-            )  # fmt: skip
-            xp = ca.MX.sym("xp", N_VAR + n_p)
-            xs, ps = ca.vertsplit(xp, [0, N_VAR, N_VAR + n_p])
-            x2, p2 = ca.MX.sym("x", N_VAR), ca.MX.sym("p", n_p)
-            jac = ca.Function("jac_inner", [x2, p2], [ca.jacobian(inner(x2, p2), x2)])
-            built = ca.Function("rollout_jacobian", [xp], [jac(xs, ps)])
-            if self.backend_requested != "vm":
-                try:
-                    library = compile_function(built, self.cache_dir)
-                    built = ca.external(built.name(), str(library.path))
-                except CompilerUnavailable as exc:
-                    if self.backend_requested == "compiled":
-                        raise
-                    warn_once(
-                        "no C compiler (jacobian)",
-                        f"{exc}; evaluating the Jacobian with CasADi's virtual machine instead "
-                        "(same numbers, slower). Install gcc or set $CC to compile.",
-                    )
-            _BUILT[key] = built
-        return built
+    def evaluator_facts(self) -> dict[str, Any]:
+        """Which compiled evaluator this problem uses (:class:`algorithms.core.hooks.
+        EvaluatorFacts`): its ``signature`` and, once built, its ``backend`` and ``path``."""
+        built = self._evaluator
+        return {
+            "signature": self.evaluator_signature,
+            "backend": None if built is None else built.backend,
+            "path": None if built is None else built.path,
+        }
 
     @property
     def evaluator(self) -> BoundEvaluator:
@@ -455,21 +420,6 @@ def _check_start_pose(robot: RobotModel, settings: PlanningSettings) -> None:
         )
 
 
-def settings_from_options(
-    options: dict[str, Any], base: PlanningSettings | None = None
-) -> PlanningSettings:
-    """:class:`PlanningSettings` from user options over ``base`` (default: the settings'
-    defaults, i.e. the paper's task). Each option is converted by its declared type, as an
-    experiment file gives it: an integral float for an ``int`` option, a list for a tuple
-    option, ``(centre, radius)`` pairs or ``{"center": ..., "radius": ...}`` tables for the
-    obstacles; the declaration's rules then validate the result."""
-    opts = {name: _convert(name, value) for name, value in options.items()}
-    try:
-        return replace(PlanningSettings() if base is None else base, **opts)
-    except TypeError as exc:  # e.g. a string where a number belongs
-        raise ValueError(f"invalid problem option: {exc}") from None
-
-
 def default_options(base: PlanningSettings | None = None) -> dict[str, Any]:
     """Problem options with their defaults (the declared options of ``base``, default the
     paper's settings, plus the evaluator options)."""
@@ -488,73 +438,3 @@ def evaluator_options() -> dict[str, Any]:
         for p in params
         if p.default is not inspect.Parameter.empty and p.name not in ("name", "identity")
     }
-
-
-@cache
-def _kinds() -> dict[str, str]:
-    """How each declared option converts, from its declared type: ``"int"``, ``"floats"`` (a
-    tuple of floats, possibly ``None``), ``"obstacles"`` or ``"as-is"``."""
-    hints = get_type_hints(PlanningSettings)
-    kinds = {}
-    for f in declared(PlanningSettings):
-        hint = hints[f.name]
-        args = [a for a in get_args(hint) if a is not type(None)]
-        if isinstance(hint, UnionType) and len(args) == 1:
-            hint = args[0]  # X | None converts as X
-        inner = get_args(hint) if get_origin(hint) is tuple else ()
-        if hint is int:
-            kinds[f.name] = "int"
-        elif inner and all(a in (float, Ellipsis) for a in inner):
-            kinds[f.name] = "floats"
-        elif inner and get_args(inner[0]) and Sphere in get_args(inner[0]):
-            kinds[f.name] = "obstacles"
-        else:
-            kinds[f.name] = "as-is"
-    return kinds
-
-
-def _convert(name: str, value: Any) -> Any:
-    """``value`` of option ``name`` in its declared type (unknown names pass unchanged, for
-    :func:`dataclasses.replace` to refuse)."""
-    kind = _kinds().get(name, "as-is")
-    if value is None or kind == "as-is":
-        return value
-    if kind == "int":
-        if isinstance(value, float) and value.is_integer():
-            return int(value)
-        return value
-    if kind == "obstacles":
-        return tuple(_obstacle(i, obs) for i, obs in enumerate(value))
-    try:
-        return tuple(float(v) for v in value)
-    except (TypeError, ValueError):
-        raise ValueError(
-            f"{name}={value!r} is not allowed; it must be a sequence of numbers "
-            f"({PlanningSettings.__dataclass_fields__[name].metadata['help']})"
-        ) from None
-
-
-def _obstacle(i: int, obs: Any) -> Sphere | CapsuleObstacle:
-    """An obstacle from its Python or experiment-file form: a :class:`Sphere` or
-    :class:`CapsuleObstacle`, a ``{"center", "radius"}`` or ``{"start", "end", "radius"}``
-    table, or a ``((x, y, z), r)`` pair (a sphere)."""
-    if isinstance(obs, Sphere | CapsuleObstacle):
-        return obs
-    try:
-        if isinstance(obs, dict) and set(obs) == {"start", "end", "radius"}:
-            start = tuple(float(c) for c in obs["start"])
-            end = tuple(float(c) for c in obs["end"])
-            return CapsuleObstacle(start, end, float(obs["radius"]))  # type: ignore[arg-type]
-        if isinstance(obs, dict) and set(obs) == {"center", "radius"}:
-            center, radius = obs["center"], obs["radius"]
-        else:
-            center, radius = obs
-        center = tuple(float(c) for c in center)
-        return Sphere(center, float(radius))
-    except (TypeError, ValueError):
-        raise ValueError(
-            f"obstacles[{i}]={obs!r} is not allowed; give a sphere as Sphere(center, radius), "
-            "{'center': (x, y, z), 'radius': r} or ((x, y, z), r), or a capsule as "
-            "CapsuleObstacle(start, end, radius) or {'start': (x, y, z), 'end': (x, y, z), "
-            "'radius': r}, in metres"
-        ) from None
