@@ -27,7 +27,6 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from ._adapters import BudgetedGA
 from ._builtins import FAMILIES, register_builtins
 from ._registry import (
     AlgorithmEntry,
@@ -50,6 +49,7 @@ def family(name: str) -> str | None:
 
 
 if TYPE_CHECKING:
+    from ._adapters import BudgetedGA
     from .mopso.algorithm import MOPSO
 
 __all__ = [
@@ -70,4 +70,6 @@ __all__ = [
 
 register_builtins()
 
-__getattr__, __dir__ = lazy_exports(__name__, {"MOPSO": ".mopso.algorithm"}, __all__)
+__getattr__, __dir__ = lazy_exports(
+    __name__, {"MOPSO": ".mopso.algorithm", "BudgetedGA": "._adapters"}, __all__
+)

@@ -26,6 +26,7 @@ __all__ = [
     "SuiteMember",
     "describe",
     "describe_suite",
+    "evaluator_builds",
     "get_problem",
     "names",
     "register",
@@ -34,5 +35,16 @@ __all__ = [
     "suite_names",
     "unregister",
 ]
+
+
+def evaluator_builds() -> dict[str, int]:
+    """The compiled evaluator libraries this process built (``compiled``) and found in a
+    cache (``loaded``) so far; empty when no robot problem was built here. Asking costs no
+    import: the toolchain (and CasADi) is only read when a robot problem has loaded it."""
+    import sys
+
+    toolchain = sys.modules.get("problems.planning.toolchain")
+    return {} if toolchain is None else toolchain.build_counts()
+
 
 register_builtins()

@@ -361,7 +361,10 @@ class Counted(Problem):
     def __init__(self, kind, scale):
         super().__init__(n_var=2, n_obj=2, xl=0.0, xu=1.0)
         self.scale = scale
-        self.evaluator_signature = f"kind {kind}"
+        self.kind = kind
+
+    def evaluator_facts(self):  # the declared hook (algorithms.core.hooks.EvaluatorFacts)
+        return {"signature": f"kind {self.kind}"}
 
     def _evaluate(self, x, out, *args, **kwargs):
         out["F"] = self.scale * np.column_stack([x[:, 0], 1.0 - x[:, 0] + x[:, 1]])

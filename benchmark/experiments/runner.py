@@ -9,7 +9,6 @@ files; the caller stores the result (see :mod:`benchmark.store`).
 
 from __future__ import annotations
 
-import sys
 import time
 import traceback
 from collections.abc import Mapping
@@ -294,14 +293,8 @@ def _check_same_code(kind: str, name: str, planned: Mapping[str, Any] | None) ->
 
 def build_counts() -> dict[str, int]:
     """This process's compiled evaluator libraries and cache loads so far
-    (``problems.planning.toolchain.build_counts()``: ``{"compiled": C, "loaded": L}``); empty
-    when no robot problem was built here (the toolchain is not even imported) or the toolchain
-    does not count."""
-    toolchain = sys.modules.get("problems.planning.toolchain")
-    counts = getattr(toolchain, "build_counts", None)
-    if counts is None:
-        return {}
-    return {str(k): int(v) for k, v in dict(counts()).items()}
+    (:func:`problems.evaluator_builds`: ``{"compiled": C, "loaded": L}``)."""
+    return {str(k): int(v) for k, v in problems.evaluator_builds().items()}
 
 
 def _difference(after: Mapping[str, int], before: Mapping[str, int]) -> dict[str, int]:

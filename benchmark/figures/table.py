@@ -189,10 +189,15 @@ def register(
         raise ValueError(f"draw={draw!r} for figure {name!r} is not callable")
     if applies_to is not None and not (isinstance(applies_to, str) and applies_to):
         raise ValueError(f"applies_to={applies_to!r}: a problem tag such as 'robot', or None")
-    if page_limit is not None:
-        from algorithms.core.options import check_int  # here: reading the table stays light
-
-        check_int("page_limit", page_limit, 0, remedy="or None for all")
+    # the rule of algorithms.core.options.check_int, written here: importing that module
+    # imports the optimisers (algorithms/__init__), and reading this table must stay light
+    if page_limit is not None and (
+        isinstance(page_limit, bool) or not isinstance(page_limit, int) or page_limit < 0
+    ):
+        raise ValueError(
+            f"page_limit={page_limit!r} is out of range; it must be an integer >= 0; or None "
+            "for all"
+        )
     entry = FigureEntry(
         name, draw, caption or f"{{problem}}: {name}", applies_to, bool(on_page), page_limit
     )

@@ -56,9 +56,7 @@ def graph(robot: RobotModel, settings: PlanningSettings, scene: SceneLayout) -> 
     return function
 
 
-def jacobian(
-    rollout: ca.Function, n_p: int, backend: Any, cache_dir: Path | None
-) -> ca.Function:
+def jacobian(rollout: ca.Function, n_p: int, backend: Any, cache_dir: Path | None) -> ca.Function:
     """``xp (12 + n_p) -> J ((3+m)×12)`` of ``rollout``, in reverse mode, compiled to C and
     cached on disk like the evaluator (in CasADi's virtual machine for ``backend="vm"``, or
     with one warning when there is no C compiler)."""
