@@ -67,10 +67,36 @@ def test_invalid_values_raise_the_message_the_cli_prints(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], kwargs: dict, argv: list[str]
 ) -> None:
     with pytest.raises(ConfigError) as info:
-        Experiment(out=tmp_path, problems=["zdt1"], **kwargs)
+        Experiment(out=tmp_path, problems=["zdt1"], **kwargs).validate()
     assert main(["run", "--out", str(tmp_path), "--problem", "zdt1", *argv]) == 2
     assert capsys.readouterr().err.strip() == f"bench: error: {info.value}"
     assert isinstance(info.value, ValueError)
+
+
+def test_constructing_an_experiment_builds_nothing(tmp_path: Path) -> None:
+    """An experiment is plain values: a bad option value is found when the components are
+    built, by ``validate()`` (which ``plan`` and ``bench run`` call), not at construction."""
+    import problems
+
+    built: list[str] = []
+    real = problems.get_problem
+
+    def counting(name: str, **options: object) -> object:
+        built.append(name)
+        return real(name, **options)
+
+    exp = Experiment(out=tmp_path, problems=[("zdt1", {"n_var": -3})], algorithms=["nsga2"])
+    problems.get_problem = counting  # type: ignore[assignment]
+    try:
+        again = Experiment(out=tmp_path, problems=["zdt1"], algorithms=["nsga2"])
+        assert built == []
+        assert again.validate() is again and built == ["zdt1"]
+        again.validate()
+        assert built == ["zdt1"]  # once per experiment
+    finally:
+        problems.get_problem = real  # type: ignore[assignment]
+    with pytest.raises(ConfigError, match="n_var"):
+        exp.validate()
 
 
 def test_tables_equal_bench_report(results, capsys: pytest.CaptureFixture[str]) -> None:  # type: ignore[no-untyped-def]

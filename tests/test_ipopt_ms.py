@@ -170,7 +170,7 @@ def test_a_problem_without_a_graph_is_refused(tmp_path, capsys) -> None:
     assert "algorithm 'ipopt-ms' cannot run on problem 'zdt1'" in line
     assert "problems that qualify: paper," in line and "zdt" not in line.split("qualify")[1]
     with pytest.raises(ConfigError) as api:
-        Experiment(out=tmp_path, problems=["zdt1"], algorithms=["ipopt-ms"])
+        Experiment(out=tmp_path, problems=["zdt1"], algorithms=["ipopt-ms"]).validate()
     assert str(api.value) == line.removeprefix("bench: error: ")
     with pytest.raises(ValueError, match="problem ZDT1 offers no CasADi graph"):
         minimize(problems.get_problem("zdt1"), algorithms.create("ipopt-ms"), ("n_eval", 50))

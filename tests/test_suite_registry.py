@@ -157,7 +157,7 @@ def test_a_member_with_a_bad_option_value_names_the_suite() -> None:
     problems.register_suite("test-badvalue", [SuiteMember("zdt1", {"n_var": 1}, "tiny")])
     with pytest.raises(ConfigError, match=r"suite 'test-badvalue': problem zdt1\[n_var=1\]: "
                        r"option 'n_var' must be an integer in \[2"):  # fmt: skip
-        _exp(suites=["test-badvalue"])
+        _exp(suites=["test-badvalue"]).validate()
 
 
 def test_toml_takes_suite_or_suites(tmp_path: Path) -> None:

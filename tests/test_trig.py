@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 import problems
-from problems.planning.settings_io import settings_from_options
 from problems.planning.settings import PlanningSettings
+from problems.planning.settings_io import settings_from_options
 from problems.planning.toolchain import compile_function, find_compiler
 from problems.robot import trig
 

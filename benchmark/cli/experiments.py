@@ -71,7 +71,7 @@ def _run(args: argparse.Namespace) -> int:
     from ..experiments.config import build_experiment, load_toml
 
     data = load_toml(Path(args.config)) if args.config else None
-    exp = build_experiment(data, source=args.config or "command line", **flags)
+    exp = build_experiment(data, source=args.config or "command line", **flags).validate()
     _warn_broken_plugins()
     scheduler = None
     if args.scheduler:

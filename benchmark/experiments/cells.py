@@ -118,7 +118,9 @@ class Cell:
 
 
 def plan(exp: Experiment) -> list[Cell]:
-    """Every (problem, algorithm, seed) cell of the experiment with its key."""
+    """Every (problem, algorithm, seed) cell of the experiment with its key, once its
+    components are known to build (:meth:`Experiment.validate`)."""
+    exp.validate()
     configs = distinct_labels([resolve_cell(exp, p, a, s) for p, a, s in exp.cells()])
     return [Cell(cfg.key(), cfg) for cfg in configs]
 

@@ -83,7 +83,8 @@ def preset_values(name: str | None) -> dict[str, Any]:
 
 @dataclass(frozen=True)
 class Experiment(ExperimentOptions):
-    """Everything that defines a campaign, validated at construction.
+    """Everything that defines a campaign, as validated values (building the components is
+    :meth:`validate`'s job).
 
     The fields are declared once in :class:`~.options.ExperimentOptions` (type, rule, default,
     help): they are the experiment file's keys and the flags of ``bench run``. A problem or an
@@ -158,7 +159,17 @@ class Experiment(ExperimentOptions):
         put("budget", _checked("budget", budget))
         put("pop", _optional_pop(self.pop if self.pop is not None else pre.get("pop")))
         put("checkpoints", _checked("checkpoints", self.checkpoints))
-        _check_buildable(self)
+
+    def validate(self) -> Experiment:
+        """Build every problem and algorithm once, so that a bad option value fails here with
+        a :class:`ConfigError` naming it (and an optimiser that needs a problem's CasADi graph
+        meets one that has it), not in every run; return ``self``. Constructing an
+        ``Experiment`` builds nothing: :func:`~benchmark.experiments.cells.plan` calls this
+        (once per experiment), and ``bench run`` before it prints anything."""
+        if not self.__dict__.get("_validated"):
+            _check_buildable(self)
+            object.__setattr__(self, "_validated", True)
+        return self
 
     @property
     def directory(self) -> Path:
