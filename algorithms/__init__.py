@@ -27,7 +27,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from ._builtins import FAMILIES, register_builtins
+from ._builtins import FAMILIES
 from ._registry import (
     AlgorithmEntry,
     create,
@@ -67,8 +67,6 @@ __all__ = [
     "register",
     "unregister",
 ]
-
-register_builtins()
 
 __getattr__, __dir__ = lazy_exports(
     __name__, {"MOPSO": ".mopso.algorithm", "BudgetedGA": "._adapters"}, __all__

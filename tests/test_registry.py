@@ -244,3 +244,20 @@ def test_an_entry_registered_for_a_while_is_taken_out_again() -> None:
         assert entry.name == "test-for-a-while" and "test-for-a-while" not in module.names()
         with pytest.raises(ValueError, match=r"unknown \w+ 'test-for-a-while'"):
             module.unregister("test-for-a-while")
+
+
+def test_importing_the_core_registers_nothing() -> None:
+    """The built-in optimisers are registered when the registry is first read, not when a
+    package is imported (problems/ imports algorithms.core; that has no side effect)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import algorithms.core.options, algorithms\n"
+        "from algorithms import _registry\n"
+        "before = _registry.REGISTRY._builtins is not None\n"
+        "n = len(algorithms.names())\n"
+        "print(before, n > 10, _registry.REGISTRY._builtins is None)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["True", "True", "True"]

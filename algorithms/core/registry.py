@@ -74,6 +74,7 @@ class Registry(Generic[E]):
         *,
         plural: str | None = None,
         namespace: str = "trajbench",
+        builtins: Callable[[], None] | None = None,
     ) -> None:
         if not dataclasses.is_dataclass(entry_type):
             raise TypeError(f"{kind} registry: entry type {entry_type!r} is not a dataclass")
@@ -81,20 +82,33 @@ class Registry(Generic[E]):
         self.plural: str = plural or f"{kind}s"
         self.entry_type: type[E] = entry_type
         self._store: catalogue.Registry = catalogue.create(namespace, self.plural)
+        # registered on first use, not on import: importing a package that holds a registry
+        # (or the core beside it) registers nothing
+        self._builtins: Callable[[], None] | None = builtins
+
+    def _load(self) -> None:
+        """Register the built-in entries, once, before the registry is first read or added to
+        (before a plug-in, so a clash names the plug-in)."""
+        builtins, self._builtins = self._builtins, None
+        if builtins is not None:
+            builtins()
 
     def __repr__(self) -> str:
         return f"Registry({self.kind!r}, {self.entry_type.__name__}, {len(self)} entries)"
 
     def __contains__(self, name: object) -> bool:
+        self._load()
         return isinstance(name, str) and name in self._store
 
     def __len__(self) -> int:
+        self._load()
         return len(self._store.get_all())
 
     def check_new(self, name: object, *, replace: bool = False) -> None:
         """Refuse ``name`` unless it is a non-empty string without outer spaces that is free
         (or ``replace``): ``ValueError`` naming the rule, or the holder's origin and the
         remedy."""
+        self._load()
         if not isinstance(name, str) or not name or name != name.strip():
             raise ValueError(
                 f"{self.kind} name {name!r} must be a non-empty string without outer spaces"
@@ -117,7 +131,7 @@ class Registry(Generic[E]):
                 f"{self.kind} registry holds {self.entry_type.__name__} entries, "
                 f"not {type(entry).__name__}"
             )
-        self.check_new(entry.name, replace=replace)
+        self.check_new(entry.name, replace=replace)  # loads the built-ins first
         self._store.register(entry.name, func=entry)
         return entry
 
@@ -135,6 +149,7 @@ class Registry(Generic[E]):
 
     def entries(self) -> dict[str, E]:
         """Every entry by name, in the order of :meth:`names`."""
+        self._load()
         stored: dict[str, E] = self._store.get_all()
         builtin = [n for n, e in stored.items() if e.origin == BUILTIN]
         others = sorted(n for n, e in stored.items() if e.origin != BUILTIN)
