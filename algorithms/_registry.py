@@ -18,14 +18,15 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
-from typing import Any
-
-from pymoo.core.algorithm import Algorithm
+from typing import TYPE_CHECKING, Any
 
 from .core.registry import BUILTIN, Registry, first_doc_line, qualname
 from .population import check_pop_size
 
-Factory = Callable[..., Algorithm]
+if TYPE_CHECKING:
+    from pymoo.core.algorithm import Algorithm
+
+Factory = Callable[..., "Algorithm"]
 
 
 @dataclass(frozen=True)
@@ -166,6 +167,8 @@ def _build(entry: AlgorithmEntry, options: Mapping[str, Any], *, reference: bool
         factory, built = entry.reference, entry.reference(**{**entry.options, **options})
     else:
         factory, built = entry.factory, entry.factory(**options)
+    from pymoo.core.algorithm import Algorithm  # here: reading the registry imports no pymoo
+
     if not isinstance(built, Algorithm):
         raise TypeError(
             f"algorithm {name!r}: factory {qualname(factory)} returned "

@@ -50,11 +50,16 @@ def pytest_unconfigure(config: pytest.Config) -> None:
 
 
 def _registrations() -> tuple[dict[Any, Any], dict[str, Any]]:
-    """The project's entries in catalogue's registry, and the plug-in loader's state."""
+    """The project's entries in catalogue's registry, and the plug-in loader's state (the
+    registries that register their built-ins on first use are read first, so the built-ins
+    are in the snapshot and a restore never takes them out)."""
     import catalogue
 
-    from benchmark import plugins
+    import algorithms
+    from benchmark import figures, plugins
 
+    algorithms.names()
+    figures.names()
     entries = {k: v for k, v in catalogue.REGISTRY.items() if k and k[0] == "trajbench"}
     state = {name: getattr(plugins, name) for name in _PLUGIN_STATE}
     return entries, {k: v.copy() if isinstance(v, dict) else v for k, v in state.items()}

@@ -10,10 +10,11 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from ..core.lazy import lazy_exports
-from .config import SMPSOConfig, clamp_velocity, constriction_coefficient, velocity_limit
+from .config import SMPSOConfig
 
 if TYPE_CHECKING:
     from .algorithm import SMPSO, CrowdingArchive
+    from .velocity import clamp_velocity, constriction_coefficient, velocity_limit
 
 __all__ = [
     "SMPSO",
@@ -25,6 +26,12 @@ __all__ = [
 ]
 
 #: the names loaded on first use, and their module
-_LAZY = {"SMPSO": ".algorithm", "CrowdingArchive": ".algorithm"}
+_LAZY = {
+    "SMPSO": ".algorithm",
+    "CrowdingArchive": ".algorithm",
+    "clamp_velocity": ".velocity",
+    "constriction_coefficient": ".velocity",
+    "velocity_limit": ".velocity",
+}
 
 __getattr__, __dir__ = lazy_exports(__name__, _LAZY, __all__)

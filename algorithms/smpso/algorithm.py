@@ -35,7 +35,8 @@ from ..mopso.repository import crowding_distance
 from ..mopso.swarm import SwarmAlgorithm
 from ..native.evaluator import ArrayEvaluator
 from ..native.operators import pm
-from .config import SMPSOConfig, clamp_velocity, constriction_coefficient, velocity_limit
+from .config import SMPSOConfig
+from .velocity import clamp_velocity, constriction_coefficient, velocity_limit
 
 
 class CrowdingArchive:

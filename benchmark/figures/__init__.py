@@ -9,7 +9,6 @@ curves, boxes), :mod:`.attainment` (EAFs), :mod:`.robot` (trajectories, the arm)
 (each of them drawn from a ``Results``); importing this package imports none of them.
 """
 
-from .builtin import register_builtins
 from .table import (
     DEFAULT_PICKS,
     PICKS,
@@ -45,5 +44,3 @@ __all__ = [
     "register",
     "unregister",
 ]
-
-register_builtins()

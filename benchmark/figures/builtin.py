@@ -19,10 +19,14 @@ notebook draws the same pictures.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Iterator
 from types import ModuleType
 
-from .table import Drawn, NotDrawn, ProblemRuns, register
+from algorithms.core.registry import BUILTIN
+
+from .table import Drawn, NotDrawn, ProblemRuns
+from .table import register as _register
 
 
 def _views() -> ModuleType:
@@ -92,7 +96,8 @@ def _arms(data: ProblemRuns) -> Iterator[Drawn]:
 
 
 def register_builtins() -> None:
-    """Register the built-in figures (once per process)."""
+    """Register the built-in figures (once per process: the table does, when first read)."""
+    register = functools.partial(_register, origin=BUILTIN)
     register("fronts", _fronts)
     register(
         "anytime",

@@ -19,10 +19,12 @@ from __future__ import annotations
 
 import functools
 import itertools
-import threading
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
+
+from algorithms.core.options import check_int
+from algorithms.core.registry import Registry
 
 from ..analysis.picks import DEFAULT_PICKS, PICKS
 
@@ -114,6 +116,7 @@ class FigureEntry:
     applies_to: str | None
     on_page: bool
     page_limit: int | None
+    origin: str = "plug-in"
 
     def applies(self, tags: frozenset[str]) -> bool:
         """Whether the figure is drawn for a problem with registry ``tags``."""
@@ -157,8 +160,14 @@ class Rendered:
     reason: str = ""
 
 
-_TABLE: dict[str, FigureEntry] = {}
-_LOCK = threading.Lock()
+def _register_builtins() -> None:
+    from .builtin import register_builtins
+
+    register_builtins()
+
+
+#: the table: the project's one registry type, the built-in figures registered on first use
+REGISTRY: Registry[FigureEntry] = Registry("figure", FigureEntry, builtins=_register_builtins)
 
 
 def register(
@@ -169,6 +178,8 @@ def register(
     applies_to: str | None = None,
     on_page: bool = True,
     page_limit: int | None = None,
+    origin: str = "plug-in",
+    replace: bool = False,
 ) -> FigureEntry:
     """Add a figure to ``bench plot``, :func:`benchmark.reporting.save_plots` and the HTML
     page.
@@ -180,8 +191,9 @@ def register(
     ``applies_to`` a problem registry tag (e.g. ``"robot"``), ``None`` for every problem;
     ``on_page=False`` keeps the figure off the page, ``page_limit`` shows at most that many of
     its figures per problem there (the first ones ``draw`` yields). Figures are drawn in the
-    order they were registered. Returns the entry; a name already in the table raises
-    ``ValueError`` (:func:`unregister` it first).
+    table's order, the registries' rule: the built-in ones in their order, then the others by
+    name. Returns the entry; a name already in the table raises ``ValueError`` (unless
+    ``replace``; or :func:`unregister` it first).
     """
     if not isinstance(name, str) or not name or any(not (c.isalnum() or c in "-_") for c in name):
         raise ValueError(f"figure name {name!r}: use letters, digits, '-' and '_' (a file stem)")
@@ -189,44 +201,32 @@ def register(
         raise ValueError(f"draw={draw!r} for figure {name!r} is not callable")
     if applies_to is not None and not (isinstance(applies_to, str) and applies_to):
         raise ValueError(f"applies_to={applies_to!r}: a problem tag such as 'robot', or None")
-    # the rule of algorithms.core.options.check_int, written here: importing that module
-    # imports the optimisers (algorithms/__init__), and reading this table must stay light
-    if page_limit is not None and (
-        isinstance(page_limit, bool) or not isinstance(page_limit, int) or page_limit < 0
-    ):
-        raise ValueError(
-            f"page_limit={page_limit!r} is out of range; it must be an integer >= 0; or None "
-            "for all"
-        )
+    if page_limit is not None:
+        check_int("page_limit", page_limit, 0, remedy="or None for all")
     entry = FigureEntry(
-        name, draw, caption or f"{{problem}}: {name}", applies_to, bool(on_page), page_limit
+        name,
+        draw,
+        caption or f"{{problem}}: {name}",
+        applies_to,
+        bool(on_page),
+        page_limit,
+        origin,
     )
-    with _LOCK:
-        if name in _TABLE:
-            raise ValueError(
-                f"figure {name!r} is already registered; unregister({name!r}) first. "
-                f"Registered: {', '.join(_TABLE)}"
-            )
-        _TABLE[name] = entry
-    return entry
+    return REGISTRY.add(entry, replace=replace)
 
 
 def unregister(name: str) -> FigureEntry:
     """Remove figure ``name`` from the table and return its entry."""
-    with _LOCK:
-        if name not in _TABLE:
-            raise ValueError(f"no figure {name!r}; registered: {', '.join(_TABLE)}")
-        return _TABLE.pop(name)
+    return REGISTRY.remove(name)
 
 
 def entries() -> tuple[FigureEntry, ...]:
-    """The table, in registration order."""
-    with _LOCK:
-        return tuple(_TABLE.values())
+    """The table, in its order (built-in figures first, in their order; then the others)."""
+    return tuple(REGISTRY.entries().values())
 
 
 def names() -> list[str]:
-    """The figure names, in registration order."""
+    """The figure names, in the table's order."""
     return [e.name for e in entries()]
 
 
