@@ -138,7 +138,9 @@ def test_drawing_leaves_pyplots_state_alone(results: Results) -> None:
 
 
 def test_registrations_are_validated(registered: list[str]) -> None:
-    with pytest.raises(ValueError, match=r"figure 'fronts' is already registered \(built-in\); pass"):
+    with pytest.raises(
+        ValueError, match=r"figure 'fronts' is already registered \(built-in\); pass"
+    ):
         figures.register("fronts", _hv_bars)
     with pytest.raises(ValueError, match=r"figure name 'a b': use letters, digits"):
         figures.register("a b", _hv_bars)
