@@ -16,7 +16,7 @@ import functools
 import importlib
 from typing import TYPE_CHECKING, Any
 
-from ._registry import register
+from ._registry import REGISTRY, register
 from .core.options import check_int
 from .core.registry import WARM_UP
 from .mopso.config import PAPER, MOPSOConfig
@@ -253,3 +253,6 @@ def register_builtins() -> None:
     )
     importlib.import_module(f"{__package__}.asktell.entries").register_entries()  # outside libs
     importlib.import_module(f"{__package__}.gradient.entries").register_entries()  # ipopt-ms
+
+
+REGISTRY.register_later(register_builtins)

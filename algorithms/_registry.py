@@ -52,17 +52,10 @@ class AlgorithmEntry:
     reference: Factory | None = None
 
 
-def _register_builtins() -> None:
-    from ._builtins import register_builtins
-
-    register_builtins()
-
-
 #: every optimiser entry, built-ins and plug-ins; the built-ins are registered when the
-#: registry is first read, so importing ``algorithms`` (or ``algorithms.core``) registers nothing
-REGISTRY: Registry[AlgorithmEntry] = Registry(
-    "algorithm", AlgorithmEntry, builtins=_register_builtins
-)
+#: registry is first read (:mod:`._builtins` says how), so importing ``algorithms`` (or
+#: ``algorithms.core``) registers nothing
+REGISTRY: Registry[AlgorithmEntry] = Registry("algorithm", AlgorithmEntry)
 
 
 def register(

@@ -86,6 +86,12 @@ class Registry(Generic[E]):
         # (or the core beside it) registers nothing
         self._builtins: Callable[[], None] | None = builtins
 
+    def register_later(self, builtins: Callable[[], None]) -> None:
+        """Register the built-in entries with ``builtins()`` when the registry is first read or
+        added to, not now (set by the module that defines them, so the registry's own module
+        need not import it)."""
+        self._builtins = builtins
+
     def _load(self) -> None:
         """Register the built-in entries, once, before the registry is first read or added to
         (before a plug-in, so a clash names the plug-in)."""

@@ -9,6 +9,7 @@ curves, boxes), :mod:`.attainment` (EAFs), :mod:`.robot` (trajectories, the arm)
 (each of them drawn from a ``Results``); importing this package imports none of them.
 """
 
+from . import builtin as _builtin  # noqa: F401  (the built-in figures, registered on first use)
 from .table import (
     DEFAULT_PICKS,
     PICKS,

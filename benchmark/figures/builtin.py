@@ -25,7 +25,7 @@ from types import ModuleType
 
 from algorithms.core.registry import BUILTIN
 
-from .table import Drawn, NotDrawn, ProblemRuns
+from .table import REGISTRY, Drawn, NotDrawn, ProblemRuns
 from .table import register as _register
 
 
@@ -126,3 +126,6 @@ def register_builtins() -> None:
     # too long to read and too heavy to mail
     register("trajectory", _trajectories, applies_to="robot", page_limit=3)
     register("arm", _arms, applies_to="robot", page_limit=3)
+
+
+REGISTRY.register_later(register_builtins)

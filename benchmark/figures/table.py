@@ -160,14 +160,9 @@ class Rendered:
     reason: str = ""
 
 
-def _register_builtins() -> None:
-    from .builtin import register_builtins
-
-    register_builtins()
-
-
 #: the table: the project's one registry type, the built-in figures registered on first use
-REGISTRY: Registry[FigureEntry] = Registry("figure", FigureEntry, builtins=_register_builtins)
+#: (:mod:`.builtin` says how)
+REGISTRY: Registry[FigureEntry] = Registry("figure", FigureEntry)
 
 
 def register(
