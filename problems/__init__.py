@@ -9,7 +9,7 @@ configurations run together (``suite_names()``, ``describe_suite(name)``,
 plug-in's own tests can call.
 """
 
-from ._builtins import register_builtins
+from . import _builtins  # noqa: F401  (the built-in problems and suites, registered on first use)
 from ._registry import ProblemEntry, describe, get_problem, names, register, unregister
 from ._suite_registry import (
     SuiteEntry,
@@ -45,6 +45,3 @@ def evaluator_builds() -> dict[str, int]:
 
     toolchain = sys.modules.get("problems.planning.toolchain")
     return {} if toolchain is None else toolchain.build_counts()
-
-
-register_builtins()

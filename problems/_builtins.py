@@ -5,7 +5,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from ._registry import register
+from ._registry import REGISTRY, register
+from ._suite_registry import REGISTRY as SUITES
 from ._suite_registry import SuiteMember, register_suite
 from .planning.problem import (
     ROBOT_OBJECTIVES,
@@ -71,3 +72,20 @@ def _with_graph_tag(name: str, factory: Callable[..., Any], **facts: Any) -> Any
     if "robot" in tags and GRAPH not in tags:
         tags += (GRAPH,)
     return register(name, factory, tags=tags, **facts)
+
+
+_loaded = False
+
+
+def _register_builtins_once() -> None:
+    """:func:`register_builtins`, once per process, whichever registry is read first."""
+    global _loaded
+    if not _loaded:
+        _loaded = True
+        register_builtins()
+
+
+# registered when a registry is first read, not on import: importing ``problems`` registers
+# nothing
+REGISTRY.register_later(_register_builtins_once)
+SUITES.register_later(_register_builtins_once)

@@ -56,10 +56,13 @@ def _registrations() -> tuple[dict[Any, Any], dict[str, Any]]:
     import catalogue
 
     import algorithms
+    import problems
     from benchmark import figures, plugins
 
     algorithms.names()
     figures.names()
+    problems.names()
+    problems.suite_names()
     entries = {k: v for k, v in catalogue.REGISTRY.items() if k and k[0] == "trajbench"}
     state = {name: getattr(plugins, name) for name in _PLUGIN_STATE}
     return entries, {k: v.copy() if isinstance(v, dict) else v for k, v in state.items()}

@@ -247,17 +247,20 @@ def test_an_entry_registered_for_a_while_is_taken_out_again() -> None:
 
 
 def test_importing_the_core_registers_nothing() -> None:
-    """The built-in optimisers are registered when the registry is first read, not when a
-    package is imported (problems/ imports algorithms.core; that has no side effect)."""
+    """The built-in optimisers, problems and suites are registered when a registry is first
+    read, not when a package is imported (problems/ imports algorithms.core; that has no side
+    effect), and reading the suites registers the problems they name."""
     import subprocess
     import sys
 
     code = (
-        "import algorithms.core.options, algorithms\n"
+        "import algorithms.core.options, algorithms, problems\n"
         "from algorithms import _registry\n"
-        "before = _registry.REGISTRY._builtins is not None\n"
-        "n = len(algorithms.names())\n"
-        "print(before, n > 10, _registry.REGISTRY._builtins is None)\n"
+        "from problems import _registry as p, _suite_registry as s\n"
+        "before = [r._builtins is not None for r in (_registry.REGISTRY, p.REGISTRY, s.REGISTRY)]\n"
+        "n = len(algorithms.names()), len(problems.suite_names())\n"
+        "after = [r._builtins is None for r in (_registry.REGISTRY, p.REGISTRY, s.REGISTRY)]\n"
+        "print(*before, n[0] > 10, n[1] > 5, *after)\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.split() == ["True", "True", "True"]
+    assert out.stdout.split() == ["True"] * 8
