@@ -3,7 +3,8 @@
 The commands are :class:`benchmark.cli.Command` records, as ``bench``'s own are, and run through
 the same ``main`` (one-line errors, exit status 2 for bad input): ``reproduce`` (the paper's
 study, into docs/reproduction.md), ``convergence`` (the grid study behind the default number of
-steps), ``report-speed`` (the suite-level report, timed from cold) and ``perf`` (``bench perf``
+steps), ``report-speed`` (the suite-level report, timed from cold), ``overhead-paper`` and
+``against-pymoo`` (the harness's own cost, :mod:`studies.overhead`) and ``perf`` (``bench perf``
 with the tests' independent NumPy rollout as a further baseline). The comparison, the suite
 study, the sensitivity and the tuning tables are modules run as ``python -m studies.NAME``.
 """
@@ -129,6 +130,69 @@ def _report_speed(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _configure_overhead_paper(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--problem", default="paper", help="robot problem (default paper)")
+    p.add_argument(
+        "--iterations",
+        type=positive_int,
+        default=20,
+        help="iterations after the initial swarm (default 20)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="the campaign's seed index (default 0)")
+
+
+def _overhead_paper(args: argparse.Namespace) -> int:
+    from studies import overhead
+
+    with usage_errors():
+        report = overhead.measure(args.problem, args.iterations, args.seed)
+    print("\n".join(report.lines()))
+    return EXIT_OK
+
+
+def _configure_against_pymoo(p: argparse.ArgumentParser) -> None:
+    from benchmark.experiments.options import DEFAULT_BUDGET
+    from benchmark.measure.overhead import DEFAULT_CHECKPOINTS
+
+    p.add_argument("--algo", required=True, metavar="NAME", help="the algorithm (one name)")
+    p.add_argument("--problem", default="zdt1", help="problem (default zdt1)")
+    p.add_argument("--seeds", type=positive_int, default=10, help="seeds (default 10)")
+    p.add_argument("--pop", type=positive_int, help="pop_size (default the entry's, or 100)")
+    p.add_argument(
+        "--budget",
+        type=positive_int,
+        default=DEFAULT_BUDGET,
+        help=f"evaluations per run (default {DEFAULT_BUDGET})",
+    )
+    p.add_argument(
+        "--checkpoints",
+        type=positive_int,
+        default=DEFAULT_CHECKPOINTS,
+        help=f"archive snapshots per run (default {DEFAULT_CHECKPOINTS}, as bench run)",
+    )
+
+
+def _against_pymoo(args: argparse.Namespace) -> int:
+    from benchmark.measure.overhead import algorithm_names
+    from studies import overhead
+
+    with usage_errors():
+        names = algorithm_names(args.algo)
+        if len(names) != 1:
+            raise UsageError(f"--algo {args.algo!r} names {len(names)} algorithms; give one")
+        report = overhead.against_pymoo(
+            names[0],
+            args.problem,
+            seeds=args.seeds,
+            pop=args.pop,
+            budget=args.budget,
+            checkpoints=args.checkpoints,
+            progress=_progress,
+        )
+    print("\n".join(report.lines()))
+    return EXIT_OK
+
+
 def _perf(args: argparse.Namespace) -> int:
     from tests.numpy_rollout import numpy_rollout
 
@@ -163,6 +227,26 @@ COMMANDS = (
         "diagram), timing each stage in one process (docs/runtimes.md).",
         _configure_report_speed,
         _report_speed,
+    ),
+    Command(
+        "overhead-paper",
+        "mopso-paper's own time per iteration and its repository's worst case",
+        "Time mopso-paper (n_P = 1000, n_R = 1500) per iteration on a robot problem through "
+        "the experiments' executor, split into the swarm's evaluation and everything else, "
+        "and the repository's worst case: 1500 members and 1000 mutually non-dominated "
+        "candidates, and leader selection for 1000 particles.",
+        _configure_overhead_paper,
+        _overhead_paper,
+    ),
+    Command(
+        "against-pymoo",
+        "one algorithm run by pymoo's own loop and as bench run runs it, seed by seed",
+        "For each seed, the reference flow of the algorithm under pymoo's minimize on the "
+        "bare problem (no archive), then the campaign's cell (problem set-up, the registry's "
+        "implementation, the archive and its checkpoints), alternately after one warm-up "
+        "each; the sums and the speed-up.",
+        _configure_against_pymoo,
+        _against_pymoo,
     ),
     Command(
         "perf",

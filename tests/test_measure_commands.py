@@ -103,7 +103,9 @@ def test_smpso_validation_rows_carry_jmetalpy_beside_smpso() -> None:
 def test_overhead_splits_iterations_into_evaluation_and_own_work(
     capsys: pytest.CaptureFixture[str],
 ) -> None:
-    assert main(["overhead", "--iterations", "2"]) == 0
+    from studies.cli import main as studies_main
+
+    assert studies_main(["overhead-paper", "--iterations", "2"]) == 0
     out = capsys.readouterr().out
     assert "on paper, 2 iterations" in out
     ms = [float(v) for v in re.findall(r"([\d.]+) ms", out)]

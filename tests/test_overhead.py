@@ -127,13 +127,9 @@ def test_overhead_command_prints_one_row_per_algorithm(
     [
         (["--algo", "nope"], "unknown algorithm 'nope'"),
         (["--algo", ","], "names no algorithm"),
-        (["--algo", "random", "--iterations", "2"], "--iterations belongs to the mopso-paper"),
-        (["--markdown"], "--markdown needs --algo"),
         (["--algo", "random", "--budget", "50"], "budget=50 is smaller than one population"),
         (["--algo", "random", "--implementation", "new"], "invalid choice: 'new'"),
-        (["--against-pymoo", "2"], "--against-pymoo needs one --algo NAME"),
-        (["--algo", "random,nsga2", "--against-pymoo", "2"], "names 2"),
-        (["--algo", "random", "--against-pymoo", "2", "--reference"], "compares the two ways"),
+        (["--algo", "random", "--iterations", "2"], "unrecognized arguments: --iterations"),
     ],
 )
 def test_overhead_command_refuses_bad_input(
@@ -164,14 +160,17 @@ def test_repeats_keep_the_fastest_run(monkeypatch: pytest.MonkeyPatch) -> None:
 
 
 def test_against_pymoo_times_both_loops_for_every_seed(capsys: pytest.CaptureFixture[str]) -> None:
-    from benchmark.measure.overhead import against_pymoo
+    from studies.cli import main as studies_main
+    from studies.overhead import against_pymoo
 
     report = against_pymoo("nsga2", "zdt1", seeds=3, pop=20, budget=200)
     assert len(report.seeds) == 3 and len(set(report.seeds)) == 3
     assert report.pymoo_seconds.shape == report.ours_seconds.shape == (3,)
     assert (report.pymoo_seconds > 0).all() and (report.ours_seconds > 0).all()
-    argv = ["overhead", "--algo", "nsga2", "--problem", "zdt1", "--pop", "20", "--budget", "200"]
-    assert main([*argv, "--against-pymoo", "2"]) == 0
+    argv = ["against-pymoo", "--algo", "nsga2", "--pop", "20", "--budget", "200", "--seeds", "2"]
+    assert studies_main([*argv[:2], "random,nsga2"]) == 2
+    assert "names 2 algorithms; give one" in capsys.readouterr().err
+    assert studies_main(argv) == 0
     out = capsys.readouterr().out
     assert "pymoo's loop" in out and "trajbench's cell" in out
     assert re.search(r"speed-up: [\d.]+x", out)

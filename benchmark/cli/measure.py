@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from .. import atomic
-from ..experiments.options import DEFAULT_BUDGET, ExperimentOptions
+from ..experiments.options import DEFAULT_ALGORITHM, DEFAULT_BUDGET, ExperimentOptions
 
 if TYPE_CHECKING:
     from problems.measure.perf import RolloutFn
@@ -191,8 +191,9 @@ def _configure_overhead(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--algo",
         metavar="NAME[,NAME...]|all",
+        default=DEFAULT_ALGORITHM,
         help="algorithms to time, comma-separated (plug-ins too), or all: every one not "
-        "tagged paper-scale (default: the mopso-paper report, see --iterations)",
+        f"tagged paper-scale (default {DEFAULT_ALGORITHM})",
     )
     p.add_argument("--problem", default="paper", help="problem (default paper)")
     p.add_argument(
@@ -241,39 +242,11 @@ def _configure_overhead(p: argparse.ArgumentParser) -> None:
         metavar="FILE",
         help="print the table as markdown (and write it to FILE when given)",
     )
-    p.add_argument(
-        "--iterations",
-        type=positive_int,
-        help="the mopso-paper report (no --algo): iterations after the initial swarm (default 20)",
-    )
-    p.add_argument(
-        "--against-pymoo",
-        metavar="SEEDS",
-        type=positive_int,
-        help="instead of the table: SEEDS runs of one --algo as pymoo's own loop runs it "
-        "(minimize on the bare problem) and as bench run runs it, the sums and the speed-up",
-    )
 
 
 def _overhead(args: argparse.Namespace) -> int:
     from ..measure import overhead
 
-    if args.against_pymoo is not None and args.algo is None:
-        raise UsageError("--against-pymoo needs one --algo NAME")
-    if args.algo is None:
-        if args.markdown is not None:
-            raise UsageError("--markdown needs --algo; the mopso-paper report is plain text")
-        with usage_errors():
-            report = overhead.measure(args.problem, args.iterations or 20)
-        print("\n".join(report.lines()))
-        return EXIT_OK
-    if args.iterations is not None:
-        raise UsageError(
-            "--iterations belongs to the mopso-paper report (bench overhead without --algo); "
-            "with --algo the run's length is --budget"
-        )
-    if args.against_pymoo is not None:
-        return _against_pymoo(args)
     if args.markdown not in (None, "-"):
         check_writable_file(args.markdown, "--markdown")
     with usage_errors():
@@ -297,39 +270,6 @@ def _overhead(args: argparse.Namespace) -> int:
         print(table)
         if args.markdown != "-":
             atomic.write_text(args.markdown, table + "\n")
-    if "mopso-paper" in names:
-        update, leaders = overhead.repository_worst_case(args.seed)
-        n_p, n_r = overhead.N_P, overhead.N_R
-        print(f"mopso-paper's repository, worst case: {n_r} members + {n_p} mutually non-dominated")
-        print(f"  candidates (3 objectives): update {update * 1e3:.1f} ms, leader selection")
-        print(f"  for {n_p} particles {leaders * 1e3:.1f} ms")
-    return EXIT_OK
-
-
-def _against_pymoo(args: argparse.Namespace) -> int:
-    from ..measure import overhead
-
-    if args.markdown is not None or args.implementation != "default" or args.repeats != 1:
-        raise UsageError(
-            "--against-pymoo compares the two ways itself; leave out --markdown, "
-            "--implementation/--reference and --repeats"
-        )
-    with usage_errors():
-        names = overhead.algorithm_names(args.algo)
-        if len(names) != 1:
-            raise UsageError(
-                f"--against-pymoo takes one algorithm, --algo {args.algo!r} names {len(names)}"
-            )
-        report = overhead.against_pymoo(
-            names[0],
-            args.problem,
-            seeds=args.against_pymoo,
-            pop=args.pop,
-            budget=args.budget,
-            checkpoints=args.checkpoints,
-            progress=_progress,
-        )
-    print("\n".join(report.lines()))
     return EXIT_OK
 
 
@@ -430,11 +370,10 @@ COMMANDS = (
     Command(
         "overhead",
         "the optimisers' own time per generation against the evaluations",
-        "With --algo: run each algorithm once as a campaign's cell runs it and split its wall "
-        "time per generation into the evaluation, the harness (the run's archive, snapshots, "
-        "pymoo's evaluate interface) and the algorithm (the rest), with the problem's set-up "
-        "and the store's write; one row per algorithm. Without --algo: mopso-paper (n_P = "
-        "1000, n_R = 1500) per iteration on a robot problem and its repository's worst case.",
+        "Run each algorithm once as a campaign's cell runs it and split its wall time per "
+        "generation into the evaluation, the harness (the run's archive, snapshots, pymoo's "
+        "evaluate interface) and the algorithm (the rest), with the problem's set-up and the "
+        "store's write; one row per algorithm.",
         _configure_overhead,
         _overhead,
     ),

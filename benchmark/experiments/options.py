@@ -26,6 +26,8 @@ PRESET_NAMES = ("paper",)
 
 #: what ``budget`` and ``seeds`` are when neither the file, the flags nor the preset say
 DEFAULT_BUDGET, DEFAULT_SEEDS = 20_000, 10
+#: the optimiser run (and timed by ``bench overhead``) when none is named: the paper's MOPSO
+DEFAULT_ALGORITHM = "mopso"
 
 #: the evaluation cap of a time-budgeted run when no budget is given: none in practice
 UNCAPPED_BUDGET = 10**9
@@ -149,10 +151,10 @@ class ExperimentOptions:
         },
     )
     algorithms: Sequence[ComponentSpec] = field(
-        default=("mopso",),
+        default=(DEFAULT_ALGORITHM,),
         metadata={
             "help": f"algorithm ({_NAMES})",
-            "default_text": "mopso",
+            "default_text": DEFAULT_ALGORITHM,
             "flag": "--algo",
             "metavar": "NAME",
             "repeat": True,
