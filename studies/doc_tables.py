@@ -10,6 +10,15 @@ under ``docs/data/`` it is written from (and, optionally, its columns' alignment
     | agemoea | 1.124 (0.003) | ... |
     <!-- /table -->
 
+Under each results table a caption names its provenance, from ``docs/data/provenance.toml``
+(one entry per CSV): the reference set its normalised numbers are computed against, the
+normalisation, and the commit at which its numbers were first recorded in the docs::
+
+    *Reference set: fixed: robot-v2, coco-v2 normalisation · recorded at commit 418bf72.*
+
+A study that writes new numbers into a CSV updates its entry too (the commit is the one that
+first holds the new numbers); the check refuses a results table without a valid entry.
+
 A table of definitions (settings, names, file layouts: nothing measured) is marked
 ``<!-- table: definitions -->`` instead, so that every table has been classified and a new
 results table cannot slip in unmarked. The CSVs hold the cells as printed (strings: the study
@@ -18,7 +27,7 @@ own page render the same file and cannot disagree.
 
     python studies/doc_tables.py            # rewrite every results table from its CSV
     python studies/doc_tables.py --check    # exit 1 naming each table that differs
-    python studies/doc_tables.py --adopt docs/suite.md 3 suite/speed.csv
+    python studies/doc_tables.py --adopt docs/suite.md 3 suite/speed.csv --reference none
                                             # move the 4th unmarked table of a page to a CSV
 
 ``tests/test_doc_tables.py`` runs the check.
@@ -30,7 +39,9 @@ import argparse
 import csv
 import io
 import re
+import subprocess
 import sys
+import tomllib
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -39,7 +50,11 @@ from pathlib import Path
 DOCS = Path(__file__).resolve().parent.parent / "docs"
 DATA = DOCS / "data"
 
+PROVENANCE = "provenance.toml"
 DEFINITIONS = "definitions"
+#: what a provenance entry's ``normalisation`` may be (docs/references.md, docs/indicators.md)
+NORMALISATIONS = ("coco-v2", "union-min-max", "none")
+_COMMIT = re.compile(r"^[0-9a-f]{7}$")
 _OPEN = re.compile(r"^<!-- table: (?P<what>\S+)(?: align=(?P<align>[lrc]+))? -->$")
 _CLOSE = "<!-- /table -->"
 _RULE = re.compile(r"^\|(?:\s*:?-+:?\s*\|)+$")
@@ -135,17 +150,65 @@ def pages() -> list[Path]:
     return sorted(DOCS.rglob("*.md"))
 
 
-def expected(block: Block) -> list[str]:
-    """The lines a results block's table must have, from its CSV."""
+def provenance() -> dict[str, dict[str, str]]:
+    """The entries of ``DATA/provenance.toml`` by CSV path (relative to ``DATA``)."""
+    path = DATA / PROVENANCE
+    if not path.is_file():
+        return {}
+    with path.open("rb") as f:
+        return {k: dict(v) for k, v in tomllib.load(f).items()}
+
+
+def check_entry(what: str, entry: dict[str, str]) -> None:
+    """``ValueError`` naming the field of ``what``'s provenance that is missing or not allowed."""
+    for name in ("reference", "normalisation", "commit"):
+        if not isinstance(entry.get(name), str) or not entry[name]:
+            raise ValueError(f'{PROVENANCE}: [{what!r}] needs {name} = "..."')
+    reference = entry["reference"]
+    kinds = ("none", "analytic", "experiment union")
+    if reference not in kinds and not reference.startswith("fixed: "):
+        raise ValueError(
+            f"{PROVENANCE}: [{what!r}] reference = {reference!r}; use one of "
+            f"{', '.join(kinds)} or 'fixed: <collection>'"
+        )
+    if entry["normalisation"] not in NORMALISATIONS:
+        raise ValueError(
+            f"{PROVENANCE}: [{what!r}] normalisation = {entry['normalisation']!r}; use one "
+            f"of {', '.join(NORMALISATIONS)}"
+        )
+    if not _COMMIT.match(entry["commit"]):
+        raise ValueError(
+            f"{PROVENANCE}: [{what!r}] commit = {entry['commit']!r}; give 7 lower-case hex digits"
+        )
+
+
+def caption(entry: dict[str, str]) -> str:
+    """The line under a results table: its reference set, normalisation and commit."""
+    where = f"recorded at commit {entry['commit']}"
+    if entry["reference"] == "none":
+        return f"*No reference set: nothing in this table is normalised · {where}.*"
+    scale = entry["normalisation"]
+    return f"*Reference set: {entry['reference']}, {scale} normalisation · {where}.*"
+
+
+def expected(block: Block, sources: dict[str, dict[str, str]] | None = None) -> list[str]:
+    """The lines a results block must have: the table from its CSV, a blank line, and the
+    caption from its provenance entry (``sources``: :func:`provenance`, read when omitted)."""
     path = DATA / block.what
     if not path.is_file():
         raise ValueError(f"{block.where}: {path.relative_to(DOCS)} does not exist")
-    return [block.indent + line for line in render(read_csv(path), block.align)]
+    entries = provenance() if sources is None else sources
+    if block.what not in entries:
+        raise ValueError(f"{block.where}: data/{block.what} has no entry in data/{PROVENANCE}")
+    check_entry(block.what, entries[block.what])
+    lines = [*render(read_csv(path), block.align), "", caption(entries[block.what])]
+    return [block.indent + line if line else line for line in lines]
 
 
 def problems() -> list[str]:
     """Every table that is unmarked or differs from its CSV, and every CSV no table uses."""
     found, used = [], set()
+    sources = provenance()
     for page in pages():
         lines = page.read_text(encoding="utf-8").split("\n")
         found += [f"{page.relative_to(DOCS)}:{i + 1}: table not marked" for i in unmarked(lines)]
@@ -154,7 +217,7 @@ def problems() -> list[str]:
                 continue
             used.add(b.what)
             try:
-                want = expected(b)
+                want = expected(b, sources)
             except ValueError as exc:
                 found.append(str(exc))
                 continue
@@ -162,19 +225,21 @@ def problems() -> list[str]:
                 found.append(f"{b.where}: the table differs from data/{b.what}")
     stray = sorted(str(p.relative_to(DATA)) for p in DATA.rglob("*.csv")) if DATA.is_dir() else []
     found += [f"data/{p}: no table renders it" for p in stray if p not in used]
+    found += [f"data/{PROVENANCE}: [{w!r}] names no table's CSV" for w in sources if w not in used]
     return found
 
 
 def rewrite() -> list[Path]:
     """Write every results table from its CSV; the pages that changed."""
     changed = []
+    sources = provenance()
     for page in pages():
         text = page.read_text(encoding="utf-8")
         lines = text.split("\n")
         for b in reversed(list(blocks(page, lines))):
             if b.what != DEFINITIONS:
                 top, bottom = _padding(lines, b)
-                lines[b.start + 1 + top : b.stop - bottom] = expected(b)
+                lines[b.start + 1 + top : b.stop - bottom] = expected(b, sources)
         new = "\n".join(lines)
         if new != text:
             page.write_text(new, encoding="utf-8")
@@ -182,9 +247,28 @@ def rewrite() -> list[Path]:
     return changed
 
 
-def adopt(page: Path, index: int, what: str) -> None:
-    """Mark the ``index``-th unmarked table of ``page``: as results written to
-    ``DATA/what`` (its cells as they stand, its alignment kept), or as definitions."""
+def adopt(
+    page: Path,
+    index: int,
+    what: str,
+    reference: str | None = None,
+    normalisation: str = "coco-v2",
+    commit: str | None = None,
+) -> None:
+    """Mark the ``index``-th unmarked table of ``page``: as definitions, or as results
+    written to ``DATA/what`` (its cells as they stand, its alignment kept) with a provenance
+    entry: ``reference`` (required for results; ``"none"`` sets the normalisation to none),
+    ``normalisation``, ``commit`` (default: HEAD's)."""
+    entry: dict[str, str] = {}
+    if what != DEFINITIONS:
+        if reference is None:
+            raise ValueError(f"adopting {what!r} as results needs its reference set (--reference)")
+        entry = {
+            "reference": reference,
+            "normalisation": "none" if reference == "none" else normalisation,
+            "commit": commit or _head(),
+        }
+        check_entry(what, entry)
     lines = page.read_text(encoding="utf-8").split("\n")
     starts = unmarked(lines)
     if not 0 <= index < len(starts):
@@ -202,10 +286,30 @@ def adopt(page: Path, index: int, what: str) -> None:
         letters = "".join(_letter(c) for c in split_row(table[1]))
         align = "" if set(letters) == {"l"} else letters
         write_csv(DATA / what, rows)
-        table = render(rows, align)
+        _add_provenance(what, entry)
+        table = [*render(rows, align), "", caption(entry)]
         opening = f"<!-- table: {what}" + (f" align={align}" if align else "") + " -->"
-    lines[start:stop] = [indent + line for line in (opening, *table, _CLOSE)]
+    lines[start:stop] = [indent + line if line else line for line in (opening, *table, _CLOSE)]
     page.write_text("\n".join(lines), encoding="utf-8")
+
+
+def _head() -> str:
+    out = subprocess.run(
+        ["git", "rev-parse", "--short=7", "HEAD"],
+        cwd=DOCS,
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=30,
+    )
+    return out.stdout.strip()
+
+
+def _add_provenance(what: str, entry: dict[str, str]) -> None:
+    path = DATA / PROVENANCE
+    text = path.read_text(encoding="utf-8") if path.is_file() else ""
+    fields = "".join(f'{k} = "{v}"\n' for k, v in entry.items())
+    path.write_text(f'{text.rstrip()}\n\n["{what}"]\n{fields}'.lstrip(), encoding="utf-8")
 
 
 def _padding(lines: list[str], b: Block) -> tuple[int, int]:
@@ -234,10 +338,27 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--adopt", nargs=3, metavar=("PAGE", "INDEX", "CSV"), help="mark an unmarked table"
     )
+    parser.add_argument(
+        "--reference", help="with --adopt: the table's reference set (none, analytic, ...)"
+    )
+    parser.add_argument(
+        "--normalisation", default="coco-v2", choices=NORMALISATIONS, help="with --adopt"
+    )
+    parser.add_argument("--commit", help="with --adopt: where its numbers come from (HEAD)")
     args = parser.parse_args(argv)
     if args.adopt:
         page, index, what = args.adopt
-        adopt(Path(page).resolve(), int(index), what)
+        try:
+            adopt(
+                Path(page).resolve(),
+                int(index),
+                what,
+                args.reference,
+                args.normalisation,
+                args.commit,
+            )
+        except ValueError as exc:
+            parser.error(str(exc))
         return 0
     if args.check:
         found = problems()

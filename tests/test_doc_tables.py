@@ -55,8 +55,13 @@ def test_an_unmarked_table_and_a_stray_csv_are_found(docs: Path) -> None:
     assert "data/nobody.csv: no table renders it" in found
     (docs / "data" / "nobody.csv").unlink()
     index = len(doc_tables.unmarked(page.read_text().split("\n"))) - 1
-    doc_tables.adopt(page, index, "install/new.csv")
+    doc_tables.adopt(page, index, "install/new.csv", "none", commit="0123abc")
     assert doc_tables.problems() == []
+    assert doc_tables.provenance()["install/new.csv"]["normalisation"] == "none"
+    assert (
+        "*No reference set: nothing in this table is normalised · recorded at commit 0123abc.*"
+        in page.read_text()
+    )
     assert doc_tables.read_csv(docs / "data" / "install" / "new.csv") == [["a", "b"], ["x", "1"]]
     assert "<!-- table: install/new.csv align=lr -->" in page.read_text()
 
