@@ -27,6 +27,7 @@ ROOT = Path(__file__).resolve().parent.parent
 SMALL = {
     "run": ["--budget", "240", "--seeds", "2", "--pop", "20", "--quiet"],
     "calibrate": ["--samples", "40"],
+    "trajectory": ["--frames", "4"],
 }
 #: commands these tests do not run, each with the reason and where it is tested instead
 NOT_HERE = {

@@ -27,6 +27,7 @@ if TYPE_CHECKING:
 __all__ = [
     "PICKS",
     "best_median_runs",
+    "check_pick",
     "choose_problem",
     "eaf_duels",
     "eaf_runs",
@@ -102,15 +103,15 @@ def solution(
     seed: int | None = None,
     pick: str = "knee",
 ) -> tuple[StoredRun, np.ndarray]:
-    """(run, decision vector) of the ``pick`` (knee, min-f1, min-f2, min-f3) in the front
-    of ``algorithm``'s run with ``seed`` (default: its best-median run). A run without a
+    """(run, decision vector) of the ``pick`` (knee, min-f1, min-f2, min-f3, or the row
+    number of a front member, ``"0"`` first) in the front of ``algorithm``'s run with ``seed``
+    (default: its best-median run). A run without a
     feasible point raises :class:`~benchmark.figures.table.NotDrawn` (a ``ValueError``): the
     figures built on it become a note, not a crash."""
     from ..figures.table import NotDrawn
 
     label = choose_problem(results, problem)
-    if pick not in PICKS:
-        raise ValueError(f"pick={pick!r}; use one of {', '.join(PICKS)}")
+    check_pick(pick)
     runs = members(results, label)
     candidates = [r for r in runs if algorithm in (None, algorithm_label(r))]
     algs = sorted({algorithm_label(r) for r in candidates})
@@ -183,8 +184,9 @@ def eaf_duels(
 
 def pick_solution(run: StoredRun, pick: str, ideal: np.ndarray, nadir: np.ndarray) -> np.ndarray:
     """Decision vector (n_var,) of the ``pick`` in the run's feasible front: the knee (the
-    point nearest the ideal after normalising by ``ideal`` and ``nadir``, each (m,)) or the
-    minimum of f1, f2 or f3."""
+    point nearest the ideal after normalising by ``ideal`` and ``nadir``, each (m,)), the
+    minimum of f1, f2 or f3, or row ``int(pick)`` of the stored front."""
+    check_pick(pick)
     f = run.objectives()
     x = run.decisions()
     if pick == "knee":
@@ -192,5 +194,15 @@ def pick_solution(run: StoredRun, pick: str, ideal: np.ndarray, nadir: np.ndarra
     elif pick in ("min-f1", "min-f2", "min-f3"):
         idx = int(np.argmin(f[:, int(pick[-1]) - 1]))
     else:
-        raise ValueError(f"pick={pick!r}; use one of {', '.join(PICKS)}")
+        idx = int(pick)
+        if idx >= len(x):
+            raise ValueError(
+                f"pick={pick!r}: the front of run {run.key} has {len(x)} members (0..{len(x) - 1})"
+            )
     return x[idx]
+
+
+def check_pick(pick: str) -> None:
+    """``ValueError`` unless ``pick`` is one of :data:`PICKS` or a row number (``"0"``..)."""
+    if pick not in PICKS and not (isinstance(pick, str) and pick.isdigit()):
+        raise ValueError(f"pick={pick!r}; use one of {', '.join(PICKS)} or a row number N >= 0")

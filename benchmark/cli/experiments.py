@@ -417,6 +417,95 @@ def _list_suites(entries: Any, verbose: bool) -> None:
                 print(f"      {m.label}" + ("" if shown == m.label else f" = {shown}"))
 
 
+def _pick(text: str) -> str:
+    from ..analysis.picks import PICKS
+
+    if text in PICKS or text.isdigit():
+        return text
+    raise argparse.ArgumentTypeError(
+        f"{text!r}: use one of {', '.join(PICKS)} or a row number N >= 0 of the run's front"
+    )
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not value > 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"{text!r}: give a positive number of samples per second")
+    return value
+
+
+def _configure_trajectory(p: argparse.ArgumentParser) -> None:
+    from ..trajectory_files import ANIMATIONS
+
+    add_store_options(p, "default")
+    p.add_argument("--problem", help="problem label (required when the experiment has several)")
+    p.add_argument(
+        "--algo", help="algorithm label (default: the best by median hypervolume on the problem)"
+    )
+    p.add_argument("--seed", type=int, help="seed index (default: the best-median run)")
+    p.add_argument(
+        "--pick",
+        type=_pick,
+        default="knee",
+        help="the solution: knee (default), min-f1, min-f2, min-f3, or row N of the run's front",
+    )
+    p.add_argument(
+        "--rate",
+        type=_positive_float,
+        metavar="HZ",
+        help="resample at HZ samples per second (default: the rollout's own grid)",
+    )
+    p.add_argument(
+        "--to",
+        metavar="DIR",
+        help="folder of the files (default OUT/NAME/trajectory/PROBLEM/ALGO-seedK-PICK)",
+    )
+    p.add_argument(
+        "--animation",
+        choices=ANIMATIONS,
+        default="gif",
+        help="the arm moving through the scene: gif (default), mp4 (needs ffmpeg) or none",
+    )
+    p.add_argument(
+        "--frames", type=positive_int, default=60, help="frames of the animation (default 60)"
+    )
+    add_reference_option(p)
+
+
+def _trajectory(args: argparse.Namespace) -> int:
+    from ..api import open_results
+    from ..trajectory_files import write_trajectory
+
+    if args.frames < 2:
+        raise UsageError(f"--frames {args.frames}: an animation needs at least 2 frames")
+    if args.to is not None and Path(args.to).exists() and not Path(args.to).is_dir():
+        raise UsageError(f"--to {args.to!r} is a file; give a folder")
+    with usage_errors():
+        results = open_results(args.out, args.name, **reference_arguments(args))
+        done = write_trajectory(
+            results,
+            args.problem,
+            args.algo,
+            seed=args.seed,
+            pick=args.pick,
+            rate=args.rate,
+            to=args.to,
+            animation=args.animation,
+            frames=args.frames,
+        )
+    state = "feasible" if done.feasible else "INFEASIBLE (the limits are not all met)"
+    print(
+        f"{done.problem}: {done.algorithm} seed {done.seed}, {done.pick} solution ({state}), "
+        f"{done.samples} samples, run {done.key}"
+    )
+    for path in done.paths:
+        print(path)
+    return EXIT_OK
+
+
 COMMANDS = (
     Command(
         "run",
@@ -455,6 +544,18 @@ COMMANDS = (
         "OUT/NAME/plots/; --figure NAME draws only those.",
         _configure_plot,
         _plot,
+    ),
+    Command(
+        "trajectory",
+        "the joint trajectory of a chosen solution: CSV, ROS JointTrajectory JSON, animation",
+        "Decode one solution of a robot problem (default: the knee of the best-median run of "
+        "the best algorithm by median hypervolume) with the problem's own rollout and write "
+        "trajectory.csv (t, q, qd, qdd, tau per joint, d_min), trajectory.json (the layout of "
+        "trajectory_msgs/JointTrajectory), solution.json (which run and solution, F, G) and an "
+        "animation of the arm moving through the scene, into "
+        "OUT/NAME/trajectory/PROBLEM/ALGO-seedK-PICK/ or --to DIR.",
+        _configure_trajectory,
+        _trajectory,
     ),
     Command(
         "list",
