@@ -160,4 +160,5 @@ def test_the_toolchain_is_below_both_evaluator_paths(
     toolchain = "problems.planning.toolchain"
     assert toolchain in graph["problems.planning.simd"][0]
     assert toolchain in graph["problems.planning.compiled"][1]
-    assert not {m for m in graph[toolchain][1] if m.startswith("problems")}
+    assert {m for m in graph[toolchain][1] if m.startswith("problems")} <= {"problems.cache"}
+    assert not {m for m in graph["problems.cache"][1] if m.startswith("problems")}

@@ -206,8 +206,43 @@ def test_cylinder_with_end_spheres_is_a_capsule_within_tolerance(tmp_path: Path)
 def test_unsupported_collision_geometry_is_refused(
     tmp_path: Path, geometry: str, message: str
 ) -> None:
+    path = _urdf(tmp_path, f"<collision><geometry>{geometry}</geometry></collision>")
     with pytest.raises(URDFError, match=message):
-        load_urdf(_urdf(tmp_path, f"<collision><geometry>{geometry}</geometry></collision>"), "tip")
+        load_urdf(path, "tip", collision="primitives")
+
+
+@pytest.mark.parametrize(
+    ("geometry", "half_extents"),
+    [
+        ('<box size="0.1 0.2 0.3"/>', (0.05, 0.1, 0.15)),
+        ('<cylinder radius="0.04" length="0.2"/>', (0.04, 0.04, 0.1)),
+    ],
+)
+def test_a_box_or_a_bare_cylinder_is_covered_by_fitted_capsules(
+    tmp_path: Path, geometry: str, half_extents: tuple[float, float, float]
+) -> None:
+    path = _urdf(tmp_path, f"<collision><geometry>{geometry}</geometry></collision>")
+    robot = load_urdf(
+        path, "tip", collision="fit"
+    )  # auto would too: not every element is a primitive
+    assert robot.capsules and " fit v" in robot.source
+    # the shape's outermost points, in the link's frame (the element has no origin), are inside
+    if "box" in geometry:  # its corners
+        corners = np.array(np.meshgrid(*[(-h, h) for h in half_extents])).reshape(3, -1).T
+    else:  # the rims of its two end faces
+        phi = np.linspace(0, 2 * np.pi, 24, endpoint=False)
+        r, h = half_extents[0], half_extents[2]
+        corners = np.vstack(
+            [np.column_stack([r * np.cos(phi), r * np.sin(phi), np.full(24, z)]) for z in (-h, h)]
+        )
+    nodes = {n.name: np.asarray(n.offset) for n in robot.nodes}
+    for corner in corners:
+        gaps = []
+        for cap in robot.capsules:
+            a, b = nodes[cap.start], nodes[cap.end]
+            t = np.clip((corner - a) @ (b - a) / max((b - a) @ (b - a), 1e-300), 0, 1)
+            gaps.append(np.linalg.norm(corner - (a + t * (b - a))) - cap.radius)
+        assert min(gaps) <= 0
 
 
 def test_bad_chain_requests_are_refused_with_the_valid_choices(tmp_path: Path) -> None:

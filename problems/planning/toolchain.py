@@ -35,6 +35,8 @@ from typing import Any
 
 import casadi as ca
 
+from ..cache import default_cache_dir
+
 #: Optimisation flags. No -ffast-math: NaN/Inf must propagate as in the VM so non-finite
 #: rollouts are detected, and results must not depend on the path. Hidden visibility lets
 #: the compiler inline CasADi's small helpers (casadi_sq, casadi_copy ...).
@@ -59,15 +61,6 @@ STAGED_SUFFIX = ".tmp"
 
 class CompilerUnavailable(RuntimeError):
     """No usable C compiler was found."""
-
-
-def default_cache_dir() -> Path:
-    """``$TRAJBENCH_CACHE_DIR``, else ``$XDG_CACHE_HOME/trajbench``, else ``~/.cache/trajbench``."""
-    env = os.environ.get("TRAJBENCH_CACHE_DIR")
-    if env:
-        return Path(env)
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "trajbench"
 
 
 def find_program(variable: str, names: tuple[str, ...]) -> str | None:

@@ -1,7 +1,7 @@
 """Arms from URDF: a serial chain of a robot description turned into a :class:`RobotModel`.
 
-The file is parsed by `yourdfpy <https://github.com/clemense/yourdfpy>`_ (meshes are never
-loaded); everything after parsing is ours, so the kinematics and dynamics stay the CasADi code
+The file is parsed by `yourdfpy <https://github.com/clemense/yourdfpy>`_ (which never loads the
+meshes: a fit reads them with trimesh); everything after parsing is ours, so the kinematics and dynamics stay the CasADi code
 of :mod:`problems.robot.kinematics` and :mod:`problems.robot.dynamics`, and the tests can check
 them against Pinocchio's own URDF parser on the same file.
 
@@ -21,13 +21,23 @@ What :func:`load_urdf` does with a description (units of the URDF: m, rad, kg, k
   the base do not move and carry no torque, so they are dropped.
 * **Limits.** ``lower``/``upper`` become q_min/q_max, ``velocity`` the speed limit (rad/s) and
   ``effort`` the torque limit (N·m); a missing or zero velocity/effort means none.
-* **Collision geometry.** Only primitives are read. A cylinder whose two end-cap centres each
-  coincide with the centre of a sphere of the same radius on the same link, within
-  ``capsule_tolerance`` (m; the published Panda file rounds its angles, which puts them up to
-  6.0e-5 m apart), is a capsule whose segment joins the two sphere centres. A sphere not used by
-  a capsule is a sphere (a zero-length capsule). Any other shape, a bare cylinder, a box or a
-  mesh, is refused with the link's name: the clearance of docs/spec.md §5 is defined for capsules
-  and spheres, and a mesh would need a bounding-capsule fit this loader does not guess.
+* **Collision geometry**, ``collision="primitives"``: only primitives are read. A cylinder whose
+  two end-cap centres each coincide with the centre of a sphere of the same radius on the same
+  link, within ``capsule_tolerance`` (m; the published Panda file rounds its angles, which puts
+  them up to 6.0e-5 m apart), is a capsule whose segment joins the two sphere centres. A sphere
+  not used by a capsule is a sphere (a zero-length capsule). Any other shape, a bare cylinder,
+  a box or a mesh, is refused with the link's name: the clearance of docs/spec.md §5 is
+  defined for capsules and spheres.
+* ``collision="fit"``: capsules and spheres are read as above, and every other element (a
+  mesh, a box, a bare cylinder) is covered by conservative capsules fitted to it
+  (:mod:`problems.robot.capsule_fit`: one or more per element, every point of its surface
+  inside them). Mesh files are found from their URI: ``package://PKG/PATH`` under each folder
+  of ``package_dirs``, of ``$TRAJBENCH_PACKAGE_PATH`` (``os.pathsep``-separated), of the
+  URDF's own ancestors and of example-robot-data's ``share`` folder; ``file://`` and relative
+  paths from the URDF's folder. The SHA-256 of every fitted mesh file and the fit's
+  parameters join the arm's ``source`` (and so its identity and run keys).
+* ``collision="auto"`` (the default): ``"primitives"`` when every collision element of the
+  chain's links is a sphere or a cylinder, else ``"fit"``.
 
 Capsules are named after their link (``panda_link5``, ``panda_link5_2`` for a second one) and
 their end nodes ``<capsule>/a`` and ``<capsule>/b``.
@@ -37,6 +47,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -44,14 +55,45 @@ from typing import Any
 
 import numpy as np
 
+from . import capsule_fit
 from .model import Body, Capsule, Joint, Node, Placement, RobotModel, _mat3, _vec3
 
 #: Default distance (m) within which a cylinder's end-cap centre and a sphere centre coincide.
 CAPSULE_TOLERANCE = 1e-4
 
 
+#: how :func:`load_urdf` reads collision geometry (see the module docstring)
+COLLISION_MODES = ("auto", "primitives", "fit")
+
+
 class URDFError(ValueError):
     """A URDF that cannot become a :class:`RobotModel`; the message says what to change."""
+
+
+@dataclass(frozen=True)
+class ElementFit:
+    """The capsules fitted to one collision element of ``link``: element ``element`` of the
+    link, ``kind`` (mesh, box, cylinder), the mesh file (``""`` for a primitive) and its
+    SHA-256, and the :class:`~problems.robot.capsule_fit.Fit` (in the element's own frame)."""
+
+    link: str
+    element: int
+    kind: str
+    file: str
+    sha256: str
+    fit: capsule_fit.Fit
+
+
+@dataclass(frozen=True)
+class _Collision:
+    """How collision elements are read: the mode and what a fit needs."""
+
+    mode: str
+    tolerance: float
+    urdf_path: Path
+    package_dirs: tuple[Path, ...]
+    max_ratio: float
+    max_pieces: int
 
 
 @dataclass(frozen=True)
@@ -242,10 +284,13 @@ def _body(urdf: Any, links: list[tuple[str, np.ndarray]]) -> Body:
 
 
 def _link_capsules(
-    urdf: Any, name: str, pose: np.ndarray, tolerance: float
+    urdf: Any, name: str, pose: np.ndarray, how: _Collision, fits: list[ElementFit]
 ) -> list[tuple[np.ndarray, np.ndarray, float]]:
-    """(end a, end b, radius) in the joint frame for each capsule or sphere of link ``name``."""
+    """(end a, end b, radius) in the joint frame for each capsule or sphere of link ``name``;
+    with ``how.mode == "fit"`` the capsules fitted to its other elements too (each recorded
+    in ``fits``)."""
     cylinders, spheres = [], []
+    fitted: list[tuple[np.ndarray, np.ndarray, float]] = []
     for k, coll in enumerate(urdf.link_map[name].collisions):
         geom = coll.geometry
         frame = pose @ _origin(coll)
@@ -253,45 +298,156 @@ def _link_capsules(
             cylinders.append((k, frame, float(geom.cylinder.radius), float(geom.cylinder.length)))
         elif geom.sphere is not None:
             spheres.append((frame[:3, 3], float(geom.sphere.radius)))
+        elif how.mode == "fit":
+            element = _fit_element(geom, name, k, how)
+            fits.append(element)
+            fitted += [_placed(frame, c) for c in element.fit.capsules]
         else:
             kind = "mesh" if geom.mesh is not None else "box" if geom.box is not None else "shape"
             raise URDFError(
-                f"link {name!r}: collision element {k} is a {kind}; this loader reads capsules "
-                "(a cylinder plus a sphere of its radius at each end) and spheres only. Use a "
-                "URDF with primitive collision geometry (e.g. example-robot-data's "
-                "panda_collision.urdf) or replace the meshes by capsules"
+                f"link {name!r}: collision element {k} is a {kind}; with collision="
+                f"'primitives' this loader reads capsules (a cylinder plus a sphere of its radius "
+                "at each end) and spheres only. Load it with collision='fit' to cover it by "
+                "fitted capsules, or replace it by capsules"
             )
+    tolerance = how.tolerance
     used: set[int] = set()
     out = []
     for k, frame, radius, length in cylinders:
         ends = [frame[:3, 3] + s * 0.5 * length * frame[:3, 2] for s in (-1.0, 1.0)]
-        match = []
+        taken: list[int] = []
         for end in ends:
             best = [
                 i
                 for i, (centre, r) in enumerate(spheres)
                 if i not in used
+                and i not in taken
                 and abs(r - radius) <= tolerance
                 and np.linalg.norm(centre - end) <= tolerance
             ]
-            if not best:
-                gap = min((float(np.linalg.norm(c - end)) for c, _ in spheres), default=math.inf)
-                raise URDFError(
-                    f"link {name!r}: cylinder (collision element {k}, radius {radius} m) has no "
-                    f"sphere of its radius at its end {end.round(6).tolist()} (nearest sphere "
-                    f"centre {gap:.2e} m away, tolerance {tolerance:g} m); a bare cylinder is "
-                    "not a capsule. Raise capsule_tolerance if the file rounds its angles"
-                )
-            used.add(best[0])
-            match.append(spheres[best[0]][0])
-        out.append((match[0], match[1], radius))
+            if best:
+                taken.append(best[0])
+                continue
+            if how.mode == "fit":
+                break
+            gap = min((float(np.linalg.norm(c - end)) for c, _ in spheres), default=math.inf)
+            raise URDFError(
+                f"link {name!r}: cylinder (collision element {k}, radius {radius} m) has no "
+                f"sphere of its radius at its end {end.round(6).tolist()} (nearest sphere "
+                f"centre {gap:.2e} m away, tolerance {tolerance:g} m); a bare cylinder is "
+                "not a capsule. Raise capsule_tolerance if the file rounds its angles, or load "
+                "it with collision='fit'"
+            )
+        if len(taken) == 2:
+            used.update(taken)
+            out.append((spheres[taken[0]][0], spheres[taken[1]][0], radius))
+            continue
+        # a bare cylinder (collision="fit"): covered by fitted capsules; the spheres stay spheres
+        element = _fit_element(urdf.link_map[name].collisions[k].geometry, name, k, how)
+        fits.append(element)
+        out += [_placed(frame, c) for c in element.fit.capsules]
     for i, (centre, radius) in enumerate(spheres):
         if i not in used:
             out.append((centre, centre, radius))
-    return out
+    return out + fitted
 
 
-def load_urdf(
+def _placed(
+    frame: np.ndarray, c: capsule_fit.FittedCapsule
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """A capsule fitted in an element's frame, in the joint frame (``frame``: 4×4)."""
+    rot, shift = frame[:3, :3], frame[:3, 3]
+    return rot @ np.asarray(c.a) + shift, rot @ np.asarray(c.b) + shift, c.radius
+
+
+def _fit_element(geom: Any, link: str, k: int, how: _Collision) -> ElementFit:
+    """Fit capsules to collision element ``k`` of ``link`` (a mesh file, a box or a bare
+    cylinder), in the element's own frame."""
+    import trimesh
+
+    try:
+        if geom.mesh is not None:
+            path = mesh_path(geom.mesh.filename, how.urdf_path, how.package_dirs, link, k)
+            scale = geom.mesh.scale
+            factors = (1.0, 1.0, 1.0) if scale is None else tuple(np.broadcast_to(scale, 3))
+            fit, digest = capsule_fit.fit_file(path, factors, how.max_ratio, how.max_pieces)
+            return ElementFit(link, k, "mesh", str(geom.mesh.filename), digest, fit)
+        if geom.box is not None:
+            shape = trimesh.creation.box(extents=np.asarray(geom.box.size, dtype=float))
+            kind = "box"
+        elif geom.cylinder is not None:
+            shape = trimesh.creation.cylinder(
+                radius=float(geom.cylinder.radius), height=float(geom.cylinder.length), sections=64
+            )
+            kind = "cylinder"
+        else:
+            raise URDFError(
+                f"link {link!r}: collision element {k} has no geometry this loader reads"
+            )
+    except ValueError as exc:
+        if isinstance(exc, URDFError):
+            raise
+        raise URDFError(f"link {link!r}: collision element {k}: {exc}") from None
+    return ElementFit(
+        link, k, kind, "", "", capsule_fit.fit_mesh(shape, how.max_ratio, how.max_pieces)
+    )
+
+
+def package_dirs_searched(urdf_path: Path, package_dirs: tuple[Path, ...] = ()) -> list[Path]:
+    """The folders a ``package://PKG/...`` URI is looked for under, in order."""
+    env = [Path(p) for p in os.environ.get("TRAJBENCH_PACKAGE_PATH", "").split(os.pathsep) if p]
+    return [*package_dirs, *env, *urdf_path.resolve().parents, *_example_robot_data_share()]
+
+
+def mesh_path(uri: str, urdf_path: Path, package_dirs: tuple[Path, ...], link: str, k: int) -> Path:
+    """The file a collision mesh's ``uri`` names (see the module docstring)."""
+    if uri.startswith("package://"):
+        rest = uri[len("package://") :]
+        searched = package_dirs_searched(urdf_path, package_dirs)
+        for folder in searched:
+            if (folder / rest).is_file():
+                return folder / rest
+        pkg, _, tail = rest.partition("/")
+        for folder in searched:  # the URDF inside its own package: .../PKG/urdf/arm.urdf
+            if folder.name == pkg and (folder / tail).is_file():
+                return folder / tail
+        raise URDFError(
+            f"link {link!r}: collision element {k}: mesh {uri!r} is not under any of "
+            f"{', '.join(str(f) for f in searched[:6])}{' …' if len(searched) > 6 else ''}; "
+            "give package_dirs (or set TRAJBENCH_PACKAGE_PATH) to the folder holding "
+            f"{pkg!r}"
+        )
+    path = Path(uri[len("file://") :]) if uri.startswith("file://") else urdf_path.parent / uri
+    if not path.is_file():
+        raise URDFError(
+            f"link {link!r}: collision element {k}: mesh file {str(path)!r} does not exist"
+        )
+    return path
+
+
+def _example_robot_data_share() -> list[Path]:
+    """example-robot-data's ``share`` folder (holding ``example-robot-data/robots``), if installed."""
+    import importlib.metadata
+
+    try:
+        dist = importlib.metadata.distribution("example-robot-data")
+    except importlib.metadata.PackageNotFoundError:
+        return []
+    for entry in dist.files or ():
+        text = str(entry).replace("\\", "/")
+        if "share/example-robot-data/robots/" in text:
+            located = Path(str(dist.locate_file(entry)))
+            return [located.parents[len(Path(text.split("share/", 1)[1]).parts) - 1]]
+    return []
+
+
+def load_urdf(path: str | Path, tip_link: str, **options: Any) -> RobotModel:
+    """The serial chain ``base_link`` → ``tip_link`` of the URDF at ``path`` as a RobotModel:
+    :func:`load_urdf_with_fits` without the fits (``options`` are its keyword arguments)."""
+    return load_urdf_with_fits(path, tip_link, **options)[0]
+
+
+def load_urdf_with_fits(
     path: str | Path,
     tip_link: str,
     *,
@@ -300,17 +456,31 @@ def load_urdf(
     name: str | None = None,
     capsule_tolerance: float = CAPSULE_TOLERANCE,
     gravity: tuple[float, float, float] = (0.0, 0.0, -9.81),
-) -> RobotModel:
-    """The serial chain ``base_link`` → ``tip_link`` of the URDF at ``path`` as a RobotModel.
+    collision: str = "auto",
+    package_dirs: tuple[str | Path, ...] = (),
+    fit_ratio: float = capsule_fit.MAX_RATIO,
+    fit_pieces: int = capsule_fit.MAX_PIECES,
+) -> tuple[RobotModel, tuple[ElementFit, ...]]:
+    """The serial chain ``base_link`` → ``tip_link`` of the URDF at ``path`` as a RobotModel,
+    and the capsules fitted to each collision element that was fitted.
 
     ``tip_link`` becomes the tool frame; ``base_link`` (default: the URDF's root link) is the
     world frame. ``locked`` maps movable joints off the chain to their constant value (m or
-    rad; default 0 within limits). Raises :class:`URDFError` (a ``ValueError``) naming the
-    joint, link or collision element that cannot be represented. See the module docstring.
+    rad; default 0 within limits). ``collision`` (``auto``, ``primitives``, ``fit``) says how
+    collision geometry is read, ``package_dirs`` where ``package://`` meshes are looked for,
+    ``fit_ratio`` and ``fit_pieces`` bound a mesh's fit (:func:`capsule_fit.fit_mesh`).
+    Raises :class:`URDFError` (a ``ValueError``) naming the joint, link or collision element
+    that cannot be represented. See the module docstring.
     """
     path = Path(path)
     if not capsule_tolerance >= 0:
         raise URDFError(f"capsule_tolerance={capsule_tolerance!r} must be >= 0 (m)")
+    if collision not in COLLISION_MODES:
+        raise URDFError(f"collision={collision!r}; use one of {', '.join(COLLISION_MODES)}")
+    if not fit_ratio > 1 or not (isinstance(fit_pieces, int) and fit_pieces >= 1):
+        raise URDFError(
+            f"fit_ratio={fit_ratio!r} must be > 1 and fit_pieces={fit_pieces!r} an integer >= 1"
+        )
     urdf = _parse(path)
     base = _root(urdf) if base_link is None else base_link
     chain = _serial_chain(urdf, base, tip_link)
@@ -318,8 +488,27 @@ def load_urdf(
     links = _attachments(urdf, base, chain, values)
     joints = _joints(chain)
     bodies = _bodies(urdf, links, len(joints))
-    nodes, capsules = _collision_skeleton(urdf, links, capsule_tolerance)
-    return RobotModel(
+    if collision == "auto":
+        collision = "primitives" if _only_primitives(urdf, links) else "fit"
+    how = _Collision(
+        collision,
+        capsule_tolerance,
+        path,
+        tuple(Path(p) for p in package_dirs),
+        float(fit_ratio),
+        int(fit_pieces),
+    )
+    fits: list[ElementFit] = []
+    nodes, capsules = _collision_skeleton(urdf, links, how, fits)
+    source = f"{path.name} sha256:{hashlib.sha256(path.read_bytes()).hexdigest()}"
+    if fits:  # what the capsules were fitted to, and how, is part of the arm
+        parts = sorted(f"{f.link}/{f.element} {f.kind} {f.sha256}" for f in fits)
+        digest = hashlib.sha256("\n".join(parts).encode()).hexdigest()
+        source += (
+            f" fit v{capsule_fit.FIT_VERSION} ratio {fit_ratio:g} pieces {fit_pieces} "
+            f"elements sha256:{digest}"
+        )
+    model = RobotModel(
         name=name or urdf.robot.name,
         joints=joints,
         bodies=bodies,
@@ -328,7 +517,17 @@ def load_urdf(
         capsules=capsules,
         gravity=gravity,
         description=f"{urdf.robot.name} from {path.name}: {base} -> {tip_link}",
-        source=f"{path.name} sha256:{hashlib.sha256(path.read_bytes()).hexdigest()}",
+        source=source,
+    )
+    return model, tuple(fits)
+
+
+def _only_primitives(urdf: Any, links: dict[str, _Attachment]) -> bool:
+    """Whether every collision element of the reachable links is a sphere or a cylinder."""
+    return all(
+        c.geometry.sphere is not None or c.geometry.cylinder is not None
+        for name in links
+        for c in urdf.link_map[name].collisions
     )
 
 
@@ -391,7 +590,7 @@ def _bodies(urdf: Any, links: dict[str, _Attachment], n: int) -> tuple[Body, ...
 
 
 def _collision_skeleton(
-    urdf: Any, links: dict[str, _Attachment], tolerance: float
+    urdf: Any, links: dict[str, _Attachment], how: _Collision, fits: list[ElementFit]
 ) -> tuple[tuple[Node, ...], tuple[Capsule, ...]]:
     """Nodes and capsules of every reachable link, in the URDF's order of declaration; a
     sphere is a capsule whose two ends are one node."""
@@ -399,7 +598,7 @@ def _collision_skeleton(
     capsules: list[Capsule] = []
     for link_name in _link_order(urdf, links):
         att = links[link_name]
-        pieces = _link_capsules(urdf, link_name, att.pose, tolerance)
+        pieces = _link_capsules(urdf, link_name, att.pose, how, fits)
         for k, (a, b, radius) in enumerate(pieces):
             cap = link_name if k == 0 else f"{link_name}_{k + 1}"
             start = Node(f"{cap}/a", att.frame, _vec3(a))
