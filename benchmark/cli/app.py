@@ -1,6 +1,7 @@
 """The ``bench`` command line: a table of commands, each a parser and a handler side by side,
 in groups by kind (:mod:`.experiments`: run, report, plot, list, verify; :mod:`.measure`:
-perf, calibrate, scenes, overhead, validate; :mod:`.references`: reference). Every handler
+perf, calibrate, scenes, overhead, validate; :mod:`.references`: reference; :mod:`.arms`:
+arm). Every handler
 raises :class:`UsageError` (or the
 configuration, plug-in and store errors) for bad input; :func:`main` prints it on one line
 and exits 2.
@@ -18,7 +19,7 @@ import sys
 import warnings
 from collections.abc import Sequence
 
-from . import experiments, measure, references
+from . import arms, experiments, measure, references
 from ._common import EXIT_USAGE, Command, is_input_error
 
 #: the commands by kind, in the order ``bench --help`` lists them
@@ -26,6 +27,7 @@ GROUPS: tuple[tuple[str, tuple[Command, ...]], ...] = (
     ("experiments", experiments.COMMANDS),
     ("measurements", measure.COMMANDS),
     ("reference sets", references.COMMANDS),
+    ("arms", arms.COMMANDS),
 )
 COMMANDS = tuple(cmd for _, group in GROUPS for cmd in group)
 

@@ -392,9 +392,20 @@ def _list(args: argparse.Namespace) -> int:
             for opt, default in options.items():
                 only = "  (execution only)" if opt in execution else ""
                 print(f"      {opt} = {default!r}{only}")
+    _list_arms()
     for line in plugins.broken():
         print(f"broken plug-in: {line}")
     return EXIT_OK
+
+
+def _list_arms() -> None:
+    """One line per registered arm (``bench arm list`` builds them: joints, capsules, hash)."""
+    from problems.robot import registry
+
+    print("arms (bench arm list: joints, capsules, source):")
+    for name in registry.names():
+        entry = registry.describe(name)
+        print(f"  {name:14s} {entry.description}  [{entry.origin}]")
 
 
 def _list_suites(entries: Any, verbose: bool) -> None:

@@ -110,11 +110,13 @@ def trajectory_figure(
     q_min, q_max = problem.robot.q_min, problem.robot.q_max
     if np.all(q_min == q_min[0]) and np.all(q_max == q_max[0]):
         for limit in (q_min[0], q_max[0]):
-            ax.axhline(np.rad2deg(limit), color="k", ls=":", lw=0.8)
+            if np.isfinite(limit):
+                ax.axhline(np.rad2deg(limit), color="k", ls=":", lw=0.8)
     else:  # a shared colour would not say whose limit a line is
         for line, lo, hi in zip(joints, q_min, q_max, strict=True):
             for limit in (lo, hi):
-                ax.axhline(np.rad2deg(limit), color=line.get_color(), ls=":", lw=0.9)
+                if np.isfinite(limit):  # a continuous joint has none
+                    ax.axhline(np.rad2deg(limit), color=line.get_color(), ls=":", lw=0.9)
     ax.legend(joints, [f"q{i + 1}" for i in range(sim.q.shape[1])], fontsize=7, ncol=2)
     rates = axes[0, 1].plot(t, np.rad2deg(sim.qd))
     v_max = problem.robot.velocity_max

@@ -134,12 +134,16 @@ def target(
 
 
 def _limit_gradient(model: RobotModel, settings: PlanningSettings, q: ca.SX) -> ca.SX:
-    """∂H/∂q of Eq. 10 at q clipped to the open joint range (n×1 SX)."""
+    """∂H/∂q of Eq. 10 at q clipped to the open joint range (n×1 SX); 0 for a joint without
+    position limits."""
     lo, hi = model.q_min, model.q_max
-    margin = settings.limit_margin * (hi - lo)
     grads = []
     for i in range(model.n_joints):
-        qc = ca.fmin(ca.fmax(q[i], lo[i] + margin[i]), hi[i] - margin[i])
+        if not np.isfinite(hi[i] - lo[i]):  # a continuous joint: no limit to keep away from
+            grads.append(ca.SX(0.0))
+            continue
+        margin = settings.limit_margin * (hi[i] - lo[i])
+        qc = ca.fmin(ca.fmax(q[i], lo[i] + margin), hi[i] - margin)
         span = hi[i] - lo[i]
         grads.append(span * (2 * qc - hi[i] - lo[i]) / ((hi[i] - qc) ** 2 * (qc - lo[i]) ** 2))
     return ca.vertcat(*grads)
@@ -292,10 +296,12 @@ def sample_costs(model: RobotModel, trace: bool) -> ca.Function:
     )
     tau = inverse_dynamics_rotations(model, local_rotations(model, cos_q, sin_q), qd, qdd)
     lo, hi = model.q_min, model.q_max
-    excursion = ca.fmax(ca.fmax(q - hi, lo - q), 0)
-    viol = excursion[0]
-    for i in range(1, n):
-        viol = ca.fmax(viol, excursion[i])
+    # the largest excursion over the joints with limits (a continuous joint has none)
+    limited = [i for i in range(n) if np.isfinite(hi[i] - lo[i])]
+    excursion = [ca.fmax(ca.fmax(q[i] - hi[i], lo[i] - q[i]), 0) for i in limited]
+    viol = excursion[0] if excursion else ca.SX(0.0)
+    for term in excursion[1:]:
+        viol = ca.fmax(viol, term)
     outs = [ca.sum1(ca.fabs(qd)), ca.sum1(ca.fabs(qddd)), ca.sum1((qd * tau) ** 2), viol]
     names = ["abs_qd", "abs_qddd", "power_sq", "limit_excursion"]
     if model.has_actuator_limits:

@@ -8,9 +8,10 @@ them against Pinocchio's own URDF parser on the same file.
 What :func:`load_urdf` does with a description (units of the URDF: m, rad, kg, kg m², N·m):
 
 * **Chain.** The joints on the path from ``base_link`` to ``tip_link``. Revolute joints become
-  the model's joints, in order; fixed joints are composed into the next joint's placement (or
-  into the tool frame, after the last one). A prismatic or continuous joint on the chain is
-  refused, unless it is locked (below).
+  the model's joints, in order, and so do continuous joints, with no position limits (±inf:
+  the planning problem's joint-limit term and constraint skip them); fixed joints are composed
+  into the next joint's placement (or into the tool frame, after the last one). A prismatic
+  joint on the chain is refused.
 * **Locked joints.** Every movable joint off the chain (a gripper's fingers) is held at a
   constant value: ``locked[name]`` if given, else 0 clipped into its limits, which for the
   Panda's fingers is *closed*. A joint with ``<mimic>`` follows its leader as
@@ -62,6 +63,8 @@ from .model import Body, Capsule, Joint, Node, Placement, RobotModel, _mat3, _ve
 CAPSULE_TOLERANCE = 1e-4
 
 
+#: the joint types that become the model's joints (a continuous joint is revolute without limits)
+_ROTARY = ("revolute", "continuous")
 #: how :func:`load_urdf` reads collision geometry (see the module docstring)
 COLLISION_MODES = ("auto", "primitives", "fit")
 
@@ -235,7 +238,7 @@ def _attachments(
     urdf: Any, base: str, chain: list[Any], locked: dict[str, float]
 ) -> dict[str, _Attachment]:
     """Frame and pose of every link reachable from ``base`` (chain joints at q = 0)."""
-    index = {j.name: i + 1 for i, j in enumerate(j for j in chain if j.type == "revolute")}
+    index = {j.name: i + 1 for i, j in enumerate(j for j in chain if j.type in _ROTARY)}
     children: dict[str, list[Any]] = {}
     for joint in urdf.robot.joints:
         children.setdefault(joint.parent, []).append(joint)
@@ -532,19 +535,19 @@ def _only_primitives(urdf: Any, links: dict[str, _Attachment]) -> bool:
 
 
 def _serial_chain(urdf: Any, base: str, tip: str) -> list[Any]:
-    """The joints from ``base`` to ``tip`` (base first), checked to be revolute or fixed, with
-    no mimic and at least one revolute joint."""
+    """The joints from ``base`` to ``tip`` (base first), checked to be revolute, continuous or
+    fixed, with no mimic and at least one that turns."""
     chain = _chain(urdf, base, tip)
     for joint in chain:
-        if joint.type not in ("revolute", "fixed"):
+        if joint.type not in (*_ROTARY, "fixed"):
             raise URDFError(
                 f"joint {joint.name!r} on the chain {base!r} -> {tip!r} is {joint.type}; "
-                "only revolute and fixed joints are supported on the chain"
+                "only revolute, continuous and fixed joints are supported on the chain"
             )
         if joint.mimic is not None:
             raise URDFError(f"joint {joint.name!r} on the chain mimics {joint.mimic.joint!r}")
-    if not any(j.type == "revolute" for j in chain):
-        raise URDFError(f"the chain {base!r} -> {tip!r} has no revolute joint")
+    if not any(j.type in _ROTARY for j in chain):
+        raise URDFError(f"the chain {base!r} -> {tip!r} has no revolute or continuous joint")
     return chain
 
 
@@ -563,19 +566,24 @@ def _joints(chain: list[Any]) -> tuple[Joint, ...]:
 
 
 def _joint(joint: Any, placement: np.ndarray) -> Joint:
-    """One revolute URDF joint at ``placement`` (4×4, in the previous joint frame)."""
+    """One revolute or continuous URDF joint at ``placement`` (4×4, in the previous joint
+    frame); a continuous joint has no position limits (±inf)."""
     limit = joint.limit
-    if limit is None or limit.lower is None or limit.upper is None:
+    if joint.type == "continuous":
+        lower, upper = -math.inf, math.inf
+    elif limit is None or limit.lower is None or limit.upper is None:
         raise URDFError(f"revolute joint {joint.name!r} has no position limits")
-    axis = np.asarray(joint.axis, dtype=float)
+    else:
+        lower, upper = float(limit.lower), float(limit.upper)
+    axis = np.asarray(joint.axis if joint.axis is not None else (1.0, 0.0, 0.0), dtype=float)
     return Joint(
         name=joint.name,
         placement=_placement(placement),
         axis=_vec3(axis / np.linalg.norm(axis)),
-        q_min=float(limit.lower),
-        q_max=float(limit.upper),
-        velocity_max=_limit(limit.velocity),
-        effort_max=_limit(limit.effort),
+        q_min=lower,
+        q_max=upper,
+        velocity_max=_limit(None if limit is None else limit.velocity),
+        effort_max=_limit(None if limit is None else limit.effort),
     )
 
 
