@@ -447,3 +447,31 @@ def test_the_v2_robot_collection_is_made_by_every_family_and_names_no_machine_pa
     assert not any(
         root in text for root in ("/work/", "/home/", "/tmp/", "/root/", str(Path.home()))
     )
+
+
+def test_complete_only_keeps_the_problems_whose_every_cell_is_stored(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A campaign under way: --complete-only makes the sets of the finished problems only (each
+    final), and says how many are finished."""
+    import shutil
+
+    from benchmark.store import RunStore
+
+    args = ["run", "--problem", "zdt1,zdt2", "--algo", "random,nsga2", "--seeds", "2"]
+    assert (
+        main([*args, "--budget", "200", "--pop", "20", "--out", str(tmp_path), "--name", "c"]) == 0
+    )
+    folder = tmp_path / "c"
+    (gone,) = [r for r in Results(folder).runs if r.config.problem.label == "zdt2"][:1]
+    shutil.rmtree(RunStore(folder).root / "runs" / gone.key)
+    out = tmp_path / "part.json"
+    build = ["reference", "build", "--from", str(folder), "--collection", "p", "--out", str(out)]
+    assert main([*build, "--complete-only"]) == 0
+    assert "1 of 2 problem(s) of c have all 4 cells" in capsys.readouterr().err
+    part = references.load_file(out)
+    assert [e.problem for e in part.entries.values()] == ["zdt1"]
+    assert part.made["runs"] == 4 and "--complete-only" in part.made["command"]
+    shutil.rmtree(RunStore(folder).root / "runs" / Results(folder).runs[0].key)
+    assert main([*build, "--complete-only"]) == 2
+    assert "no problem of c has all its cells yet" in capsys.readouterr().err

@@ -83,6 +83,10 @@ def _configure(p: argparse.ArgumentParser) -> None:
                        "leave-one-out sensitivity; recorded in the file)")  # fmt: skip
     build.add_argument("--skip-damaged", action="store_true",
                        help="leave out damaged runs (and say so) instead of refusing")  # fmt: skip
+    build.add_argument("--complete-only", action="store_true",
+                       help="only the problems whose every cell (each algorithm at each seed "
+                       "index of the experiment) is stored or recorded as failed: a part of a "
+                       "campaign still under way, each set final")  # fmt: skip
     analytic = sub.add_parser(
         "analytic",
         help="the sampled analytic fronts of every built-in suite member that has one",
@@ -174,6 +178,7 @@ def _build(args: argparse.Namespace) -> int:
     flags = "".join(f" --from {name}" for name in names)
     flags += "".join(f" --problem {name}" for name in args.problem)
     flags += "".join(f" --without-algo {label}" for label in args.without_algo)
+    flags += " --complete-only" if args.complete_only else ""
     # folder names only: the file travels, the paths of the machine that made it do not
     made["command"] = (
         f"bench reference build{flags} --collection {args.collection} --out {Path(args.out).name}"
@@ -196,6 +201,12 @@ def _campaign_runs(folders: list[Path], args: argparse.Namespace) -> tuple[list[
         chosen = [
             r for r in results.runs if not args.problem or r.config.problem.name in args.problem
         ]
+        if args.complete_only:
+            chosen = _complete(folder, chosen, results.failed)
+            if not chosen:
+                raise ValueError(
+                    f"--complete-only: no problem of {folder.name} has all its cells yet"
+                )
         if not chosen:
             stored = sorted({r.config.problem.name for r in results.runs})
             raise ValueError(
@@ -221,6 +232,32 @@ def _campaign_runs(folders: list[Path], args: argparse.Namespace) -> tuple[list[
     if not runs:
         raise ValueError("--without-algo leaves no run: there is no reference set to make")
     return list(runs.values()), failed, damaged
+
+
+def _complete(folder: Path, runs: list[Any], failed: list[Any]) -> list[Any]:
+    """The runs of the problems whose every cell of the experiment's grid (each algorithm at
+    each seed index, from its experiment.json) is stored or has failed."""
+    import json
+
+    try:
+        plan = json.loads((folder / "experiment.json").read_text())
+        algorithms = len(plan["algorithms"])
+        seeds = len(plan["seed_list"]) if plan.get("seed_list") else int(plan["seeds"])
+    except (OSError, ValueError, KeyError, TypeError):
+        raise ValueError(
+            f"--complete-only: {str(folder / 'experiment.json')!r} does not say the experiment's "
+            "algorithms and seeds; run its bench run command again to rewrite it"
+        ) from None
+    done: dict[str, int] = {}
+    for config in [r.config for r in runs] + list(failed):
+        done[config.problem.label] = done.get(config.problem.label, 0) + 1
+    whole = {label for label, n in done.items() if n >= algorithms * seeds}
+    print(
+        f"note: --complete-only: {len(whole)} of {len(done)} problem(s) of {folder.name} have "
+        f"all {algorithms * seeds} cells",
+        file=sys.stderr,
+    )
+    return [r for r in runs if r.config.problem.label in whole]
 
 
 def _analytic(args: argparse.Namespace) -> int:
