@@ -186,3 +186,44 @@ def test_bench_arm_list_shows_every_arm(capsys: pytest.CaptureFixture[str]) -> N
     for name in registry.names():
         assert re.search(rf"^{name} +\d joints, +\d+ capsules", out, re.M), name
     assert "xarm7.urdf sha256:" in out
+
+
+def _straight_task(name: str, q_deg: tuple[float, ...], k_null: float):
+    """A short tool motion from the arm's pose at ``q_deg``, with the given null-space gain."""
+    import casadi as ca
+
+    from problems.planning.problem import TrajectoryProblem
+    from problems.planning.settings import PlanningSettings, Sphere
+    from problems.robot.kinematics import kinematics_function, matrix_to_rpy
+
+    robot = registry.arm(name)
+    rot, pos, _ = kinematics_function(robot)(np.deg2rad(q_deg))
+    p = np.array(pos)[:, -1]
+    rpy = tuple(np.rad2deg(np.array(matrix_to_rpy(ca.DM(np.array(rot)[:, -3:]))).ravel()))
+    settings = PlanningSettings(
+        n_steps=200, t_final=1.5, kp=80.0, k_null=k_null, joint_limits_deg=None,
+        obstacles=(Sphere((p[0] + 0.1, p[1] + 0.15, p[2] + 0.02), 0.05),),
+        start_position=tuple(p), start_rpy_deg=rpy, goal_position=(p[0], p[1] + 0.3, p[2] - 0.1),
+        goal_rpy_deg=rpy, q_init_deg=q_deg, period_bounds=(37.5, 375.0),
+    )  # fmt: skip
+    return TrajectoryProblem(robot, settings, name=f"{name}-task", backend="vm")
+
+
+@pytest.mark.parametrize(
+    ("name", "q_deg", "redundant"),
+    [("ur5_robot", (0, -90, 90, -90, -90, 0), False), ("xarm7", (0, -30, 0, 60, 0, 90, 0), True)],
+)
+def test_a_six_joint_arm_runs_the_same_formulation_without_a_null_space(
+    name: str, q_deg: tuple[float, ...], redundant: bool
+) -> None:
+    """With 6 joints the task Jacobian is square, so the joint-limit term only acts through the
+    damping (near singularities): it moves the joints by a ten-millionth of the motion."""
+    sims = []
+    for k_null in (-2.7, 0.0):
+        problem = _straight_task(name, q_deg, k_null)
+        sims.append(problem.simulate(np.random.default_rng(1).uniform(problem.xl, problem.xu)))
+    assert np.isfinite(sims[0].F).all() and np.isfinite(sims[0].q).all()
+    moved = np.abs(sims[0].q - sims[0].q[0]).max()
+    shift = np.abs(sims[0].q - sims[1].q).max()
+    assert moved > 0.1
+    assert (shift > 1e-2 * moved) if redundant else (shift < 1e-5 * moved)
