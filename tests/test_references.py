@@ -475,3 +475,47 @@ def test_complete_only_keeps_the_problems_whose_every_cell_is_stored(
     shutil.rmtree(RunStore(folder).root / "runs" / Results(folder).runs[0].key)
     assert main([*build, "--complete-only"]) == 2
     assert "no problem of c has all its cells yet" in capsys.readouterr().err
+
+
+def test_with_joins_an_earlier_collections_sets_per_problem(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A campaign made in two sittings: the second build joins the first part's sets (--with),
+    so each problem's set is the union of both sittings' runs, as one build of all would be."""
+    args = ["--algo", "random,nsga2", "--seeds", "1", "--budget", "200", "--pop", "20"]
+    assert main(["run", "--problem", "zdt1", *args, "--out", str(tmp_path), "--name", "s1"]) == 0
+    assert (
+        main(["run", "--problem", "zdt1,zdt2", *args, "--out", str(tmp_path), "--name", "s2"]) == 0
+    )
+    part, whole, both = tmp_path / "part.json", tmp_path / "whole.json", tmp_path / "both.json"
+    base = ["reference", "build", "--collection", "w"]
+    assert main([*base, "--from", str(tmp_path / "s1"), "--out", str(part)]) == 0
+    assert (
+        main([*base, "--from", str(tmp_path / "s2"), "--with", str(part), "--out", str(whole)]) == 0
+    )
+    src = ["--from", str(tmp_path / "s1"), "--from", str(tmp_path / "s2")]
+    assert main([*base, *src, "--out", str(both)]) == 0
+    joined, direct = references.load_file(whole), references.load_file(both)
+    assert sorted(e.problem for e in joined.entries.values()) == ["zdt1", "zdt2"]
+    for key, entry in direct.entries.items():
+        np.testing.assert_array_equal(joined.entries[key].points, entry.points)
+    assert (
+        joined.made["joined"][0]["file"] == "part.json"
+        and "--with part.json" in joined.made["command"]
+    )
+    capsys.readouterr()
+    assert (
+        main(
+            [
+                *base,
+                "--from",
+                str(tmp_path / "s2"),
+                "--with",
+                str(tmp_path / "no.json"),
+                "--out",
+                str(whole),
+            ]
+        )
+        == 2
+    )
+    assert "no.json" in capsys.readouterr().err

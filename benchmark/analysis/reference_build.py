@@ -16,27 +16,35 @@ import collections
 from collections.abc import Callable, Sequence
 from typing import Any
 
+import numpy as np
+
 from ..store import ComponentConfig, StoredRun
 from . import references
 from .report import analytic_front
 
 
-def union_entries(runs: Sequence[StoredRun]) -> tuple[list[dict[str, Any]], list[str]]:
-    """One ``"union"`` entry per problem identity of ``runs`` (in the order of the problem
-    labels), from their feasible fronts, and the labels of the problems left out because none
-    of their runs has a feasible point (``ValueError`` when that leaves nothing)."""
-    groups: dict[str, list[StoredRun]] = {}
+def union_entries(
+    runs: Sequence[StoredRun], earlier: Sequence[references.FixedReference] = ()
+) -> tuple[list[dict[str, Any]], list[str]]:
+    """One ``"union"`` entry per problem identity of ``runs`` and of the ``earlier`` sets (the
+    sets of collections joined to this one), in the order of the problem labels, from their
+    feasible fronts and those sets' points, and the labels of the problems left out because
+    nothing has a feasible point (``ValueError`` when that leaves nothing)."""
+    groups: dict[str, tuple[str, Any, list[np.ndarray]]] = {}
     for run in runs:
-        groups.setdefault(references.identity_key(run.config.problem), []).append(run)
+        cfg = run.config.problem
+        group = groups.setdefault(references.identity_key(cfg), (cfg.label, cfg.identity(), []))
+        if len(run.front):
+            group[2].append(run.objectives())
+    for ref in earlier:
+        groups.setdefault(ref.identity_key, (ref.problem, ref.identity, []))[2].append(ref.points)
     entries, left_out = [], []
-    for members in sorted(groups.values(), key=lambda g: g[0].config.problem.label):
-        parts = [r.objectives() for r in members if len(r.front)]
+    for label, identity, parts in sorted(groups.values(), key=lambda g: g[0]):
         if not parts:
-            left_out.append(members[0].config.problem.label)
+            left_out.append(label)
             continue
-        cfg = members[0].config.problem
         points = references.nondominated_union(parts)
-        entries.append(references.make_entry(cfg.label, cfg.identity(), "union", points))
+        entries.append(references.make_entry(label, identity, "union", points))
     if not entries:
         raise ValueError("no run has a feasible point: there is no reference set to make")
     return entries, left_out

@@ -83,6 +83,10 @@ def _configure(p: argparse.ArgumentParser) -> None:
                        "leave-one-out sensitivity; recorded in the file)")  # fmt: skip
     build.add_argument("--skip-damaged", action="store_true",
                        help="leave out damaged runs (and say so) instead of refusing")  # fmt: skip
+    build.add_argument("--with", dest="joined", action="append", default=[], metavar="FILE",
+                       help="a collection file whose sets join the union, per problem identity "
+                       "(repeatable): the parts of a campaign made over several sittings; its "
+                       "record is kept under 'joined'")  # fmt: skip
     build.add_argument("--complete-only", action="store_true",
                        help="only the problems whose every cell (each algorithm at each seed "
                        "index of the experiment) is stored or recorded as failed: a part of a "
@@ -160,15 +164,24 @@ def _build(args: argparse.Namespace) -> int:
             f"--from {' '.join(args.source)}: two experiments share a folder name; the file "
             "records them by name, so give each experiment its own"
         )
+    from ..analysis import references
+
     try:
         runs, failed, damaged = _campaign_runs(folders, args)
-        entries, left_out = union_entries(runs)
+        joined = [references.load_file(f) for f in args.joined]
+        earlier = [e for c in joined for e in c.entries.values()]
+        entries, left_out = union_entries(runs, earlier)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     if damaged:
         print(f"note: {damaged} damaged run(s) left out", file=sys.stderr)
     made = campaign_record(runs, names, n_failed=failed, without=args.without_algo)
     made["left_out_without_a_feasible_point"] = left_out
+    if joined:
+        made["joined"] = [
+            {"collection": c.name, "version": c.version, "file": Path(f).name, "made": c.made}
+            for c, f in zip(joined, args.joined, strict=True)
+        ]
     if left_out:
         print(
             f"note: {len(left_out)} problem(s) left out, no run found a feasible point (they "
@@ -179,6 +192,7 @@ def _build(args: argparse.Namespace) -> int:
     flags += "".join(f" --problem {name}" for name in args.problem)
     flags += "".join(f" --without-algo {label}" for label in args.without_algo)
     flags += " --complete-only" if args.complete_only else ""
+    flags += "".join(f" --with {Path(f).name}" for f in args.joined)
     # folder names only: the file travels, the paths of the machine that made it do not
     made["command"] = (
         f"bench reference build{flags} --collection {args.collection} --out {Path(args.out).name}"
