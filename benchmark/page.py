@@ -11,7 +11,8 @@ configuration and the package versions, folded (``<details>``). The figures are 
 figure table (:mod:`benchmark.figures`) that it puts on the page: fronts, anytime curves,
 minimum objectives, indicator boxes, attainment functions and the EAF differences of the best
 optimiser (by median hypervolume) against the others, and on robot problems the trajectories
-and arm snapshots of chosen solutions.
+and arm snapshots of chosen solutions, and (for up to :data:`ANIMATED_PROBLEMS` robot
+problems) an animated GIF of the arm along the chosen solution of ``bench trajectory``.
 
 Figures are embedded as ``data:`` URIs and the style sheet is inline, so the file opens from the
 file system, offline, in any browser, and can be mailed as one attachment. The full-precision
@@ -142,6 +143,10 @@ FOLD_PROBLEMS = 6
 #: ``on_page`` / ``page_limit``)
 PAGE_OPTIONS = PlotOptions(runs="best", picks=("knee",))
 
+#: the most robot problems whose chosen solution the page animates (each GIF is a few hundred
+#: kB); beyond it, each section says which command writes the animation
+ANIMATED_PROBLEMS = 6
+
 
 def anchors(labels: list[str]) -> dict[str, str]:
     """Per problem label, the ``id`` of its section: ``p-<slug>``, made unique."""
@@ -194,11 +199,13 @@ def _problem_section(
     *,
     lead: bool,
     fold: bool,
+    animate: bool = False,
 ) -> str:
     """A problem's section: its verdict line (``lead``; with one problem it is the page's
     verdict already), then its comparison table and figures in a grid (a figure with nothing
-    to draw leaves a note saying why), folded when ``fold``. ``by_indicator``: the
-    :func:`comparisons` of ``summary``."""
+    to draw leaves a note saying why), with the animation of its chosen solution when
+    ``animate``, folded when ``fold``. ``by_indicator``: the :func:`comparisons` of
+    ``summary``."""
     cells = comparison_cells(summary, label, by_indicator)
     n_seeds = int(summary[summary.problem == label]["n"].max())
     ref = results.reference_sets().get(label)
@@ -213,6 +220,8 @@ def _problem_section(
             items.append(note(f"{item.caption}: not drawn ({item.reason})"))
         else:
             items.append(figure_html(item.figure, item.caption, figure_id=item.stem))
+    if animate:
+        items.append(_animation(results, label, ident))
     grid = f'<div class="grid">{"".join(items)}</div>'
     if fold:
         grid = _folded(f"d-{ident}", f"{html.escape(label)}: table and figures", grid)
@@ -222,6 +231,33 @@ def _problem_section(
         '<a class="up" href="#contents" title="back to the contents">contents ↑</a></h3>'
         f"{sentence}{grid}</section>"
     )
+
+
+def _animation(results: Results, label: str, ident: str) -> str:
+    """The arm moving along the problem's chosen solution, as an animated GIF in a figure."""
+    import base64
+
+    from .trajectory_files import animation_gif
+
+    try:
+        data, caption = animation_gif(results, label)
+    except ValueError as exc:  # no feasible point: a note, as a figure that cannot be drawn
+        return note(f"animation: not drawn ({exc})")
+    alt = html.escape(caption)
+    src = "data:image/gif;base64," + base64.b64encode(data).decode("ascii")
+    return (
+        f'<figure id="fig-animation-{html.escape(ident)}"><img alt="{alt}" src="{src}">'
+        f"<figcaption>{alt} (bench trajectory writes it with the trajectory's files)"
+        "</figcaption></figure>"
+    )
+
+
+def _animated(results: Results, labels: list[str]) -> set[str]:
+    """The robot problems the page animates: all of them when there are few enough."""
+    from .figures.table import ProblemRuns
+
+    robots = [label for label in labels if "robot" in ProblemRuns(results, label).tags]
+    return set(robots) if len(robots) <= ANIMATED_PROBLEMS else set()
 
 
 def normalisation(ref: Any) -> str:
@@ -313,6 +349,7 @@ def render(results: Results) -> str:
     labels = results.problems()
     ids = anchors(labels)
     by_indicator = comparisons(summary)
+    animated = _animated(results, labels)
     records = results.records()
     runs = records[[c for c in RUN_COLUMNS if c in records.columns]]
     refs = results.reference_sets()
@@ -351,6 +388,7 @@ def render(results: Results) -> str:
                 ids[label],
                 lead=len(labels) > 1,
                 fold=len(labels) > FOLD_PROBLEMS,
+                animate=label in animated,
             )
             for label in labels
         ),

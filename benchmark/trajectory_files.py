@@ -25,7 +25,7 @@ import io
 import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -80,28 +80,21 @@ def write_trajectory(
     folder; ``animation``: ``gif``, ``mp4`` or ``none``; ``frames``: frames of the animation.
     ``ValueError`` for a problem that cannot simulate (not a robot problem) or bad input."""
     from problems.planning import export
-    from problems.planning.problem import TrajectoryProblem
-
-    from .figures.robot import problem_of
 
     if animation not in ANIMATIONS:
         raise ValueError(f"animation={animation!r}; use one of {', '.join(ANIMATIONS)}")
-    selection.check_pick(pick)
     if rate is not None:
         export.sample_times(1.0, rate)  # the rate's check, before any work
-    label = selection.choose_problem(results, problem)
-    if algorithm is None:
-        algorithm = selection.ranked_algorithms(results, label)[0]
-    run, x = selection.solution(results, label, algorithm, seed=seed, pick=pick)
-    built = problem_of(run)
-    if not isinstance(built, TrajectoryProblem):
-        raise ValueError(
-            f"problem {label!r} is not a trajectory problem: it has no joint trajectory to write"
-        )
-    sim = built.simulate(x)
+    chosen = choose(results, problem, algorithm, seed=seed, pick=pick)
+    run, built, sim, label, name = (
+        chosen.run,
+        chosen.problem,
+        chosen.sim,
+        chosen.label,
+        chosen.algorithm,
+    )
     samples = export.samples(sim, rate)
-    seed_index = int(run.config.seed_index)
-    name = algorithm_label(run)
+    seed_index = chosen.seed
     folder = Path(to) if to is not None else default_folder(results, label, name, seed_index, pick)
     joints = tuple(j.name for j in built.robot.joints)
     paths = [
@@ -154,6 +147,64 @@ def write_trajectory(
         samples=len(samples.t),
         feasible=sim.feasible,
     )
+
+
+@dataclass(frozen=True)
+class Choice:
+    """A decoded solution: its run, the problem object, the rollout, the problem label, the
+    algorithm label, the seed index and the pick."""
+
+    run: Any
+    problem: Any
+    sim: Any
+    label: str
+    algorithm: str
+    seed: int
+    pick: str
+
+
+def choose(
+    results: Results,
+    problem: str | None = None,
+    algorithm: str | None = None,
+    *,
+    seed: int | None = None,
+    pick: str = "knee",
+) -> Choice:
+    """The solution ``bench trajectory`` writes, decoded (see :func:`write_trajectory` for the
+    defaults); ``ValueError`` for a problem that is not a trajectory problem."""
+    from problems.planning.problem import TrajectoryProblem
+
+    from .figures.robot import problem_of, simulation
+
+    selection.check_pick(pick)
+    label = selection.choose_problem(results, problem)
+    if algorithm is None:
+        algorithm = selection.ranked_algorithms(results, label)[0]
+    run, x = selection.solution(results, label, algorithm, seed=seed, pick=pick)
+    built = problem_of(run)
+    if not isinstance(built, TrajectoryProblem):
+        raise ValueError(
+            f"problem {label!r} is not a trajectory problem: it has no joint trajectory to write"
+        )
+    seed_index = int(run.config.seed_index)
+    return Choice(run, built, simulation(built, x), label, algorithm_label(run), seed_index, pick)
+
+
+def animation_gif(results: Results, problem: str, frames: int = 36) -> tuple[bytes, str]:
+    """The animation of ``problem``'s default choice as GIF bytes, and its caption (the page
+    embeds it)."""
+    import tempfile
+
+    from .figures.animation import write_animation
+
+    chosen = choose(results, problem)
+    title = f"{chosen.algorithm} seed {chosen.seed} {chosen.pick}"
+    with tempfile.TemporaryDirectory(prefix="trajbench-animation-") as tmp:
+        path = Path(tmp) / "animation.gif"
+        write_animation(chosen.problem, chosen.sim, path, frames=frames, title=title, size=4.5)
+        data = path.read_bytes()
+    return data, f"{problem}: the arm along the {chosen.pick} solution of {title}"
 
 
 def default_folder(results: Results, problem: str, algorithm: str, seed: int, pick: str) -> Path:

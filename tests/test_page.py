@@ -108,9 +108,15 @@ def test_page_parses_and_every_figure_is_inside_it(page) -> None:
     assert text.startswith("<!DOCTYPE html>") and text.rstrip().endswith("</html>")
     assert {"summary", "runs", "reference", "versions", "ranking", "winners"} <= set(parser.tables)
     assert len(parser.images) >= 12  # 5 per problem, the CD diagram, trajectories and arms
+    gifs = [src for src in parser.images if src.startswith("data:image/gif;base64,")]
     for src in parser.images:
+        if src in gifs:  # the robot problem's animation: a GIF of many frames
+            data = base64.b64decode(src.split(",", 1)[1])
+            assert data[:6] == b"GIF89a" and data.count(b"\x21\xf9\x04") > 10
+            continue
         assert src.startswith("data:image/png;base64,"), src[:60]
         assert base64.b64decode(src.split(",", 1)[1])[:8] == b"\x89PNG\r\n\x1a\n"
+    assert len(gifs) == 1 and 'id="fig-animation-p-paper' in text  # one robot problem
     assert len(parser.ids) == len(set(parser.ids))  # every anchor names one element
     for link in parser.links:  # nothing fetched from elsewhere: data URIs, files beside it,
         if link.startswith("#"):  # or an anchor of the page itself
@@ -566,3 +572,17 @@ def test_the_verdict_says_why_the_area_and_the_final_hypervolume_disagree() -> N
     assert "a leads at small budgets, b at the end" in text
     fake.auc = lambda: pd.DataFrame({"algorithm": ["a", "b"], "auc": [0.3, 0.4]})
     assert _agreement(fake, summary, ["p1", "p2"], 0.05) == []  # they agree: nothing to say
+
+
+def test_with_more_robot_problems_than_the_limit_none_is_animated(
+    page, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Each animation weighs a few hundred kB: past ANIMATED_PROBLEMS robot problems the page
+    leaves them to bench trajectory."""
+    from benchmark import page as page_module
+    from benchmark.results import Results
+
+    path, text = page
+    assert text.count("data:image/gif") == 1
+    monkeypatch.setattr(page_module, "ANIMATED_PROBLEMS", 0)
+    assert "data:image/gif" not in page_module.render(Results(path.parent.parent))

@@ -33,6 +33,7 @@ def write_animation(
     frames: int = 60,
     fps: int = 15,
     title: str = "",
+    size: float = 6.0,
 ) -> Path:
     """Write the motion of ``sim`` (a rollout of ``problem``) to ``path`` (``.gif`` or
     ``.mp4``): ``frames`` samples evenly spread over ``[0, t_final]`` (the last one is the
@@ -50,7 +51,7 @@ def write_animation(
     robot = problem.robot
     idx = np.unique(np.linspace(0, len(sim.t) - 1, frames).round().astype(int))
     nodes = arm_node_positions(problem, sim.q[idx])
-    fig = Figure(figsize=(6, 6))
+    fig = Figure(figsize=(size, size), dpi=100)
     FigureCanvasAgg(fig)
     ax: Any = fig.add_subplot(projection="3d")
     draw_obstacles(ax, problem.settings.obstacles)
