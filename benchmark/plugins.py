@@ -210,9 +210,40 @@ def resolve(kind: str, name: str) -> Any:
         raise PluginError(_broken[(kind, name)])
     if is_import_path(name) and name not in spec.registry:
         _import_path(kind, name)
+    elif kind == "problems" and _is_cell_file(name) and name not in spec.registry:
+        _cell_file(name)
     elif (kind, name) in _provenance:
         _refresh(kind, name)
     return spec.registry.describe(name)
+
+
+def _is_cell_file(name: str) -> bool:
+    from problems.cells import is_cell_file
+
+    return is_cell_file(name)
+
+
+def _cell_file(name: str, *, replace: bool = False) -> None:
+    """Register the cell file ``name`` (a path, :mod:`problems.cells`) as a robot problem under
+    that name; its canonical content and arm are its source hash (in its run keys)."""
+    import problems
+    from problems.cells import problem_entry, read_cell
+
+    try:
+        cell = read_cell(name)
+        factory, facts = problem_entry(cell)
+    except ValueError as exc:
+        raise PluginError(str(exc)) from None
+    problems.register(
+        name, factory, origin=f"cell file {cell.path.resolve()}", replace=replace, **facts
+    )
+    _provenance[("problems", name)] = {
+        "cell_file": name,
+        "file": str(cell.path.resolve()),
+        "version": None,
+        "source_sha256": cell.sha256,
+        "file_sha256": _file_hash(str(cell.path)),
+    }
 
 
 def _refresh(kind: str, name: str) -> None:
@@ -220,6 +251,11 @@ def _refresh(kind: str, name: str) -> None:
     a notebook session): a ``module:callable`` is re-imported so that the new code runs under
     its new key; an installed one cannot be, and is refused."""
     prov = _provenance[(kind, name)]
+    if "cell_file" in prov:  # an edited cell file is read again, under its new key
+        if _file_hash(prov["file"]) != prov["file_sha256"]:
+            del _provenance[(kind, name)]
+            _cell_file(name, replace=True)
+        return
     source = prov.get("file") or _entry_point_sources.get((kind, name))
     if source is None or _file_hash(source) == prov.get("source_sha256"):
         return
@@ -283,6 +319,8 @@ def module_file(kind: str, name: str) -> Path | None:
     distribution (what a Dask cluster must receive), else ``None``."""
     prov = _provenance.get((kind, name))
     if not prov or prov.get("distribution") or not prov.get("file") or "entry_point" in prov:
+        return None
+    if "cell_file" in prov:  # data, not a module: a cluster's workers read it from its path
         return None
     return Path(prov["file"])
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 import os
 import re
 import shlex
+import shutil
 import subprocess
 import sys
 import tomllib
@@ -38,6 +39,7 @@ NOT_HERE = {
     "python -m studies": "our studies, not the product (tests/test_reproduction.py and others)",
     "dask ": "starts a cluster (the Dask backend is tested against a LocalCluster)",
     "--scheduler": "needs that cluster (tests/test_campaign.py runs on a LocalCluster)",
+    "my_arm.urdf": "the reader's own URDF (bench arm check runs in tests/test_arms.py)",
 }
 #: the first words of a paragraph that are names, not a sentence's middle
 NAMES = {"trajbench", "pymoo", "moocore", "jmetalpy", "numpy", "pandas", "casadi", "bench"}
@@ -94,6 +96,8 @@ def _small_python(code: str) -> str:
 )
 def test_every_command_of_the_page_runs_as_written(page: str, tmp_path: Path) -> None:
     path = ROOT / page
+    # the pages' paths are a checkout's: its example files are where they say
+    shutil.copytree(ROOT / "examples", tmp_path / "examples")
     python_blocks = _python_files(path, tmp_path)
     ran = 0
     for block in _blocks(path, "bash"):

@@ -655,7 +655,9 @@ def test_bench_list_verbose_prints_each_entrys_own_facts(
 
     assert main(["list", "-v"]) == 0
     blocks: dict[str, list[str]] = {}
-    for line in capsys.readouterr().out.splitlines():
+    printed = capsys.readouterr().out
+    # the arms come last, and one of them is named as a problem is ("paper")
+    for line in printed[: printed.index("\narms")].splitlines():
         if line.startswith("  ") and not line.startswith("   "):
             blocks[line.split()[0]] = current = []
         elif line.startswith("      "):
