@@ -110,3 +110,15 @@ def test_a_bad_cell_file_is_refused_in_one_line_and_nothing_is_written(
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1, err
     assert not (tmp_path / "bad").exists()
+
+
+def test_bench_scenes_draws_a_cell_files_scene(
+    ran: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    cell = str(ran / "cell.toml")
+    assert main(["scenes", "--problem", cell, "--out", str(tmp_path)]) == 0
+    written = sorted(p.suffix for p in tmp_path.glob("scene_*"))
+    assert written == [".pdf", ".png"]
+    capsys.readouterr()
+    assert main(["scenes", "--problem", "zdt1", "--out", str(tmp_path)]) == 2
+    assert "'zdt1' is not a robot problem" in capsys.readouterr().err

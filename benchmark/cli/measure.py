@@ -148,6 +148,13 @@ def _calibrate(args: argparse.Namespace) -> int:
 def _configure_scenes(p: argparse.ArgumentParser) -> None:
     p.add_argument("--suite", default="trajectory-v1", help="frozen suite (default trajectory-v1)")
     p.add_argument(
+        "--problem",
+        action="append",
+        metavar="NAME",
+        help="instead: the scene of this robot problem, a built-in one or a cell file "
+        "(FILE.toml), repeatable",
+    )
+    p.add_argument(
         "--out",
         type=Path,
         help="folder for the figures (default: <results>/scenes, see docs/store.md)",
@@ -176,6 +183,8 @@ def _scenes(args: argparse.Namespace) -> int:
     from ..figures.scenes import family_figure
 
     out.mkdir(parents=True, exist_ok=True)
+    if args.problem:
+        return _problem_scenes(args.problem, out)
     for arm in ARMS:
         for family in FAMILIES:
             # one instance per tier in turn (index 0 first), so the few drawn span the tiers
@@ -184,6 +193,27 @@ def _scenes(args: argparse.Namespace) -> int:
             fig = family_figure(arm, family, picked)
             for path in save_figure(fig, out, f"{args.suite}_{arm}_{family}"):
                 print(path)
+    return EXIT_OK
+
+
+def _problem_scenes(names: list[str], out: Path) -> int:
+    from problems.planning.problem import TrajectoryProblem
+
+    from .. import plugins
+    from ..figures.output import save_figure, slug
+    from ..figures.scenes import problem_figure
+
+    for name in names:
+        with usage_errors():
+            entry = plugins.resolve("problems", name)
+        if "robot" not in entry.tags:
+            raise UsageError(f"--problem {name!r} is not a robot problem: it has no scene to draw")
+        with usage_errors():
+            problem = entry.factory(backend="vm")
+        if not isinstance(problem, TrajectoryProblem):
+            raise UsageError(f"--problem {name!r} is not a trajectory problem: no scene to draw")
+        for path in save_figure(problem_figure(problem, name), out, f"scene_{slug(name)}"):
+            print(path)
     return EXIT_OK
 
 

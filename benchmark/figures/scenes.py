@@ -1,7 +1,7 @@
 """The scenes of a frozen trajectory suite at true scale: per arm and family, the nominal
 scene and a few instances, each with the arm at its start pose, the obstacles (spheres and
-capsules) and the tool path of the straight decision vector (docs/suite.md). ``bench
-scenes`` writes them; functions of data that return a matplotlib ``Figure``."""
+capsules) and the tool path of the straight decision vector (docs/suite.md), or one robot problem's scene (:func:`problem_figure`). ``bench scenes``
+writes them; functions of data that return a matplotlib ``Figure``."""
 
 from __future__ import annotations
 
@@ -22,7 +22,13 @@ def _scene_axes(
     fig: Figure, where: int, n: int, arm: str, settings: PlanningSettings, title: str
 ) -> None:
     robot = ARMS[arm].build()
-    problem = TrajectoryProblem(robot, settings, backend="vm", name=title)
+    _problem_axes(
+        fig, where, n, TrajectoryProblem(robot, settings, backend="vm", name=title), title
+    )
+
+
+def _problem_axes(fig: Figure, where: int, n: int, problem: TrajectoryProblem, title: str) -> None:
+    settings = problem.settings
     sim = problem.simulate(straight_path(problem))
     ax = fig.add_subplot(1, n, where, projection="3d")
     nodes = arm_node_positions(problem, settings.q_init)
@@ -54,4 +60,11 @@ def family_figure(arm: str, family: str, instances: Sequence[Instance]) -> Figur
     fig.suptitle(
         f"{arm}/{family}: arm at the start pose, obstacles, straight tool path (true scale)"
     )
+    return fig
+
+
+def problem_figure(problem: TrajectoryProblem, title: str) -> Figure:
+    """One robot problem's scene (a built-in one or a cell file's), drawn as a suite's are."""
+    fig = Figure(figsize=(5.2, 4.8))
+    _problem_axes(fig, 1, 1, problem, title)
     return fig
