@@ -29,6 +29,12 @@
     end = [0.3, 0.2, 0.2]
     radius = 0.03
 
+    [[obstacles]]
+    kind = "box"                        # a table top, a wall, a shelf board
+    center = [0.4, 0.55, 0.3]
+    size = [0.6, 0.02, 0.6]             # edge lengths along the box's own axes (m)
+    rpy_deg = [0, 0, 0]                 # optional: its orientation (and radius: a rounding)
+
 What the file leaves out is chosen as for the Panda (docs/panda.md): the paper's gains scaled
 by 40 s / ``t_final`` (``kp`` = 3·40/t_f, ``k_null`` = −0.1·40/t_f: the IK's error decay and the
 null-space drift are then the same over the motion; ``[task]`` may set ``kp`` and ``k_null``),
@@ -53,7 +59,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from .planning.settings import CapsuleObstacle, PlanningSettings, Sphere
+from .planning.settings import Box, CapsuleObstacle, PlanningSettings, Sphere
 from .robot.model import RobotModel
 
 #: a problem name that ends so is a cell file
@@ -66,6 +72,7 @@ TASK_KEYS = ("start_q_deg", "goal_position", "goal_rpy_deg", "goal_q_deg", "t_fi
 OBSTACLE_KEYS = {
     "sphere": ("kind", "center", "radius"),
     "capsule": ("kind", "start", "end", "radius"),
+    "box": ("kind", "center", "size", "rpy_deg", "radius"),
 }
 LIMITS = ("speed", "torque")
 #: the paper's gains, tuned for its 40 s motion, scaled to the cell's motion time
@@ -261,23 +268,29 @@ def _settings(
         raise CellError(f"{where}: [task]: {exc}") from None
 
 
-def _obstacles(where: str, items: Any) -> tuple[Sphere | CapsuleObstacle, ...]:
+def _obstacles(where: str, items: Any) -> tuple[Sphere | CapsuleObstacle | Box, ...]:
     if not isinstance(items, list):
         raise CellError(f"{where}: obstacles must be [[obstacles]] tables")
-    out: list[Sphere | CapsuleObstacle] = []
+    out: list[Sphere | CapsuleObstacle | Box] = []
     for k, item in enumerate(items):
         at = f"[[obstacles]] {k + 1}"
         kind = item.get("kind") if isinstance(item, dict) else None
         if kind not in OBSTACLE_KEYS:
-            hint = (
-                " (box obstacles are not supported yet: cover a box by capsules)"
-                if kind == "box"
-                else ""
-            )
             raise CellError(
-                f"{where}: {at}: kind = {kind!r}; use one of {', '.join(OBSTACLE_KEYS)}{hint}"
+                f"{where}: {at}: kind = {kind!r}; use one of {', '.join(OBSTACLE_KEYS)}"
             )
         _only(where, at, item, OBSTACLE_KEYS[kind])
+        if kind == "box":  # edge lengths, an orientation, and a rounding radius that may be 0
+            radius = item.get("radius", 0.0)
+            if not (isinstance(radius, int | float) and math.isfinite(radius) and radius >= 0):
+                raise CellError(f"{where}: {at}: radius = {radius!r}; give a rounding in m, >= 0")
+            size = _vector(where, f"{at} size", item.get("size"), 3)
+            if min(size) <= 0:
+                raise CellError(f"{where}: {at}: size = {list(size)}; edge lengths must be > 0 (m)")
+            rpy = _vector(where, f"{at} rpy_deg", item.get("rpy_deg", [0, 0, 0]), 3)
+            centre = _vector(where, f"{at} center", item.get("center"), 3)
+            out.append(Box(centre, size, rpy, float(radius)))  # type: ignore[arg-type]
+            continue
         radius = item.get("radius")
         if not (isinstance(radius, int | float) and math.isfinite(radius) and radius > 0):
             raise CellError(f"{where}: {at}: radius = {radius!r}; give a radius in m, > 0")

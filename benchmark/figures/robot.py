@@ -26,7 +26,8 @@ from matplotlib.ticker import MaxNLocator, MultipleLocator
 
 import problems
 from problems.planning.problem import Simulation, TrajectoryProblem
-from problems.planning.settings import CapsuleObstacle, Obstacle, PlanningSettings, Sphere
+from problems.planning.scene import box_axes
+from problems.planning.settings import Box, CapsuleObstacle, Obstacle, PlanningSettings, Sphere
 from problems.robot.kinematics import forward_kinematics, node_positions
 from problems.robot.model import RobotModel
 from problems.robot.trig import sincos_for
@@ -235,11 +236,29 @@ def arm_figure(
     return fig
 
 
+def _box_corners(box: Box) -> np.ndarray:
+    """The 8 corners (8, 3) m of a box obstacle (its rounding left out)."""
+    signs = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1], indexing="ij")).reshape(3, -1).T
+    local = signs * (0.5 * np.asarray(box.size, dtype=float))
+    return np.asarray(box.center, dtype=float) + local @ box_axes(box).T
+
+
+def _draw_box(ax: Any, box: Box, color: str) -> None:
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    c = _box_corners(box)  # corner index = 4·i + 2·j + k for the signs of the three axes
+    faces = [[0, 1, 3, 2], [4, 5, 7, 6], [0, 1, 5, 4], [2, 3, 7, 6], [0, 2, 6, 4], [1, 3, 7, 5]]
+    ax.add_collection3d(Poly3DCollection([c[f] for f in faces], color=color, alpha=0.35, lw=0))
+
+
 def draw_obstacles(ax: Any, obstacles: Sequence[Obstacle], color: str = "r") -> None:
-    """Draw spheres and capsules (m) as translucent surfaces on the 3-D axes ``ax``."""
+    """Draw spheres, capsules and boxes (m) as translucent surfaces on the 3-D axes ``ax``."""
     u, v = np.mgrid[0 : 2 * np.pi : 24j, 0 : np.pi : 12j]
     ball = np.stack([np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v)])
     for obs in obstacles:
+        if isinstance(obs, Box):
+            _draw_box(ax, obs, color)
+            continue
         ends = [obs.center] if isinstance(obs, Sphere) else [obs.start, obs.end]
         for c in ends:
             x, y, z = np.asarray(c)[:, None, None] + obs.radius * ball
@@ -264,11 +283,15 @@ def draw_obstacles(ax: Any, obstacles: Sequence[Obstacle], color: str = "r") -> 
 def obstacle_points(obstacles: Sequence[Obstacle]) -> np.ndarray:
     """Points (k, 3) m whose bounding box holds every obstacle (for the axes' limits)."""
     box = np.vstack([-np.eye(3), np.eye(3)])
-    ends = [
-        np.asarray(c) + o.radius * box
-        for o in obstacles
-        for c in ([o.center] if isinstance(o, Sphere) else [o.start, o.end])
-    ]
+    ends = []
+    for o in obstacles:
+        if isinstance(o, Box):
+            ends += [corner + o.radius * box for corner in _box_corners(o)]
+            continue
+        ends += [
+            np.asarray(c) + o.radius * box
+            for c in ([o.center] if isinstance(o, Sphere) else [o.start, o.end])
+        ]
     return np.vstack(ends)
 
 

@@ -49,7 +49,7 @@ from problems.planning.compiled import BatchEvaluator, BoundEvaluator
 from problems.planning.point import step_operations
 from problems.planning.problem import TrajectoryProblem
 from problems.planning.rollout import build_rollout
-from problems.planning.settings import CapsuleObstacle, PlanningSettings, Sphere
+from problems.planning.settings import Box, CapsuleObstacle, PlanningSettings, Sphere
 from problems.robot.model import RobotModel
 
 
@@ -298,8 +298,8 @@ def moved_first_obstacle(settings: PlanningSettings, shift: float = 0.05) -> Pla
     same obstacle signature."""
     first, *rest = settings.obstacles
     dx = np.array([shift, 0.0, 0.0])
-    moved: Sphere | CapsuleObstacle
-    if isinstance(first, Sphere):
+    moved: Sphere | CapsuleObstacle | Box
+    if isinstance(first, Sphere | Box):
         moved = replace(first, center=tuple(np.add(first.center, dx)))
     else:
         moved = replace(

@@ -7,6 +7,10 @@ distance of their axes minus both radii. :func:`point_segment_distance` is the s
 :class:`~problems.planning.settings.CapsuleObstacle` is built from them
 (:func:`~problems.planning.point.clearances`).
 
+:func:`segment_box_distance` bounds a link's distance to a
+:class:`~problems.planning.settings.Box` from below (a golden-section search along the link on
+the box's signed distance, :func:`box_distance`).
+
 Every branch is an ``if_else`` on SX, so the expression can enter the rollout's graph (and
 with it every evaluation path) as it is; the divisions of the untaken branches are guarded (their denominator replaced
 by 1), so that no branch produces a NaN that an evaluation would have to skip.
@@ -78,3 +82,50 @@ def capsule_clearance(
 ) -> ca.SX:
     """Clearance (m) of two capsules (axis segment and radius each); ≤ 0 is a collision."""
     return segment_distance(p0, p1, q0, q1) - radius_p - radius_q
+
+
+#: golden-section steps of :func:`segment_box_distance`: the bracket of the nearest point
+#: shrinks to 0.618^12 ≈ 3.1e-3 of the segment, the bound's largest error (1 mm on a 0.3 m
+#: link); each step is one more point-box distance per link, box and time step
+BOX_ITERATIONS = 12
+_GOLDEN = 0.5 * (5.0**0.5 - 1.0)
+
+
+def box_distance(z: ca.SX, center: ca.SX, rot: ca.SX, half: ca.SX) -> ca.SX:
+    """Signed distance (m) of the point ``z`` from the box of centre ``center`` (3×1), axes
+    ``rot`` (3×3, the box's axes as columns in the base frame) and half edge lengths ``half``
+    (3×1): the distance outside, minus the depth inside. 1-Lipschitz and convex in ``z``."""
+    local = ca.fabs(ca.mtimes(rot.T, z - center)) - half
+    outside = ca.fmax(local, 0.0)
+    inside = ca.fmin(ca.fmax(ca.fmax(local[0], local[1]), local[2]), 0.0)
+    # √(x·x + ε²) − ε: the norm with a derivative at 0 (where the point is inside), never above it
+    eps = 1e-12
+    return ca.sqrt(ca.dot(outside, outside) + eps**2) - eps + inside
+
+
+def segment_box_distance(
+    p0: ca.SX, p1: ca.SX, center: ca.SX, rot: ca.SX, half: ca.SX, iterations: int = BOX_ITERATIONS
+) -> ca.SX:
+    """A lower bound (m) on the signed distance between the segment p0p1 (3×1 each) and a box
+    (:func:`box_distance`'s arguments), within 0.618^``iterations`` × ‖p1 − p0‖ of it.
+
+    Along the segment the box's signed distance f(t) is convex (the signed distance of a
+    convex set is) and ‖p1 − p0‖-Lipschitz in t, so a golden-section search keeps its minimiser
+    in a bracket of width w = 0.618^k after k steps, and the best value found minus
+    ‖p1 − p0‖·w is below the true minimum: the clearance this gives is conservative."""
+    d = p1 - p0
+    f = lambda t: box_distance(p0 + t * d, center, rot, half)  # noqa: E731
+    lo, hi = ca.SX(0.0), ca.SX(1.0)
+    c, e = hi - _GOLDEN * (hi - lo), lo + _GOLDEN * (hi - lo)
+    fc, fe = f(c), f(e)
+    best = ca.fmin(ca.fmin(f(lo), f(hi)), ca.fmin(fc, fe))
+    for _ in range(iterations):
+        left = fc <= fe  # the minimiser is in [lo, e]; else in [c, hi]
+        lo, hi = ca.if_else(left, lo, c), ca.if_else(left, e, hi)
+        nc = ca.if_else(left, hi - _GOLDEN * (hi - lo), e)
+        ne = ca.if_else(left, c, lo + _GOLDEN * (hi - lo))
+        fnew = f(ca.if_else(left, nc, ne))
+        fc, fe = ca.if_else(left, fnew, fe), ca.if_else(left, fc, fnew)
+        c, e = nc, ne
+        best = ca.fmin(best, fnew)
+    return best - ca.norm_2(d) * (hi - lo)

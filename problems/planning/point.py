@@ -47,7 +47,7 @@ from ..robot.kinematics import (
 )
 from ..robot.model import RobotModel
 from ..robot.trig import ATAN2_BY_NUMERICS, Atan2, sincos_for
-from .geometry import point_segment_distance, segment_distance
+from .geometry import box_distance, point_segment_distance, segment_box_distance, segment_distance
 from .scene import ObstacleTerms, SceneLayout, constant_obstacles, folded_dot
 from .settings import PlanningSettings
 
@@ -159,7 +159,9 @@ def clearances(
 
     Link capsule against a sphere: ‖Z − P_v‖ − r_i − r_s with P_v the foot of Z on segment
     P_a P_b (Eqs. 14–15); against a capsule obstacle: the distance of the two axes minus both
-    radii (:func:`~problems.planning.geometry.segment_distance`). A zero-length link capsule
+    radii (:func:`~problems.planning.geometry.segment_distance`); against a box: a lower bound
+    on the link axis' signed distance to the box, within 0.3 % of the link's length
+    (:func:`~problems.planning.geometry.segment_box_distance`), minus both radii. A zero-length link capsule
     (``start == end``) and a node sphere are points with a radius; a node sphere is reported
     with the link it belongs to. ``obstacles`` defaults to those of ``settings`` as constants
     (:func:`~problems.planning.scene.constant_obstacles`).
@@ -185,6 +187,18 @@ def clearances(
                 values.append(ca.norm_2(offset) - cap.radius - obs.radius)
                 for sph in spheres:
                     values.append(ca.norm_2(z - nodes[sph.node]) - sph.radius - obs.radius)
+                continue
+            if obs.kind == "box":
+                centre, axes, half = obs.points
+                if cap.start == cap.end:
+                    gap = box_distance(a, centre, axes, half)
+                else:
+                    gap = segment_box_distance(a, b, centre, axes, half)
+                values.append(gap - cap.radius - obs.radius)
+                for sph in spheres:
+                    values.append(
+                        box_distance(nodes[sph.node], centre, axes, half) - sph.radius - obs.radius
+                    )
                 continue
             s0, s1 = obs.points
             if cap.start == cap.end:

@@ -15,17 +15,18 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from .settings import CapsuleObstacle, PlanningSettings, Sphere
+from .settings import Box, CapsuleObstacle, PlanningSettings, Sphere
 from .step import named_slices
 
 #: The obstacle kinds of a scene, by class.
-KINDS: dict[type, str] = {Sphere: "sphere", CapsuleObstacle: "capsule"}
+KINDS: dict[type, str] = {Sphere: "sphere", CapsuleObstacle: "capsule", Box: "box"}
 
 
 @dataclass(frozen=True)
 class ObstacleTerms:
     """One obstacle in the graph: ``kind``, ``points`` (``(center,)`` or ``(start, end)``, each
-    a 3×1 SX, m) and ``radius`` (m, a float or a 1×1 SX)."""
+    a 3×1 SX, m; a box's ``(center, axes, half)``: 3×1, 3×3 with the box's axes as columns,
+    3×1 half edge lengths) and ``radius`` (m, a float or a 1×1 SX)."""
 
     kind: str
     points: tuple[Any, ...]
@@ -66,6 +67,12 @@ def constant_obstacles(settings: PlanningSettings) -> list[ObstacleTerms]:
     for obs in settings.obstacles:
         if isinstance(obs, Sphere):
             points: tuple[Any, ...] = (ca.SX(np.asarray(obs.center, dtype=float)),)
+        elif isinstance(obs, Box):
+            points = (
+                ca.SX(np.asarray(obs.center, dtype=float)),
+                ca.SX(box_axes(obs)),
+                ca.SX(0.5 * np.asarray(obs.size, dtype=float)),
+            )
         else:
             points = (
                 ca.SX(np.asarray(obs.start, dtype=float)),
@@ -76,8 +83,15 @@ def constant_obstacles(settings: PlanningSettings) -> list[ObstacleTerms]:
 
 
 #: Parameter slots of each obstacle kind: a sphere's centre and radius, a capsule's axis start,
-#: end and radius (m).
-_SLOTS: dict[str, int] = {"sphere": 4, "capsule": 7}
+#: end and radius (m), a box's centre, axes (column-major), half edge lengths and radius.
+_SLOTS: dict[str, int] = {"sphere": 4, "capsule": 7, "box": 16}
+
+
+def box_axes(box: Box) -> np.ndarray:
+    """The box's axes as the columns of a rotation matrix (3×3), from its roll-pitch-yaw."""
+    from ..robot.kinematics import rpy_to_matrix
+
+    return np.array(ca.evalf(rpy_to_matrix(ca.DM(np.deg2rad(box.rpy_deg)))), dtype=float)
 
 
 def fixed_coordinates(settings: PlanningSettings) -> tuple[bool, ...]:
@@ -115,7 +129,8 @@ class SceneLayout:
     One layout per *obstacle signature* (the kinds in order) and joint count; its
     :meth:`values` for a scene is ``p`` (``size``,), in this order:
 
-    * per obstacle, a sphere's centre (3) and radius (1), or a capsule's start (3), end (3)
+    * per obstacle, a sphere's centre (3) and radius (1), a capsule's start (3), end (3)
+      and radius (1), or a box's centre (3), axes (9, column-major), half edge lengths (3)
       and radius (1) (m);
     * ``start`` (6): the start pose [x, y, z (m), α, β, γ (rad)], and ``delta`` (6): goal −
       start, the two numbers the cosine polynomial's target uses;
@@ -179,6 +194,13 @@ class SceneLayout:
         for obs in settings.obstacles:
             if isinstance(obs, Sphere):
                 parts += [np.asarray(obs.center, dtype=float), np.array([obs.radius], float)]
+            elif isinstance(obs, Box):
+                parts += [
+                    np.asarray(obs.center, dtype=float),
+                    box_axes(obs).ravel(order="F"),
+                    0.5 * np.asarray(obs.size, dtype=float),
+                    np.array([obs.radius], float),
+                ]
             else:
                 parts += [
                     np.asarray(obs.start, dtype=float),
@@ -202,7 +224,10 @@ class SceneLayout:
         out = []
         for i, kind in enumerate(self.signature):
             v = fold[self.slices[f"obstacle{i}"]]
-            points = (v[0:3],) if kind == "sphere" else (v[0:3], v[3:6])
+            if kind == "box":
+                points: tuple[Any, ...] = (v[0:3], ca.reshape(v[3:12], 3, 3), v[12:15])
+            else:
+                points = (v[0:3],) if kind == "sphere" else (v[0:3], v[3:6])
             out.append(ObstacleTerms(kind, points, v[-1]))
         return out
 

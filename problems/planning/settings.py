@@ -37,8 +37,21 @@ class CapsuleObstacle:
     radius: float
 
 
+@dataclass(frozen=True)
+class Box:
+    """A box obstacle, e.g. a table top, a wall or a shelf board: centre (m, base frame), edge
+    lengths ``size`` (m, along the box's own axes), orientation ``rpy_deg`` (deg, roll-pitch-yaw,
+    R = Rz(γ)Ry(β)Rx(α), the box's axes in the base frame) and ``radius`` (m), which rounds it:
+    the obstacle is every point within ``radius`` of the box."""
+
+    center: Vec3
+    size: Vec3
+    rpy_deg: Vec3 = (0.0, 0.0, 0.0)
+    radius: float = 0.0
+
+
 #: The obstacle primitives a scene is made of.
-Obstacle = Sphere | CapsuleObstacle
+Obstacle = Sphere | CapsuleObstacle | Box
 
 #: The numerics versions of the rollout (``PlanningSettings.numerics``) and what they compute.
 NUMERICS_VERSIONS: dict[int, str] = {
@@ -94,11 +107,12 @@ class PlanningSettings:
             "number": (None, None),
         },
     )
-    obstacles: tuple[Sphere | CapsuleObstacle, ...] = field(
+    obstacles: tuple[Sphere | CapsuleObstacle | Box, ...] = field(
         default=(PAPER_OBSTACLE,),
         metadata={
-            "help": "obstacles, at least one: spheres (centre and radius) and capsules (segment "
-            "start, end and radius), m, base frame; the clearance is the minimum over all of them"
+            "help": "obstacles, at least one: spheres (centre and radius), capsules (segment "
+            "start, end and radius) and boxes (centre, edge lengths, roll-pitch-yaw in deg), m, "
+            "base frame; the clearance is the minimum over all of them"
         },
     )
     start_position: Vec3 = field(
@@ -263,11 +277,18 @@ def _check_structure(s: PlanningSettings) -> None:
             points = {"center": obs.center}
         elif isinstance(obs, CapsuleObstacle):
             points = {"start": obs.start, "end": obs.end}
+        elif isinstance(obs, Box):
+            points = {"center": obs.center, "rpy_deg": obs.rpy_deg}
+            if not (_finite_numbers(obs.size, 3) and all(v > 0 for v in obs.size)):
+                raise ValueError(
+                    f"obstacles[{i}].size={obs.size!r} is not allowed; it must be 3 finite edge "
+                    "lengths > 0 (m)"
+                )
         else:
             raise ValueError(
-                f"obstacles[{i}]={obs!r} is neither a Sphere nor a CapsuleObstacle; use "
-                "Sphere(center=(x, y, z), radius=r) or CapsuleObstacle(start=(x, y, z), "
-                "end=(x, y, z), radius=r) in metres"
+                f"obstacles[{i}]={obs!r} is not a Sphere, a CapsuleObstacle or a Box; use "
+                "Sphere(center=(x, y, z), radius=r), CapsuleObstacle(start=(x, y, z), "
+                "end=(x, y, z), radius=r) or Box(center=(x, y, z), size=(lx, ly, lz)) in metres"
             )
         for attr, point in points.items():
             if not _finite_numbers(point, 3):

@@ -11,7 +11,7 @@ from typing import Any, get_args, get_origin, get_type_hints
 
 from algorithms.core.options import declared
 
-from .settings import CapsuleObstacle, PlanningSettings, Sphere
+from .settings import Box, CapsuleObstacle, PlanningSettings, Sphere
 
 
 def settings_from_options(
@@ -73,13 +73,26 @@ def _convert(name: str, value: Any) -> Any:
         ) from None
 
 
-def _obstacle(i: int, obs: Any) -> Sphere | CapsuleObstacle:
-    """An obstacle from its Python or experiment-file form: a :class:`Sphere` or
-    :class:`CapsuleObstacle`, a ``{"center", "radius"}`` or ``{"start", "end", "radius"}``
-    table, or a ``((x, y, z), r)`` pair (a sphere)."""
-    if isinstance(obs, Sphere | CapsuleObstacle):
+def _obstacle(i: int, obs: Any) -> Sphere | CapsuleObstacle | Box:
+    """An obstacle from its Python or experiment-file form: a :class:`Sphere`,
+    :class:`CapsuleObstacle` or :class:`Box`, a ``{"center", "radius"}``, ``{"start", "end",
+    "radius"}`` or ``{"center", "size"[, "rpy_deg", "radius"]}`` table, or a ``((x, y, z), r)``
+    pair (a sphere)."""
+    if isinstance(obs, Sphere | CapsuleObstacle | Box):
         return obs
     try:
+        if isinstance(obs, dict) and {"center", "size"} <= set(obs) <= {
+            "center",
+            "size",
+            "rpy_deg",
+            "radius",
+        }:
+            return Box(
+                tuple(float(c) for c in obs["center"]),  # type: ignore[arg-type]
+                tuple(float(c) for c in obs["size"]),  # type: ignore[arg-type]
+                tuple(float(c) for c in obs.get("rpy_deg", (0.0, 0.0, 0.0))),  # type: ignore[arg-type]
+                float(obs.get("radius", 0.0)),
+            )
         if isinstance(obs, dict) and set(obs) == {"start", "end", "radius"}:
             start = tuple(float(c) for c in obs["start"])
             end = tuple(float(c) for c in obs["end"])
@@ -95,5 +108,6 @@ def _obstacle(i: int, obs: Any) -> Sphere | CapsuleObstacle:
             f"obstacles[{i}]={obs!r} is not allowed; give a sphere as Sphere(center, radius), "
             "{'center': (x, y, z), 'radius': r} or ((x, y, z), r), or a capsule as "
             "CapsuleObstacle(start, end, radius) or {'start': (x, y, z), 'end': (x, y, z), "
-            "'radius': r}, in metres"
+            "'radius': r}, or a box as {'center': (x, y, z), 'size': (lx, ly, lz), 'rpy_deg': "
+            "(α, β, γ)}, in metres"
         ) from None
