@@ -84,18 +84,17 @@ def write_trajectory(
     if animation not in ANIMATIONS:
         raise ValueError(f"animation={animation!r}; use one of {', '.join(ANIMATIONS)}")
     if rate is not None:
-        export.sample_times(1.0, rate)  # the rate's check, before any work
+        export.check_rate(rate)  # before any work
     chosen = choose(results, problem, algorithm, seed=seed, pick=pick)
-    run, built, sim, label, name = (
-        chosen.run,
-        chosen.problem,
-        chosen.sim,
-        chosen.label,
-        chosen.algorithm,
-    )
+    run, built, sim, name, seed_index = (
+        chosen.run, chosen.problem, chosen.sim, chosen.algorithm, chosen.seed
+    )  # fmt: skip
     samples = export.samples(sim, rate)
-    seed_index = chosen.seed
-    folder = Path(to) if to is not None else default_folder(results, label, name, seed_index, pick)
+    folder = (
+        Path(to)
+        if to is not None
+        else default_folder(results, chosen.label, name, seed_index, pick)
+    )
     joints = tuple(j.name for j in built.robot.joints)
     paths = [
         atomic.write_text(folder / "trajectory.csv", _csv(samples)),
@@ -133,7 +132,11 @@ def write_trajectory(
         target = folder / f"animation.{animation}"
         with atomic.atomic_path(target) as tmp:
             write_animation(
-                built, sim, tmp, frames=frames, title=f"{label} {name} seed {seed_index} {pick}"
+                built,
+                sim,
+                tmp,
+                frames=frames,
+                title=f"{chosen.label} {name} seed {seed_index} {pick}",
             )
         paths.append(target)
     return TrajectoryFiles(
@@ -177,7 +180,6 @@ def choose(
 
     from .figures.robot import problem_of, simulation
 
-    selection.check_pick(pick)
     label = selection.choose_problem(results, problem)
     if algorithm is None:
         algorithm = selection.ranked_algorithms(results, label)[0]

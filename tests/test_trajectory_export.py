@@ -138,9 +138,12 @@ def test_sample_times_end_at_t_final() -> None:
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["--pick", "middle"], "'middle': use one of knee, min-f1, min-f2, min-f3 or a row number"),
+        (
+            ["--pick", "middle"],
+            "pick='middle'; use one of knee, min-f1, min-f2, min-f3 or a row number",
+        ),
         (["--pick", "100000"], "has"),
-        (["--rate", "0"], "'0': give a positive number of samples per second"),
+        (["--rate", "0"], "'0' must be a finite number > 0"),
         (["--algo", "moead"], "choose an algorithm: one of nsga2, random"),
         (["--frames", "1"], "at least 2 frames"),
         (["--name", "nothing-here"], "no finished runs"),

@@ -18,7 +18,7 @@ import pandas as pd
 
 from ..indicators import normalize
 from ..store import StoredRun
-from .picks import PICKS
+from .picks import PICKS, check_pick
 from .report import algorithm_label, problem_label
 
 if TYPE_CHECKING:
@@ -200,9 +200,3 @@ def pick_solution(run: StoredRun, pick: str, ideal: np.ndarray, nadir: np.ndarra
                 f"pick={pick!r}: the front of run {run.key} has {len(x)} members (0..{len(x) - 1})"
             )
     return x[idx]
-
-
-def check_pick(pick: str) -> None:
-    """``ValueError`` unless ``pick`` is one of :data:`PICKS` or a row number (``"0"``..)."""
-    if pick not in PICKS and not (isinstance(pick, str) and pick.isdigit()):
-        raise ValueError(f"pick={pick!r}; use one of {', '.join(PICKS)} or a row number N >= 0")

@@ -75,6 +75,17 @@ def positive_int(text: str) -> int:
     return value
 
 
+def positive_float(text: str) -> float:
+    """A finite number > 0 (argparse's ``type``)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (value > 0 and value != float("inf")):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number > 0")
+    return value
+
+
 def declared_flag(f: Field[Any]) -> str:
     """The command-line flag of a declared option: its ``flag``, else ``--name-with-dashes``."""
     return str(f.metadata.get("flag", "--" + f.name.replace("_", "-")))

@@ -17,6 +17,7 @@ from ._common import (
     add_declared_options,
     add_store_options,
     declared_values,
+    positive_float,
     positive_int,
     usage_errors,
 )
@@ -429,23 +430,13 @@ def _list_suites(entries: Any, verbose: bool) -> None:
 
 
 def _pick(text: str) -> str:
-    from ..analysis.picks import PICKS
+    from ..analysis.picks import check_pick
 
-    if text in PICKS or text.isdigit():
-        return text
-    raise argparse.ArgumentTypeError(
-        f"{text!r}: use one of {', '.join(PICKS)} or a row number N >= 0 of the run's front"
-    )
-
-
-def _positive_float(text: str) -> float:
     try:
-        value = float(text)
-    except ValueError:
-        value = float("nan")
-    if not value > 0 or value == float("inf"):
-        raise argparse.ArgumentTypeError(f"{text!r}: give a positive number of samples per second")
-    return value
+        check_pick(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return text
 
 
 def _configure_trajectory(p: argparse.ArgumentParser) -> None:
@@ -465,7 +456,7 @@ def _configure_trajectory(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--rate",
-        type=_positive_float,
+        type=positive_float,
         metavar="HZ",
         help="resample at HZ samples per second (default: the rollout's own grid)",
     )

@@ -48,11 +48,16 @@ class Samples:
         return int(self.q.shape[1])
 
 
-def sample_times(t_final: float, rate: float) -> np.ndarray:
-    """``0, 1/rate, …`` up to ``t_final`` (s), with ``t_final`` itself added when it is not
-    on that grid; ``ValueError`` for a rate that is not positive and finite (Hz)."""
+def check_rate(rate: float) -> None:
+    """``ValueError`` for a resampling rate (Hz) that is not positive and finite."""
     if not (isinstance(rate, int | float) and math.isfinite(rate) and rate > 0):
         raise ValueError(f"rate={rate!r} Hz; give a positive number of samples per second")
+
+
+def sample_times(t_final: float, rate: float) -> np.ndarray:
+    """``0, 1/rate, …`` up to ``t_final`` (s), with ``t_final`` itself added when it is not
+    on that grid; ``ValueError`` for a bad rate (:func:`check_rate`)."""
+    check_rate(rate)
     steps = math.floor(t_final * rate + 1e-9)
     t = np.arange(steps + 1) / rate
     if t_final - t[-1] > 1e-9 / rate:
