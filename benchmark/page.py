@@ -199,12 +199,12 @@ def _problem_section(
     *,
     lead: bool,
     fold: bool,
-    animate: bool = False,
+    animate: bool | str = False,
 ) -> str:
     """A problem's section: its verdict line (``lead``; with one problem it is the page's
     verdict already), then its comparison table and figures in a grid (a figure with nothing
     to draw leaves a note saying why), with the animation of its chosen solution when
-    ``animate``, folded when ``fold``. ``by_indicator``: the :func:`comparisons` of
+    ``animate`` is True (a string: the note saying why not), folded when ``fold``. ``by_indicator``: the :func:`comparisons` of
     ``summary``."""
     cells = comparison_cells(summary, label, by_indicator)
     n_seeds = int(summary[summary.problem == label]["n"].max())
@@ -220,8 +220,10 @@ def _problem_section(
             items.append(note(f"{item.caption}: not drawn ({item.reason})"))
         else:
             items.append(figure_html(item.figure, item.caption, figure_id=item.stem))
-    if animate:
+    if animate is True:
         items.append(_animation(results, label, ident))
+    elif animate:  # a robot problem past the page's limit: say why there is no animation
+        items.append(note(f"animation: not drawn ({animate})"))
     grid = f'<div class="grid">{"".join(items)}</div>'
     if fold:
         grid = _folded(f"d-{ident}", f"{html.escape(label)}: table and figures", grid)
@@ -252,12 +254,19 @@ def _animation(results: Results, label: str, ident: str) -> str:
     )
 
 
-def _animated(results: Results, labels: list[str]) -> set[str]:
-    """The robot problems the page animates: all of them when there are few enough."""
+def _animated(results: Results, labels: list[str]) -> dict[str, bool | str]:
+    """Per robot problem, True when the page animates it (all of them when there are few
+    enough), else the reason it does not."""
     from .figures.table import ProblemRuns
 
     robots = [label for label in labels if "robot" in ProblemRuns(results, label).tags]
-    return set(robots) if len(robots) <= ANIMATED_PROBLEMS else set()
+    if len(robots) <= ANIMATED_PROBLEMS:
+        return dict.fromkeys(robots, True)
+    why = (
+        f"{len(robots)} robot problems, more than the page's {ANIMATED_PROBLEMS}; "
+        "bench trajectory --problem P writes one"
+    )
+    return dict.fromkeys(robots, why)
 
 
 def normalisation(ref: Any) -> str:
@@ -388,7 +397,7 @@ def render(results: Results) -> str:
                 ids[label],
                 lead=len(labels) > 1,
                 fold=len(labels) > FOLD_PROBLEMS,
-                animate=label in animated,
+                animate=animated.get(label, False),
             )
             for label in labels
         ),

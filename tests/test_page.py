@@ -585,4 +585,6 @@ def test_with_more_robot_problems_than_the_limit_none_is_animated(
     path, text = page
     assert text.count("data:image/gif") == 1
     monkeypatch.setattr(page_module, "ANIMATED_PROBLEMS", 0)
-    assert "data:image/gif" not in page_module.render(Results(path.parent.parent))
+    rendered = page_module.render(Results(path.parent.parent))
+    assert "data:image/gif" not in rendered
+    assert "animation: not drawn (1 robot problems, more than the page&#x27;s 0" in rendered
