@@ -212,6 +212,8 @@ def resolve(kind: str, name: str) -> Any:
         _import_path(kind, name)
     elif kind == "problems" and _is_cell_file(name) and name not in spec.registry:
         _cell_file(name)
+    elif kind in ("problems", "suites") and _is_suite_file(name) and name not in spec.registry:
+        _suite_file(name)
     elif (kind, name) in _provenance:
         _refresh(kind, name)
     return spec.registry.describe(name)
@@ -246,6 +248,39 @@ def _cell_file(name: str, *, replace: bool = False) -> None:
     }
 
 
+def _is_suite_file(name: str) -> bool:
+    from problems.families.own import is_suite_file
+
+    return is_suite_file(name)
+
+
+def _suite_file(name: str, *, replace: bool = False) -> None:
+    """Register the suite file ``name`` (a path, :mod:`problems.families.own`) as a problem
+    (option ``instance``) and a suite of the same name; the suite's content hash is the
+    problem's source hash."""
+    import problems
+    from problems.families.own import registry_entries
+
+    try:
+        suite, factory, facts, members = registry_entries(name)
+    except ValueError as exc:
+        raise PluginError(str(exc)) from None
+    origin = f"suite file {suite.path.resolve()}"
+    problems.register(name, factory, origin=origin, replace=replace, **facts)
+    problems.register_suite(
+        name, members, description=facts["description"], origin=origin, replace=replace
+    )
+    record = {
+        "suite_file": name,
+        "file": str(suite.path.resolve()),
+        "version": None,
+        "source_sha256": suite.content_sha256,
+        "file_sha256": _file_hash(str(suite.path)),
+    }
+    _provenance[("problems", name)] = record
+    _provenance[("suites", name)] = record
+
+
 def _refresh(kind: str, name: str) -> None:
     """A plug-in whose source file changed since it was imported in this process (edited in
     a notebook session): a ``module:callable`` is re-imported so that the new code runs under
@@ -255,6 +290,11 @@ def _refresh(kind: str, name: str) -> None:
         if _file_hash(prov["file"]) != prov["file_sha256"]:
             del _provenance[(kind, name)]
             _cell_file(name, replace=True)
+        return
+    if "suite_file" in prov:  # an edited suite file is read again (and refused if damaged)
+        if _file_hash(prov["file"]) != prov["file_sha256"]:
+            del _provenance[("problems", name)], _provenance[("suites", name)]
+            _suite_file(name, replace=True)
         return
     source = prov.get("file") or _entry_point_sources.get((kind, name))
     if source is None or _file_hash(source) == prov.get("source_sha256"):
@@ -320,7 +360,7 @@ def module_file(kind: str, name: str) -> Path | None:
     prov = _provenance.get((kind, name))
     if not prov or prov.get("distribution") or not prov.get("file") or "entry_point" in prov:
         return None
-    if "cell_file" in prov:  # data, not a module: a cluster's workers read it from its path
+    if "cell_file" in prov or "suite_file" in prov:  # data: workers read it from its path
         return None
     return Path(prov["file"])
 

@@ -86,7 +86,8 @@ class CellError(ValueError):
 @dataclass(frozen=True)
 class Cell:
     """A read cell file: its problem ``name`` and ``description``, the arm, the planning
-    settings, and ``sha256``, the hash of its canonical content and the arm's source."""
+    settings, ``sha256``, the hash of its canonical content and the arm's source, and
+    ``data``, the parsed file (what :mod:`problems.families.own` records of the arm)."""
 
     path: Path
     name: str
@@ -94,6 +95,7 @@ class Cell:
     robot: RobotModel
     settings: PlanningSettings
     sha256: str
+    data: dict[str, Any]
 
 
 def is_cell_file(name: object) -> bool:
@@ -123,7 +125,13 @@ def read_cell(path: str | Path) -> Cell:
     description = str(data.get("description", f"cell file {path.name}: {robot.name}"))
     canonical = json.dumps({"cell": data, "arm": robot.source or robot.name}, sort_keys=True)
     digest = hashlib.sha256(canonical.encode()).hexdigest()
-    return Cell(path, name, description, robot, settings, digest)
+    return Cell(path, name, description, robot, settings, digest, data)
+
+
+def cell_arm(where: str, folder: Path, arm: dict[str, Any], limits: Any) -> RobotModel:
+    """The arm an ``[arm]`` table describes (a ``urdf`` relative to ``folder``) with only the
+    actuator ``limits`` it names; :class:`CellError` naming ``where`` for a bad table."""
+    return _with_limits(where, _robot(where, folder, arm), limits)
 
 
 def problem_entry(cell: Cell) -> tuple[Any, dict[str, Any]]:

@@ -34,9 +34,9 @@ Metadata keys (any other key is refused, so a misspelt one fails at the first co
 ``default_text``
     how ``--help`` shows the default when the field's default is not the value used (``None``
     resolved later), e.g. ``"20000, or the preset's"``.
-``flag``, ``metavar``, ``repeat``, ``cli``
-    the command-line spelling (default ``--name-with-dashes``), its metavar, ``action="append"``,
-    and ``cli=False`` for a field with no flag; ``file=False`` keeps a field out of the
+``flag``, ``aliases``, ``metavar``, ``repeat``, ``cli``
+    the command-line spelling (default ``--name-with-dashes``), other spellings of it, its
+    metavar, ``action="append"``, and ``cli=False`` for a field with no flag; ``file=False`` keeps a field out of the
     experiment file's keys.
 
 Why dataclass field metadata, and not attrs or pydantic: the configurations are frozen
@@ -74,6 +74,7 @@ KEYS = frozenset(
         "remedy",
         "default_text",
         "flag",
+        "aliases",
         "metavar",
         "repeat",
         "cli",

@@ -130,7 +130,7 @@ def add_declared_options(
         else:
             kwargs["type"] = _annotated_type(f)
         kwargs |= overrides.get(f.name, {})
-        parser.add_argument(declared_flag(f), **kwargs)
+        parser.add_argument(declared_flag(f), *meta.get("aliases", ()), **kwargs)
 
 
 def declared_values(args: argparse.Namespace, cls: type) -> dict[str, Any]:

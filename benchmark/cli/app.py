@@ -1,7 +1,7 @@
 """The ``bench`` command line: a table of commands, each a parser and a handler side by side,
 in groups by kind (:mod:`.experiments`: run, report, plot, list, verify; :mod:`.measure`:
 perf, calibrate, scenes, overhead, validate; :mod:`.references`: reference; :mod:`.arms`:
-arm). Every handler
+arm; :mod:`.suites`: suite). Every handler
 raises :class:`UsageError` (or the
 configuration, plug-in and store errors) for bad input; :func:`main` prints it on one line
 and exits 2.
@@ -19,7 +19,7 @@ import sys
 import warnings
 from collections.abc import Sequence
 
-from . import arms, experiments, measure, references
+from . import arms, experiments, measure, references, suites
 from ._common import EXIT_USAGE, Command, is_input_error
 
 #: the commands by kind, in the order ``bench --help`` lists them
@@ -28,6 +28,7 @@ GROUPS: tuple[tuple[str, tuple[Command, ...]], ...] = (
     ("measurements", measure.COMMANDS),
     ("reference sets", references.COMMANDS),
     ("arms", arms.COMMANDS),
+    ("suites", suites.COMMANDS),
 )
 COMMANDS = tuple(cmd for _, group in GROUPS for cmd in group)
 

@@ -420,20 +420,24 @@ def load_toml(path: Path) -> dict[str, Any]:
         raise ConfigError(f"config file {str(path)!r} cannot be read: {exc.strerror}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"config file {str(path)!r} is not valid TOML: {exc}") from None
-    unknown = sorted(set(data) - set(TOML_KEYS) - {"suite"})
+    single = ("suite", "suite_file")  # one entry of suites each, by name or by file
+    unknown = sorted(set(data) - set(TOML_KEYS) - set(single))
     if unknown:
         raise ConfigError(
-            f"config file {str(path)!r}: unknown key(s) {', '.join(unknown)}; valid: {', '.join(sorted([*TOML_KEYS, 'suite']))}"
+            f"config file {str(path)!r}: unknown key(s) {', '.join(unknown)}; valid: "
+            f"{', '.join(sorted([*TOML_KEYS, *single]))}"
         )
-    if "suite" in data:
-        if "suites" in data:
+    given = [key for key in single if key in data]
+    if given:
+        if "suites" in data or len(given) > 1:
             raise ConfigError(
-                f'config file {str(path)!r}: give either suite = "NAME" or suites = [...], not both'
+                f'config file {str(path)!r}: give one of suite = "NAME", suite_file = '
+                '"FILE" or suites = [...], not several'
             )
-        suite = data.pop("suite")
+        suite = data.pop(given[0])
         if not isinstance(suite, str):
             raise ConfigError(
-                f"config file {str(path)!r}: suite = {suite!r} must be one name; use "
+                f"config file {str(path)!r}: {given[0]} = {suite!r} must be one name; use "
                 'suites = ["A", "B"] for several'
             )
         data["suites"] = [suite]

@@ -143,9 +143,11 @@ class ExperimentOptions:
         default=None,
         metadata={
             "help": "suite of problems, each member run as a problem (repeatable or a comma "
-            "list; see `bench list`)",
+            "list; see `bench list`); a name ending in .json is a suite file of `bench suite "
+            "generate` (also --suite-file FILE)",
             "default_text": "none",
             "flag": "--suite",
+            "aliases": ("--suite-file",),
             "metavar": "SUITE",
             "repeat": True,
         },
@@ -177,5 +179,6 @@ class ExperimentOptions:
 
 
 #: the keys of an experiment file: the declared options but the derived ones (``source``,
-#: ``problem_suites``); ``suite = "NAME"`` is accepted as one entry of ``suites``
+#: ``problem_suites``); ``suite = "NAME"`` and ``suite_file = "FILE"`` are accepted as one entry
+#: of ``suites``
 TOML_KEYS = tuple(f.name for f in fields(ExperimentOptions) if f.metadata.get("file", True))

@@ -14,7 +14,7 @@ serves the 2 m moves of the paper's arm and the 0.56 m moves of the Panda. Units
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -58,6 +58,9 @@ class ArmTask:
     goal_offset: float
     yaw_offset_deg: float
     side_deg: float
+    #: the offset ranges by family and tier, for an arm whose ranges the families do not
+    #: hold (``bench suite generate``'s, :mod:`.own`); None: the family's own for this arm
+    offsets: Mapping[str, Mapping[str, tuple[float, float]]] | None = None
 
     @property
     def scale(self) -> float:
@@ -263,11 +266,21 @@ def signature(obstacles: Sequence[Obstacle]) -> tuple[str, ...]:
     return tuple("sphere" if isinstance(o, Sphere) else "capsule" for o in obstacles)
 
 
-def scene(arm: str, family: str, u: np.ndarray, offset_u: float, tier: str) -> PlanningSettings:
-    """The settings of one drawn scene: ``u`` (3 + 1 + family.n_params uniforms in [0, 1): goal
-    offset x, y, z, yaw, then the family's) and ``offset_u`` (a uniform mapped into the tier's
-    offset range)."""
-    task, fam = ARMS[arm], FAMILIES[family]
+def scene(
+    arm: str | ArmTask, family: str, u: np.ndarray, offset_u: float, tier: str
+) -> PlanningSettings:
+    """The settings of one drawn scene on ``arm`` (a built-in arm's name or any task): ``u``
+    (3 + 1 + family.n_params uniforms in [0, 1): goal offset x, y, z, yaw, then the family's)
+    and ``offset_u`` (a uniform mapped into the tier's offset range)."""
+    task = ARMS[arm] if isinstance(arm, str) else arm
+    ranges = FAMILIES[family].offsets[task.name] if task.offsets is None else task.offsets[family]
+    lo, hi = ranges[tier]
+    return scene_at(task, family, u, lo + (hi - lo) * offset_u)
+
+
+def scene_at(task: ArmTask, family: str, u: np.ndarray, offset: float) -> PlanningSettings:
+    """The scene of uniforms ``u`` (as :func:`scene`) with the obstacles' surfaces ``offset``
+    (a fraction of the arm's scale) from the straight tool path."""
     s = task.settings
     goal = np.asarray(s.goal_position) + task.goal_offset * (2 * u[:3] - 1)
     roll, pitch, yaw = s.goal_rpy_deg
@@ -276,8 +289,7 @@ def scene(arm: str, family: str, u: np.ndarray, offset_u: float, tier: str) -> P
     frame = PathFrame(
         np.asarray(s.start_position), np.asarray(goal_position), task.scale, task.side_deg
     )
-    lo, hi = fam.offsets[arm][tier]
-    obstacles = fam.place(frame, u[4:], lo + (hi - lo) * offset_u)
+    obstacles = FAMILIES[family].place(frame, u[4:], offset)
     return replace(
         s,
         goal_position=goal_position,
@@ -286,7 +298,7 @@ def scene(arm: str, family: str, u: np.ndarray, offset_u: float, tier: str) -> P
     )
 
 
-def nominal(arm: str, family: str) -> PlanningSettings:
+def nominal(arm: str | ArmTask, family: str) -> PlanningSettings:
     """The family's nominal scene on ``arm``: the nominal goal, every uniform at ½, the medium
     tier's middle offset."""
     n = 4 + FAMILIES[family].n_params

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..planning.problem import NONFINITE_PENALTY, TrajectoryProblem
 from ..planning.settings import PlanningSettings
-from .geometry import ARMS, FAMILIES, TIER_BANDS, scene
+from .geometry import ARMS, FAMILIES, TIER_BANDS, ArmTask, scene
 
 #: random decision vectors each instance is measured on
 N_SAMPLES = 400
@@ -45,18 +45,25 @@ def seed_of(suite: str, arm: str, family: str, tier: str, index: int) -> int:
 
 @dataclass(frozen=True)
 class Attempt:
-    """One attempt of an instance's stream: its settings and the random ξ (N_SAMPLES, 12)."""
+    """One attempt of an instance's stream: its settings, the random ξ (N_SAMPLES, 12) and
+    the uniforms the scene was made of (``u`` and ``offset_u``, :func:`~.geometry.scene`)."""
 
     number: int
     settings: PlanningSettings
     x: np.ndarray
+    u: np.ndarray
+    offset_u: float
 
 
-def attempts(suite: str, arm: str, family: str, tier: str, index: int) -> Iterator[Attempt]:
-    """The instance's attempts 1, 2, … (endless; the caller stops)."""
+def attempts(
+    suite: str, arm: str, family: str, tier: str, index: int, task: ArmTask | None = None
+) -> Iterator[Attempt]:
+    """The instance's attempts 1, 2, … (endless; the caller stops). ``task`` is the arm's task
+    (default: the built-in arm ``arm``'s); ``arm`` names it in the stream's seed."""
+    task = ARMS[arm] if task is None else task
     rng = np.random.Generator(np.random.PCG64(seed_of(suite, arm, family, tier, index)))
     n_params = 4 + FAMILIES[family].n_params
-    base = ARMS[arm].settings
+    base = task.settings
     (t_lo, t_hi), (p_lo, p_hi) = base.period_bounds, base.phase_bounds
     xl = np.r_[np.full(6, t_lo), np.full(6, p_lo)]
     xu = np.r_[np.full(6, t_hi), np.full(6, p_hi)]
@@ -66,7 +73,7 @@ def attempts(suite: str, arm: str, family: str, tier: str, index: int) -> Iterat
         u = rng.random(n_params)
         offset_u = float(rng.random())
         x = rng.uniform(xl, xu, (N_SAMPLES, 12))
-        yield Attempt(number, scene(arm, family, u, offset_u, tier), x)
+        yield Attempt(number, scene(task, family, u, offset_u, tier), x, u, offset_u)
 
 
 def measure(problem: TrajectoryProblem, x: np.ndarray) -> dict[str, Any]:
@@ -126,13 +133,21 @@ def recorded(figures: dict[str, Any], draws: int) -> dict[str, Any]:
 
 
 def draw(
-    suite: str, arm: str, family: str, tier: str, index: int, **evaluator: Any
+    suite: str,
+    arm: str,
+    family: str,
+    tier: str,
+    index: int,
+    task: ArmTask | None = None,
+    **evaluator: Any,
 ) -> tuple[PlanningSettings, dict[str, Any]]:
-    """The instance: its settings and recorded figures. Raises ``RuntimeError`` naming the
-    instance and the limit when no attempt of DRAW_LIMIT passes."""
-    robot = ARMS[arm].build()
+    """The instance: its settings and recorded figures (``task`` as for :func:`attempts`).
+    Raises ``RuntimeError`` naming the instance and the limit when no attempt of DRAW_LIMIT
+    passes."""
+    task = ARMS[arm] if task is None else task
+    robot = task.build()
     last = ""
-    for attempt in attempts(suite, arm, family, tier, index):
+    for attempt in attempts(suite, arm, family, tier, index, task):
         if attempt.number > DRAW_LIMIT:
             raise RuntimeError(
                 f"{suite}: no attempt at {arm}/{family}/{tier}/{index} passed the acceptance "
