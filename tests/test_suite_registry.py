@@ -172,7 +172,9 @@ def test_toml_takes_suite_or_suites(tmp_path: Path) -> None:
     assert len(exp.problems) == 1 + 7 + 3 + 9
     both = tmp_path / "both.toml"
     both.write_text('suite = "zdt"\nsuites = ["dtlz"]\n')
-    with pytest.raises(ConfigError, match=r"give either suite = \"NAME\" or suites"):
+    with pytest.raises(
+        ConfigError, match=r"give one of suite = \"NAME\", suite_file = \"FILE\" or suites"
+    ):
         load_toml(both)
     many = tmp_path / "many.toml"
     many.write_text('suite = ["zdt"]\n')

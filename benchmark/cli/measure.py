@@ -62,8 +62,13 @@ def run_perf(args: argparse.Namespace, numpy_rollout: RolloutFn | None = None) -
     rollouts/s of that implementation and its agreement with the compiled path."""
     from problems.measure.perf import measure, suite_rate_lines, suite_rates, to_json
 
+    from .. import plugins
+
     check_writable_file(args.json, "--json")
     common = {"population": args.pop, "repeats": args.repeats, "threads": args.threads}
+    plugins.resolve("problems", args.problem)  # a cell file or a plug-in is registered first
+    if args.suite:
+        plugins.resolve("suites", args.suite)  # a suite file too
     with usage_errors():
         if args.suite:
             rates = suite_rates(args.suite, baseline=args.problem, progress=_progress, **common)
