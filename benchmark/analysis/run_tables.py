@@ -256,10 +256,13 @@ def problem_groups(directory: Path, labels: Sequence[str]) -> pd.DataFrame:
                 "member": str(item.get("member") or ""),
             }
     tags: dict[tuple[str, str], dict[str, str]] = {}
+    from .. import plugins
+
     for suite in sorted({r["suite"] for r in rows.values() if r["suite"]}):
         try:
+            plugins.resolve("suites", suite)  # a suite file is registered on first use
             members = problem_registry.suite_members(suite)
-        except ValueError:  # a plug-in suite not installed here: no tags
+        except ValueError:  # a plug-in suite not installed here, a moved file: no tags
             continue
         for m in members:
             tags[(suite, m.label)] = dict(m.tags)
