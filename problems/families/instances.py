@@ -11,7 +11,7 @@ ones before it.
 from __future__ import annotations
 
 import hashlib
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -19,6 +19,7 @@ import numpy as np
 
 from ..planning.problem import NONFINITE_PENALTY, TrajectoryProblem
 from ..planning.settings import PlanningSettings
+from ..robot.model import RobotModel
 from .geometry import ARMS, FAMILIES, TIER_BANDS, ArmTask, scene
 
 #: random decision vectors each instance is measured on
@@ -132,6 +133,18 @@ def recorded(figures: dict[str, Any], draws: int) -> dict[str, Any]:
     return {**figures, "draws": draws}
 
 
+#: how an attempt becomes a scene and its figures: (attempt, the arm, the evaluator options)
+Settle = Callable[[Attempt, RobotModel, dict[str, Any]], tuple[PlanningSettings, dict[str, Any]]]
+
+
+def measured(
+    attempt: Attempt, robot: RobotModel, evaluator: dict[str, Any]
+) -> tuple[PlanningSettings, dict[str, Any]]:
+    """trajectory-v1's way: the attempt's own scene, measured on its random ξ."""
+    problem = TrajectoryProblem(robot, attempt.settings, name="draw", **evaluator)
+    return attempt.settings, measure(problem, attempt.x)
+
+
 def draw(
     suite: str,
     arm: str,
@@ -139,11 +152,14 @@ def draw(
     tier: str,
     index: int,
     task: ArmTask | None = None,
+    settle: Settle = measured,
+    remedy: str = "change the family's size range for this tier in a new suite version",
     **evaluator: Any,
 ) -> tuple[PlanningSettings, dict[str, Any]]:
-    """The instance: its settings and recorded figures (``task`` as for :func:`attempts`).
-    Raises ``RuntimeError`` naming the instance and the limit when no attempt of DRAW_LIMIT
-    passes."""
+    """The instance: its settings and recorded figures (``task`` as for :func:`attempts`;
+    ``settle`` turns each attempt into its scene and figures, by default :func:`measured`).
+    Raises ``RuntimeError`` naming the instance, the limit and ``remedy`` when no attempt of
+    DRAW_LIMIT passes."""
     task = ARMS[arm] if task is None else task
     robot = task.build()
     last = ""
@@ -151,14 +167,12 @@ def draw(
         if attempt.number > DRAW_LIMIT:
             raise RuntimeError(
                 f"{suite}: no attempt at {arm}/{family}/{tier}/{index} passed the acceptance "
-                f"checks within the draw limit of {DRAW_LIMIT} (last: {last}); change the "
-                "family's size range for this tier in a new suite version"
+                f"checks within the draw limit of {DRAW_LIMIT} (last: {last}); {remedy}"
             )
-        problem = TrajectoryProblem(robot, attempt.settings, name=suite, **evaluator)
-        figures = measure(problem, attempt.x)
+        settings, figures = settle(attempt, robot, evaluator)
         reason = rejection(figures, tier)
         if reason is None:
-            return attempt.settings, recorded(figures, attempt.number)
+            return settings, recorded(figures, attempt.number)
         last = reason
     raise AssertionError("unreachable")  # pragma: no cover
 

@@ -56,7 +56,7 @@ import numpy as np
 from ..planning.settings import PlanningSettings, Sphere
 from ..robot.model import RobotModel
 from .geometry import ARMS, FAMILIES, TIERS, ArmTask
-from .suite import canonical, settings_of, spec_of, spec_sha256
+from .suite import canonical, checked_rows, settings_of, spec_of, spec_sha256
 
 #: a problem or suite name that ends so is a suite file
 SUFFIX = ".json"
@@ -195,51 +195,36 @@ def bracket() -> dict[str, dict[str, tuple[float, float]]]:
     return {family: {tier: OFFSET_BRACKET for tier in TIERS} for family in FAMILIES}
 
 
-def draw_calibrated(
-    suite: str,
-    label: str,
-    family: str,
-    tier: str,
-    index: int,
-    task: ArmTask,
-    **evaluator: Any,
-) -> tuple[PlanningSettings, dict[str, Any]]:
-    """An instance on an arm without measured offset ranges: the attempts of trajectory-v1's
-    stream, each with its obstacles' offset found by bisection (at most CALIBRATION_STEPS
-    measurements of the attempt's random ξ) so that the collision-free fraction meets a target
-    drawn uniformly in the tier's band (from the attempt's ``offset_u``); the first attempt
-    that then passes every acceptance check is the instance. Its figures record the
-    ``offset`` and the ``calibration_steps``. ``RuntimeError`` after DRAW_LIMIT attempts."""
+def calibrated(task: ArmTask, family: str, tier: str) -> Any:
+    """The ``settle`` of :func:`~.instances.draw` for an arm without measured offset ranges:
+    the attempt's obstacles' offset is found by bisection (at most CALIBRATION_STEPS
+    measurements of its random ξ) so that the collision-free fraction meets a target drawn
+    uniformly in the tier's band (from the attempt's ``offset_u``), within a quarter of the
+    band's width; the acceptance checks then decide. The figures record the ``offset`` and the
+    ``calibration_steps``."""
     from ..planning.problem import TrajectoryProblem
     from .geometry import TIER_BANDS, scene_at
-    from .instances import DRAW_LIMIT, attempts, measure, recorded, rejection
+    from .instances import Attempt, measure
 
-    robot = task.build()
     band_lo, band_hi = TIER_BANDS[tier]
-    last = ""
-    for attempt in attempts(suite, label, family, tier, index, task):
-        if attempt.number > DRAW_LIMIT:
-            raise RuntimeError(
-                f"{suite}: no attempt at {label}/{family}/{tier}/{index} passed the acceptance "
-                f"checks within the draw limit of {DRAW_LIMIT} (last: {last}); try another task "
-                "for the arm (a longer move, another start) or another suite name"
-            )
-        target = band_lo + (band_hi - band_lo) * attempt.offset_u
 
-        def at(offset: float, attempt: Any = attempt) -> tuple[PlanningSettings, dict[str, Any]]:
+    def settle(
+        attempt: Attempt, robot: RobotModel, evaluator: dict[str, Any]
+    ) -> tuple[PlanningSettings, dict[str, Any]]:
+        def at(offset: float) -> tuple[PlanningSettings, dict[str, Any]]:
             settings = scene_at(task, family, attempt.u, offset)
-            problem = TrajectoryProblem(robot, settings, name=suite, **evaluator)
+            problem = TrajectoryProblem(robot, settings, name="draw", **evaluator)
             return settings, measure(problem, attempt.x)
 
+        target = band_lo + (band_hi - band_lo) * attempt.offset_u
         lo, hi = OFFSET_BRACKET
-        steps = 0
-        settings, figures = at(hi)
-        if figures["free_fraction"] < band_lo:
-            last = f"even {hi:g} of the scale away the obstacles leave only {figures['free_fraction']:.1%} free"
-            continue
-        offset = hi
-        while steps < CALIBRATION_STEPS and not (
-            abs(figures["free_fraction"] - target) <= 0.25 * (band_hi - band_lo)
+        offset, steps = hi, 0
+        settings, figures = at(offset)  # the farthest first: too few free, no offset helps
+        hopeless = figures["free_fraction"] < band_lo
+        while (
+            not hopeless
+            and steps < CALIBRATION_STEPS
+            and abs(figures["free_fraction"] - target) > 0.25 * (band_hi - band_lo)
         ):
             steps += 1
             offset = 0.5 * (lo + hi)
@@ -248,12 +233,9 @@ def draw_calibrated(
                 lo = offset
             else:
                 hi = offset
-        reason = rejection(figures, tier)
-        if reason is None:
-            extra = {"offset": round(offset, 6), "calibration_steps": steps}
-            return settings, recorded(figures, attempt.number) | extra
-        last = reason
-    raise AssertionError("unreachable")  # pragma: no cover
+        return settings, figures | {"offset": round(offset, 6), "calibration_steps": steps}
+
+    return settle
 
 
 def instance_ids(label: str, per_tier: int) -> list[str]:
@@ -333,8 +315,14 @@ def generate(
     instances = []
     for ident in instance_ids(source.label, per_tier):
         label, family, tier, index = ident.split("/")
-        how = draw if builtin else draw_calibrated
-        drawn, figures = how(name, label, family, tier, int(index), task, **evaluator)
+        if builtin:
+            drawn, figures = draw(name, label, family, tier, int(index), task, **evaluator)
+        else:
+            settle = calibrated(task, family, tier)
+            remedy = "try another task for the arm (a longer move, another start) or suite name"
+            drawn, figures = draw(
+                name, label, family, tier, int(index), task, settle, remedy, **evaluator
+            )
         spec = spec_of(name, label, family, tier, int(index), drawn)
         row = {"id": ident, "sha256": spec_sha256(spec), "spec": spec, "figures": figures}
         instances.append(row)
@@ -419,15 +407,8 @@ def read_suite_file(path: str | Path) -> SuiteFile:
         name = str(document["suite"])
     except (KeyError, TypeError, ValueError) as exc:
         raise SuiteFileError(f"{where} lacks a part ({exc}); generate it again") from None
-    instances: dict[str, dict[str, Any]] = {}
-    for row in rows:
-        digest = spec_sha256(row["spec"])
-        if digest != row["sha256"]:
-            raise SuiteFileError(
-                f"{where}: instance {row['id']} has specification SHA-256 {digest[:16]}…, not "
-                f"its recorded {row['sha256'][:16]}…; generate the suite again"
-            )
-        instances[row["id"]] = row
+    remedy = "generate the suite again"
+    instances = {row["id"]: row for row in checked_rows(rows, where, remedy, SuiteFileError)}
     if list(instances) != instance_ids(source.label, per_tier):
         raise SuiteFileError(f"{where} does not hold its {per_tier}-per-tier instances")
     return SuiteFile(path, name, str(recorded), source, instances, {**document, "sha256": recorded})

@@ -134,20 +134,28 @@ def parse(text: bytes, suite: str, expected_sha256: str | None) -> dict[str, Ins
             f"suite file {name} is not a {suite} suite file; reinstall trajbench"
         ) from None
     out: dict[str, Instance] = {}
-    for row in rows:
-        got = spec_sha256(row["spec"])
-        if got != row["sha256"]:
-            raise ValueError(
-                f"suite file {name}: instance {row['id']} has specification SHA-256 "
-                f"{got[:16]}…, not its recorded {row['sha256'][:16]}…; the file is damaged, "
-                "reinstall trajbench"
-            )
+    for row in checked_rows(rows, f"suite file {name}", "the file is damaged, reinstall trajbench"):
         out[row["id"]] = Instance(suite, row["id"], row["spec"], row["sha256"], row["figures"])
     if list(out) != instance_ids(suite):
         raise ValueError(
             f"suite file {name} does not hold the instances of {suite}; reinstall trajbench"
         )
     return out
+
+
+def checked_rows(
+    rows: Any, where: str, remedy: str, error: type[ValueError] = ValueError
+) -> list[dict[str, Any]]:
+    """A suite file's instance rows, after checking each specification against its recorded
+    SHA-256; ``error`` names ``where``, the instance and ``remedy`` for one that differs."""
+    for row in rows:
+        got = spec_sha256(row["spec"])
+        if got != row["sha256"]:
+            raise error(
+                f"{where}: instance {row['id']} has specification SHA-256 {got[:16]}…, not its "
+                f"recorded {row['sha256'][:16]}…; {remedy}"
+            )
+    return list(rows)
 
 
 def suite_path(suite: str) -> Path:
