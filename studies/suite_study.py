@@ -38,7 +38,6 @@ from pathlib import Path
 
 import pandas as pd
 
-import problems
 from benchmark import open_results
 from benchmark.analysis.report import plain_markdown
 from benchmark.analysis.statistics import ALPHA
@@ -172,7 +171,7 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     results = open_results(args.out, args.name)
     verdicts = instance_verdicts(results.summary(), alpha=args.alpha)
-    order = {m.label: i for i, m in enumerate(problems.suite_members("trajectory-v1"))}
+    order = _member_order(results.problem_groups().suite)
     verdicts = verdicts.sort_values("instance", key=lambda s: s.map(order).fillna(-1))
     suite = verdicts[verdicts.arm != ""]
     print(plain_markdown(family_table(suite)))
@@ -205,6 +204,20 @@ def main(argv: list[str] | None = None) -> None:
         args.figures.mkdir(parents=True, exist_ok=True)
         views.ecdf(results, "arm").savefig(args.figures / "suite_ecdf_arm.png", dpi=110)
         views.cd(results).savefig(args.figures / "suite_cd_hv.png", dpi=110)
+
+
+def _member_order(suites: Iterable[str]) -> dict[str, int]:
+    """Each suite member's place in its suite (arm, family, tier, index), the suites in turn;
+    a problem listed itself (the control) has none and comes first."""
+    import problems
+    from benchmark import plugins
+
+    order: dict[str, int] = {}
+    for suite in dict.fromkeys(s for s in suites if s):
+        plugins.resolve("suites", suite)  # a suite file is registered on first use
+        for member in problems.suite_members(suite):
+            order.setdefault(member.label, len(order))
+    return order
 
 
 def _printed(table: pd.DataFrame) -> pd.DataFrame:

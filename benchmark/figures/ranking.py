@@ -18,8 +18,9 @@ def cd_figure(ranking: Ranking) -> Figure:
     ax = fig.add_subplot()
     sp.critical_difference_diagram(ranking.ranks, ranking.pairwise, alpha=ranking.alpha, ax=ax)
     ax.set_title(
+        # two lines: on one the caption is wider than the figure and clipped at both ends
         f"{ranking.indicator}: mean rank over {ranking.n_problems} problems (Friedman p = "
-        f"{ranking.p_value:.2g}); bars: not separated by {PAIRWISE_TEST} at "
+        f"{ranking.p_value:.2g});\nbars: not separated by {PAIRWISE_TEST} at "
         f"α = {ranking.alpha:g}",
         fontsize=8,
     )
