@@ -148,3 +148,21 @@ def test_bench_perf_measures_a_suite_files_arm_beside_paper(
         "paper", "xarm7/sphere/easy/0", "xarm7/cluster/easy/0", "xarm7/bar/easy/0",
         "xarm7/gap/easy/0",
     ]  # fmt: skip
+
+
+def test_a_cell_files_urdf_is_recorded_relative_to_the_suite_file(tmp_path: Path) -> None:
+    from problems.families.suite import canonical
+    from problems.robot.arms import example_robot_data_file
+
+    urdf = example_robot_data_file("robots/xarm_description/urdf/xarm7.urdf")
+    cell = tmp_path / "cells" / "mine.toml"
+    cell.parent.mkdir()
+    text = CELL.read_text().replace('name = "xarm7"', f'urdf = "{urdf}"\ntip = "link_eef"')
+    cell.write_text(text)
+    to = tmp_path / "suites" / "deep" / "s.json"
+    to.parent.mkdir(parents=True)
+    source, robot, _ = own.arm_for(str(cell), to)
+    assert not Path(source.table["urdf"]).is_absolute()
+    assert (to.parent / source.table["urdf"]).resolve() == urdf.resolve()
+    rebuilt = own._robot(to.resolve(), canonical(source.as_data()))
+    assert rebuilt.source == robot.source and rebuilt.n_joints == 7
