@@ -24,7 +24,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 
-#: flags appended per command to make its experiment small (the reader's flags stay)
+#: flags appended per command to make its experiment small (the reader's flags stay; a run
+#: of a suite gets one seed)
 SMALL = {
     "run": ["--budget", "240", "--seeds", "2", "--pop", "20", "--quiet"],
     "calibrate": ["--samples", "40"],
@@ -66,7 +67,10 @@ def _commands(block: str) -> list[str]:
 def _run(command: str, folder: Path) -> subprocess.CompletedProcess[str]:
     words = shlex.split(command)
     if words[0] == "bench":
-        words = [sys.executable, "-m", "benchmark.cli", *words[1:], *SMALL.get(words[1], [])]
+        small = SMALL.get(words[1], [])
+        if words[1] == "run" and {"--suite", "--suite-file"} & set(words):
+            small = [*small, "--seeds", "1"]  # a suite is many problems: one seed each
+        words = [sys.executable, "-m", "benchmark.cli", *words[1:], *small]
     env = {**os.environ, "TRAJBENCH_RESULTS": str(folder / "results"), "MPLBACKEND": "Agg"}
     return subprocess.run(
         words, cwd=folder, env=env, capture_output=True, text=True, timeout=900, check=False
