@@ -30,6 +30,7 @@ SMALL = {
     "run": ["--budget", "240", "--seeds", "2", "--pop", "20", "--quiet"],
     "calibrate": ["--samples", "40"],
     "trajectory": ["--frames", "4"],
+    "plot": ["--pick", "knee"],  # every figure kind, one chosen solution per robot run
 }
 #: commands these tests do not run, each with the reason and where it is tested instead
 NOT_HERE = {
