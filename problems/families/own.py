@@ -108,8 +108,8 @@ def measure_side(robot: RobotModel, settings: PlanningSettings, **evaluator: Any
     leave the path's middle part (where the families put their obstacles, 30–70 % of it) in
     the fan of directions within ±60° of straight up, and of straight down: a side's ``extent`` is the farthest point of those rays
     inside the swept volume (m; the wrist around the tool point at the least). Obstacles go
-    on the side of the smaller extent, and their offsets are measured from it, so that they
-    block the tool's way and not the arm's body alone. Returns ``side_deg`` (+90 above the
+    on the side of the smaller extent, so that they block the tool's way and not the arm's
+    body alone. Returns ``side_deg`` (+90 above the
     path, −90 below), ``body_extent_m`` (that side's extent) and ``extent_up_m``,
     ``extent_down_m``."""
     from ..planning.problem import TrajectoryProblem
@@ -127,6 +127,16 @@ def measure_side(robot: RobotModel, settings: PlanningSettings, **evaluator: Any
     ends = np.array([(index[c.start], index[c.end]) for c in robot.capsules])
     radii = np.array([c.radius for c in robot.capsules])
     reach = np.linspace(0.0, RAY * scale, 121)
+    poses = []  # the capsules' segment ends at each sampled grid point, computed once
+    for q in sim.q[:: max(1, len(sim.q) // 80)]:
+        rot, pos, _ = (np.array(v, dtype=float) for v in kinematics(q))
+        nodes = np.array(
+            [
+                pos[:, n.frame] + rot[:, 3 * n.frame : 3 * n.frame + 3] @ np.asarray(n.offset)
+                for n in robot.nodes
+            ]
+        )
+        poses.append((nodes[ends[:, 0]], nodes[ends[:, 1]]))
     extents = {}
     for name, side_deg in (("up", 90.0), ("down", -90.0)):
         fan = [frame.across(np.radians(side_deg + a)) for a in np.linspace(-60.0, 60.0, 5)]
@@ -134,17 +144,8 @@ def measure_side(robot: RobotModel, settings: PlanningSettings, **evaluator: Any
             [frame.point(f) + t * n for f in np.linspace(0.3, 0.7, 9) for n in fan for t in reach]
         )  # (9 · 5 · 121, 3): the probe points
         inside = np.zeros(len(rays), dtype=bool)
-        for q in sim.q[:: max(1, len(sim.q) // 80)]:
-            rot, pos, _ = (np.array(v, dtype=float) for v in kinematics(q))
-            nodes = np.array(
-                [
-                    pos[:, n.frame] + rot[:, 3 * n.frame : 3 * n.frame + 3] @ np.asarray(n.offset)
-                    for n in robot.nodes
-                ]
-            )
-            inside |= (_capsule_distance(rays, nodes[ends[:, 0]], nodes[ends[:, 1]]) <= radii).any(
-                axis=1
-            )
+        for a, b in poses:
+            inside |= (_capsule_distance(rays, a, b) <= radii).any(axis=1)
         depth = np.tile(reach, 9 * len(fan))
         extents[name] = float(depth[inside].max()) if inside.any() else 0.0
     side = 90.0 if extents["up"] <= extents["down"] else -90.0
